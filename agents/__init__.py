@@ -1,7 +1,7 @@
 """Agents for abc_env: swarm-optimizer planners (ABC, DE, PSO), a greedy baseline, RL.
 
 Every agent implements :class:`abc_env.policy.Policy`. Names are imported lazily so
-that ``import agents`` needs neither torch nor stable-baselines3 unless ``RLPolicy`` is
+that ``import abc_env.agents`` needs neither torch nor stable-baselines3 unless ``RLPolicy`` is
 used (those come with the ``rl`` extra).
 """
 
@@ -13,19 +13,19 @@ from typing import Any
 __all__ = ["ABCPlanner", "DEPlanner", "GreedyPolicy", "HeadingObjective", "PSOPlanner", "RLPolicy"]
 
 _HOMES = {
-    "ABCPlanner": "agents.planners",
-    "DEPlanner": "agents.planners",
-    "PSOPlanner": "agents.planners",
-    "GreedyPolicy": "agents.greedy",
-    "HeadingObjective": "agents.objective",
-    "RLPolicy": "agents.rl",
+    "ABCPlanner": "abc_env.agents.planners",
+    "DEPlanner": "abc_env.agents.planners",
+    "PSOPlanner": "abc_env.agents.planners",
+    "GreedyPolicy": "abc_env.agents.greedy",
+    "HeadingObjective": "abc_env.agents.objective",
+    "RLPolicy": "abc_env.agents.rl",
 }
 
 
 def __getattr__(name: str) -> Any:
     if name in _HOMES:
         return getattr(importlib.import_module(_HOMES[name]), name)
-    raise AttributeError(f"module 'agents' has no attribute {name!r}")
+    raise AttributeError(f"module 'abc_env.agents' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.checks import check_int
-from agents.search import (
+from abc_env.agents.checks import check_int
+from abc_env.agents.search import (
     Budget,
     Objective,
     OptimizeResult,

@@ -31,10 +31,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from abc_env.agents.registry import GOAL_METRICS, AgentFactory, agent_factory, default_agents
 from abc_env.evaluation import EvaluationResults, RecordLog, evaluate, write_csv
 from abc_env.scenario import Scenario
 from abc_env.scenario_files import BUILTIN_SCENARIOS, load_scenario
-from agents.registry import GOAL_METRICS, AgentFactory, agent_factory, default_agents
 
 __all__ = ["build_parser", "main"]
 

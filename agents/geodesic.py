@@ -34,8 +34,8 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from abc_env import geometry
+from abc_env.agents.checks import check_real
 from abc_env.scenario import Scenario
-from agents.checks import check_real
 
 __all__ = ["NEIGHBOURHOODS", "GeodesicField", "geodesic_field"]
 

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from abc_env.agents.checks import check_int, check_real
+from abc_env.agents.objective import HeadingObjective
+from abc_env.agents.prioritized import prioritized_headings
 from abc_env.scenario import Scenario
 from abc_env.world_view import WorldView
-from agents.checks import check_int, check_real
-from agents.objective import HeadingObjective
-from agents.prioritized import prioritized_headings
 
 __all__ = ["GreedyPolicy"]
 

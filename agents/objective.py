@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from abc_env import geometry
+from abc_env.agents.checks import check_real
+from abc_env.agents.geodesic import GeodesicField, geodesic_field
 from abc_env.world_view import WorldView
-from agents.checks import check_real
-from agents.geodesic import GeodesicField, geodesic_field
 
 __all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveTerms"]
 

@@ -14,16 +14,16 @@ from typing import Any
 
 import numpy as np
 
+from abc_env.agents.abc import ArtificialBeeColony
+from abc_env.agents.checks import check_int, check_real
+from abc_env.agents.de import DifferentialEvolution
+from abc_env.agents.geodesic import geodesic_field
+from abc_env.agents.objective import GOAL_METRICS, HeadingObjective
+from abc_env.agents.prioritized import prioritized_headings
+from abc_env.agents.pso import ParticleSwarm
+from abc_env.agents.search import headings_box
 from abc_env.scenario import Scenario
 from abc_env.world_view import WorldView
-from agents.abc import ArtificialBeeColony
-from agents.checks import check_int, check_real
-from agents.de import DifferentialEvolution
-from agents.geodesic import geodesic_field
-from agents.objective import GOAL_METRICS, HeadingObjective
-from agents.prioritized import prioritized_headings
-from agents.pso import ParticleSwarm
-from agents.search import headings_box
 
 __all__ = ["POPULATION", "ABCPlanner", "DEPlanner", "PSOPlanner", "SwarmPlanner"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.objective import HeadingObjective
+from abc_env.agents.objective import HeadingObjective
 
 __all__ = ["prioritized_headings"]
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.checks import check_int, check_real
-from agents.search import (
+from abc_env.agents.checks import check_int, check_real
+from abc_env.agents.search import (
     Budget,
     Objective,
     OptimizeResult,

@@ -45,9 +45,9 @@ def rl_available() -> tuple[bool, str]:
         if importlib.util.find_spec(package) is None:
             return False, f"{package} is not installed (pip install 'abc_env[rl]')"
     try:
-        rl = importlib.import_module("agents.rl")
+        rl = importlib.import_module("abc_env.agents.rl")
     except ImportError as error:
-        return False, f"agents.rl does not import ({error})"
+        return False, f"abc_env.agents.rl does not import ({error})"
     model = getattr(rl, "DEFAULT_MODEL", None)
     if model is None or not model.is_file():
         return False, f"no trained model at {model} (train one with train-rl)"
@@ -57,8 +57,8 @@ def rl_available() -> tuple[bool, str]:
     return True, ""
 
 
-_MODULES = {"abc": "agents.planners", "de": "agents.planners", "pso": "agents.planners"}
-_MODULES.update(greedy="agents.greedy", rl="agents.rl")
+_MODULES = dict.fromkeys(("abc", "de", "pso"), "abc_env.agents.planners")
+_MODULES.update(greedy="abc_env.agents.greedy", rl="abc_env.agents.rl")
 
 
 def available_agents() -> tuple[str, ...]:
@@ -77,7 +77,7 @@ def default_agents() -> tuple[str, ...]:
 
 
 def _build_planner(factory: AgentFactory) -> Policy:
-    planners = importlib.import_module("agents.planners")
+    planners = importlib.import_module("abc_env.agents.planners")
     kwargs: dict[str, Any] = {}
     if factory.budget is not None:
         kwargs["budget"] = factory.budget
@@ -89,12 +89,12 @@ def _build_planner(factory: AgentFactory) -> Policy:
 
 
 def _build_greedy(factory: AgentFactory) -> Policy:
-    greedy = importlib.import_module("agents.greedy")
+    greedy = importlib.import_module("abc_env.agents.greedy")
     return greedy.GreedyPolicy()
 
 
 def _build_rl(factory: AgentFactory) -> Policy:
-    rl = importlib.import_module("agents.rl")
+    rl = importlib.import_module("abc_env.agents.rl")
     return rl.RLPolicy()
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.checks import check_int
+from abc_env.agents.checks import check_int
 
 __all__ = [
     "Budget",

@@ -27,8 +27,8 @@ from collections.abc import Callable
 import numpy as np
 
 import abc_env
-from agents.objective import HeadingObjective
-from agents.planners import POPULATION, ABCPlanner, DEPlanner, PSOPlanner
+from abc_env.agents.objective import HeadingObjective
+from abc_env.agents.planners import POPULATION, ABCPlanner, DEPlanner, PSOPlanner
 
 SCENARIO = "paper_o8"
 N_ROBOTS = 10

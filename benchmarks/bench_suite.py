@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     out = args.out or Path(tempfile.mkdtemp(prefix="bench_suite_"))
     command = [
-        sys.executable, "-m", "agents.evaluate_cli", "--suite", "paper",
+        sys.executable, "-m", "abc_env.agents.evaluate_cli", "--suite", "paper",
         "--workers", str(args.workers), "--runs", str(args.runs), "--out", str(out),
         "--quiet", *args.extra,
     ]  # fmt: skip

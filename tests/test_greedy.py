@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import abc_env
+from abc_env.agents.greedy import GreedyPolicy
+from abc_env.agents.objective import HeadingObjective
 from abc_env.scenario import Scenario
-from agents.greedy import GreedyPolicy
-from agents.objective import HeadingObjective
 
 
 def view_of(scenario, seed=0):

@@ -7,8 +7,8 @@ import pytest
 import shapely
 
 import abc_env
+from abc_env.agents.objective import HeadingObjective
 from abc_env.world_view import WorldView
-from agents.objective import HeadingObjective
 
 # -- a plain reference: one candidate, one robot at a time, shapely for the geometry ----
 
@@ -186,7 +186,7 @@ def test_matches_reference_with_swapped_weights_and_no_margin():
 
 def test_geodesic_term_matches_its_field():
     view = crowded_view(4)
-    from agents.geodesic import geodesic_field
+    from abc_env.agents.geodesic import geodesic_field
 
     field = geodesic_field(view.scenario)
     goals = view.scenario.goals

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.abc import ArtificialBeeColony, abc_fitness
-from agents.de import MUTATIONS, DifferentialEvolution
-from agents.pso import ParticleSwarm
-from agents.search import Budget, SearchBox, headings_box
+from abc_env.agents.abc import ArtificialBeeColony, abc_fitness
+from abc_env.agents.de import MUTATIONS, DifferentialEvolution
+from abc_env.agents.pso import ParticleSwarm
+from abc_env.agents.search import Budget, SearchBox, headings_box
 
 BUDGET = 4000
 DIM = 10

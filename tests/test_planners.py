@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import abc_env
+from abc_env.agents.geodesic import GeodesicField, geodesic_field
+from abc_env.agents.objective import HeadingObjective
+from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
 from abc_env.scenario import Scenario
-from agents.geodesic import GeodesicField, geodesic_field
-from agents.objective import HeadingObjective
-from agents.planners import ABCPlanner, DEPlanner, PSOPlanner
 
 PLANNERS = [ABCPlanner, DEPlanner, PSOPlanner]
 
@@ -278,7 +278,7 @@ def test_planner_parameters_are_validated():
 
 
 def test_lazy_names_and_policy_protocol():
-    import agents
+    from abc_env import agents
     from abc_env.policy import Policy
 
     for name in ("ABCPlanner", "DEPlanner", "PSOPlanner", "GreedyPolicy"):

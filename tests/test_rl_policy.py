@@ -7,10 +7,8 @@ import numpy as np
 import pytest
 
 import abc_env
-from abc_env.evaluation import evaluate
-from abc_env.policy import Policy
-from agents import RLPolicy
-from agents.rl import (
+from abc_env.agents import RLPolicy
+from abc_env.agents.rl import (
     DEFAULT_MODEL,
     EgocentricFeatures,
     NumpyActor,
@@ -18,6 +16,8 @@ from agents.rl import (
     offsets_to_headings,
     sidecar_path,
 )
+from abc_env.evaluation import evaluate
+from abc_env.policy import Policy
 
 
 @pytest.fixture(scope="module")
@@ -185,7 +185,7 @@ def test_shielded_policy_plays_an_episode():
 def test_numpy_actor_matches_the_torch_policy():
     import torch
 
-    from agents.rl import _load_torch_policy
+    from abc_env.agents.rl import _load_torch_policy
 
     policy = _load_torch_policy(DEFAULT_MODEL, "cpu")
     batch = np.random.default_rng(0).normal(size=(7, policy.observation_space.shape[0]))

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import abc_env
-from agents.rl import RLPolicy
-from train import ppo
-from train.ppo import TrainConfig, main, parse_args
+from abc_env.agents.rl import RLPolicy
+from abc_env.train import ppo
+from abc_env.train.ppo import TrainConfig, main, parse_args
 
 TINY_RUN = [
     "--n-copies", "1", "--n-workers", "0", "--robots-max", "3", "--obstacles-max", "2",

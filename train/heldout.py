@@ -19,7 +19,7 @@ builds them (planners at their default budget of 2,000 evaluations per step).
 
 Example::
 
-    python -m train.heldout --agents rl abc greedy --count 50 --out heldout.json
+    python -m abc_env.train.heldout --agents rl abc greedy --count 50 --out heldout.json
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ import numpy as np
 from abc_env.evaluation import evaluate
 from abc_env.random_scenarios import random_scenario
 from abc_env.scenario import Scenario
-from train.curriculum import TRAINING_SEED_OFFSET
+from abc_env.train.curriculum import TRAINING_SEED_OFFSET
 
 __all__ = ["heldout_scenarios", "main", "summarize"]
 
@@ -59,10 +59,10 @@ def heldout_scenarios(
 def _factory(name: str, model: str | None) -> Any:
     """The agent as ``evaluate-agents`` builds it (``rl`` from ``model`` if given)."""
     if name == "rl-shield" or (name == "rl" and model is not None):
-        from agents.rl import RLPolicy
+        from abc_env.agents.rl import RLPolicy
 
         return functools.partial(RLPolicy, model, shield=name == "rl-shield")
-    from agents.registry import agent_factory
+    from abc_env.agents.registry import agent_factory
 
     return agent_factory(name)
 
@@ -102,7 +102,7 @@ def markdown(rows: list[dict]) -> str:
 def main(args: Sequence[str] | None = None) -> list[dict]:
     """Run the held-out comparison, print the table and optionally write JSON."""
     parser = argparse.ArgumentParser(
-        prog="python -m train.heldout",
+        prog="python -m abc_env.train.heldout",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -58,11 +58,16 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.utils import LinearSchedule
 from tqdm import tqdm
 
+from abc_env.agents.rl import (
+    SIDECAR_FORMAT,
+    EgocentricFeatures,
+    ObservationNormalizer,
+    sidecar_path,
+)
 from abc_env.rewards import RewardWeights
-from agents.rl import SIDECAR_FORMAT, EgocentricFeatures, ObservationNormalizer, sidecar_path
-from train.curriculum import Curriculum
-from train.masking import MaskedVecNormalize, install_masking
-from train.vec_env import ProximityShaping, SlotVecEnv
+from abc_env.train.curriculum import Curriculum
+from abc_env.train.masking import MaskedVecNormalize, install_masking
+from abc_env.train.vec_env import ProximityShaping, SlotVecEnv
 
 __all__ = ["TrainConfig", "cli", "main", "parse_args", "write_learning_curve"]
 

@@ -68,8 +68,8 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
+from abc_env.agents.rl import EgocentricFeatures, offsets_to_headings
 from abc_env.scenario import Scenario
-from agents.rl import EgocentricFeatures, offsets_to_headings
 
 __all__ = ["EnvFactory", "ProximityShaping", "SlotVecEnv"]
 
