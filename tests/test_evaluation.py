@@ -1,6 +1,10 @@
 import functools
 import importlib.util
 import json
+import multiprocessing
+import os
+import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +13,8 @@ from abc_env import Scenario
 from abc_env.evaluation import (
     TIMING_FIELDS,
     EvaluationResults,
+    RecordLog,
+    WorkerDied,
     evaluate,
     read_jsonl,
     run_key,
@@ -50,6 +56,33 @@ class NoisyStraight:
                 actions[agent] = np.array([theta], dtype=np.float32)
         self.last_evaluations = 7
         return actions
+
+
+class FailsInWorker(NoisyStraight):
+    """NoisyStraight that, in a worker process, fails on one seed until ``marker`` exists.
+
+    ``how`` is "exit" (``os._exit``), "sigkill" (the process kills itself) or "raise" (a
+    ValueError). The marker is created first, so an evaluation resumed afterwards plays.
+    """
+
+    def __init__(self, marker, fatal_seed, how):
+        super().__init__()
+        self.marker, self.fatal_seed, self.how = Path(marker), fatal_seed, how
+
+    def reset(self, scenario, seed):
+        super().reset(scenario, seed)
+        self.seed = seed
+
+    def act(self, observations, view):
+        in_worker = multiprocessing.parent_process() is not None
+        if in_worker and self.seed == self.fatal_seed and not self.marker.exists():
+            self.marker.touch()
+            if self.how == "exit":
+                os._exit(3)
+            if self.how == "sigkill":
+                os.kill(os.getpid(), signal.SIGKILL)
+            raise ValueError("policy failed on purpose")
+        return super().act(observations, view)
 
 
 def strip_timing(records):
@@ -197,3 +230,26 @@ def test_write_csv_and_run_key(tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))
     record = {"policy": "p", "scenario": "s", "scenario_digest": "d", "run": 1, "seed": 2}
     assert run_key(record) == ("p", "s", "d", 1, 2, "")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("how", "error"), [("exit", WorkerDied), ("sigkill", WorkerDied), ("raise", ValueError)])
+def test_a_failing_worker_fails_loudly_and_resume_completes_without_duplicates(tmp_path, how, error):
+    marker, log_path = tmp_path / "failed", tmp_path / "runs.jsonl"
+    policies = {"a": functools.partial(FailsInWorker, str(marker), 3, how)}  # run 2 (seed 3)
+    message = "worker process died abruptly" if error is WorkerDied else "on purpose"
+    with RecordLog(log_path) as log, pytest.raises(error, match=message):
+        evaluate(policies, [TINY], runs=6, seed=1, workers=2, on_record=log)
+    assert marker.exists()
+    text = log_path.read_text()
+    assert text == "" or text.endswith("\n")  # whole lines only
+    kept = [json.loads(line) for line in text.splitlines()]
+    assert len({run_key(r) for r in kept}) == len(kept) < 6
+    assert 2 not in [r["run"] for r in kept]  # the failed run left nothing
+    with RecordLog(log_path) as log:
+        assert log.records == kept
+        evaluate(policies, [TINY], runs=6, seed=1, workers=2, done=log.records, on_record=log)
+    final = sorted(read_jsonl(log_path), key=lambda r: r["run"])
+    assert [r["run"] for r in final] == list(range(6))  # each run exactly once
+    sequential = evaluate({"a": NoisyStraight}, [TINY], runs=6, seed=1)
+    assert strip_timing(final) == strip_timing(sequential.records)

@@ -52,6 +52,10 @@ def test_records_equal_the_golden_file_field_by_field():
             assert record[key] == value, (record["policy"], record["run"], key)
 
 
+def test_two_worker_processes_give_the_golden_records():
+    assert golden_setting_records(workers=2) == read_golden()
+
+
 if __name__ == "__main__":
     if sys.argv[1:] != ["--regenerate"]:
         sys.exit("usage: python tests/test_golden_records.py --regenerate")

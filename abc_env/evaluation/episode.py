@@ -1,0 +1,101 @@
+"""Playing one episode of a policy on a scenario and keeping what it leaves behind."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from abc_env.env import parallel_env
+from abc_env.policy import Policy
+from abc_env.scenario import Scenario
+
+__all__ = ["Episode", "play_episode"]
+
+
+@dataclass(frozen=True)
+class Episode:
+    """What one played episode leaves behind.
+
+    Attributes:
+        trajectory: (T + 1, n, 2) float64, every robot's position after each step.
+        arrived: (T + 1, n) bool arrival flags after each step.
+        plan_seconds: (T,) float64 wall time of each ``policy.act`` call, seconds.
+        evaluations: (T,) int64 objective evaluations per step, or None if the policy
+            does not report ``last_evaluations``.
+        contacts: kind ("robot", "obstacle", "wall") -> (n,) int64 contact counts.
+        wall_seconds: wall time of the whole episode, seconds.
+        cpu_seconds: CPU time this process spent on the episode, seconds (unlike wall
+            time, barely affected by other processes competing for the cores).
+    """
+
+    trajectory: np.ndarray
+    arrived: np.ndarray
+    plan_seconds: np.ndarray
+    evaluations: np.ndarray | None
+    contacts: dict[str, np.ndarray]
+    wall_seconds: float
+    cpu_seconds: float = float("nan")
+
+
+def play_episode(
+    policy: Policy,
+    scenario: Scenario,
+    seed: int,
+    *,
+    env_fn: Callable[..., Any] | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> Episode:
+    """Play one episode of ``policy`` on ``scenario`` and record it.
+
+    Args:
+        policy: the controller; ``reset(scenario, seed)`` is called first. Its optional
+            ``last_evaluations`` attribute (int) is read after every ``act`` call: the
+            objective evaluations it spent on that step.
+        scenario: the scenario to play.
+        seed: seeds both ``env.reset`` and ``policy.reset``.
+        env_fn: ``env_fn(scenario, **env_kwargs)`` -> a PettingZoo ParallelEnv whose
+            ``unwrapped`` has ``world_view()`` and ``contacts``; default
+            :func:`abc_env.parallel_env`.
+        env_kwargs: extra keyword arguments for ``env_fn``.
+
+    Returns:
+        The recorded :class:`Episode`.
+    """
+    start, cpu_start = time.perf_counter(), time.process_time()
+    env = (env_fn or parallel_env)(scenario, **dict(env_kwargs or {}))
+    try:
+        observations, _ = env.reset(seed=seed)
+        policy.reset(scenario, seed)
+        view = env.unwrapped.world_view()
+        positions, arrived = [np.array(view.positions)], [np.array(view.arrived)]
+        plan, evaluations = [], []
+        reports_evaluations = True
+        while env.agents and len(plan) < scenario.max_steps:
+            # The env also returns final observations of agents that just left.
+            live = {agent: observations[agent] for agent in env.agents}
+            tick = time.perf_counter()
+            actions = policy.act(live, view)
+            plan.append(time.perf_counter() - tick)
+            used = getattr(policy, "last_evaluations", None)
+            reports_evaluations &= used is not None
+            evaluations.append(int(used) if used is not None else 0)
+            observations, _, _, _, _ = env.step(actions)
+            view = env.unwrapped.world_view()
+            positions.append(np.array(view.positions))
+            arrived.append(np.array(view.arrived))
+        contacts = {k: np.array(v, dtype=np.int64) for k, v in env.unwrapped.contacts.items()}
+    finally:
+        env.close()
+    return Episode(
+        trajectory=np.array(positions, dtype=np.float64),
+        arrived=np.array(arrived, dtype=bool),
+        plan_seconds=np.array(plan, dtype=np.float64),
+        evaluations=np.array(evaluations, dtype=np.int64) if reports_evaluations else None,
+        contacts=contacts,
+        wall_seconds=time.perf_counter() - start,
+        cpu_seconds=time.process_time() - cpu_start,
+    )

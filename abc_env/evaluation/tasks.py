@@ -1,0 +1,157 @@
+"""The runs of an evaluation as self-contained tasks that any process can play."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from abc_env.evaluation.episode import play_episode
+from abc_env.evaluation.records import episode_record, scenario_digest
+from abc_env.policy import Policy
+from abc_env.scenario import Scenario
+from abc_env.scenario_files import load_scenario
+
+__all__ = ["PolicyLike", "RunTask", "ScenariosLike", "plan_tasks", "play_task", "resolve_scenarios"]
+
+PolicyLike = Policy | Callable[[], Policy]
+"""A policy instance (deep-copied for every run) or a zero-argument factory."""
+
+ScenariosLike = Sequence[str | Path | Scenario] | Mapping[str, str | Path | Scenario]
+"""Built-in names, scenario files or :class:`Scenario` objects, or label -> any of those."""
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One run, self-contained so that any process can play it.
+
+    Attributes:
+        policy_name: the policy's name in the results.
+        policy: a :data:`PolicyLike`; every run plays a fresh copy of it.
+        scenario_label: the scenario's name in the results.
+        scenario: the scenario to play.
+        run: the run index r.
+        seed: the seed of the run (the evaluation's seed + r).
+        tag: a free label of the configuration, part of the run's key.
+        env_fn: builds the env, see :func:`abc_env.evaluation.play_episode`.
+        env_kwargs: keyword arguments for ``env_fn``.
+    """
+
+    policy_name: str
+    policy: Any
+    scenario_label: str
+    scenario: Scenario
+    run: int
+    seed: int
+    tag: str
+    env_fn: Callable[..., Any] | None = None
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    def key(self) -> tuple:
+        """The :func:`abc_env.evaluation.run_key` of this task's record."""
+        digest = scenario_digest(self.scenario)
+        return (self.policy_name, self.scenario_label, digest, self.run, self.seed, self.tag)
+
+    def describe(self) -> str:
+        """The run in words, for error messages."""
+        return (
+            f"policy {self.policy_name!r} on scenario {self.scenario_label!r}, "
+            f"run {self.run} (seed {self.seed})"
+        )
+
+
+def fresh_policy(policy: Any) -> Policy:
+    """A new policy for one run: ``policy()`` for a factory, a deep copy of an instance."""
+    # A class has ``reset`` and ``act`` attributes too, so test for it before the
+    # structural Policy check.
+    if isinstance(policy, type) or (callable(policy) and not isinstance(policy, Policy)):
+        return policy()
+    return copy.deepcopy(policy)
+
+
+def play_task(task: RunTask) -> dict[str, Any]:
+    """Play one task with a fresh policy and return its record."""
+    policy = fresh_policy(task.policy)
+    episode = play_episode(
+        policy, task.scenario, task.seed, env_fn=task.env_fn, env_kwargs=task.env_kwargs
+    )
+    return episode_record(
+        episode,
+        task.scenario,
+        policy=task.policy_name,
+        scenario_label=task.scenario_label,
+        run=task.run,
+        seed=task.seed,
+        tag=task.tag,
+    )
+
+
+def resolve_scenarios(scenarios: ScenariosLike) -> dict[str, Scenario]:
+    """Load every scenario and label it (by its ``name`` unless a mapping gives labels).
+
+    Raises:
+        ValueError: for no scenario, an unloadable one, or two different scenarios
+            under one label.
+    """
+    if isinstance(scenarios, Mapping):
+        items = list(scenarios.items())
+    elif isinstance(scenarios, (str, Path, Scenario)):
+        items = [(None, scenarios)]
+    else:
+        items = [(None, s) for s in scenarios]
+    resolved: dict[str, Scenario] = {}
+    for label, value in items:
+        scenario = load_scenario(value)
+        label = scenario.name if label is None else str(label)
+        if label in resolved and resolved[label] != scenario:
+            raise ValueError(
+                f"scenarios: two different scenarios are both named {label!r}; "
+                "pass a mapping {label: scenario} to tell them apart"
+            )
+        resolved[label] = scenario
+    if not resolved:
+        raise ValueError("scenarios: need at least one scenario")
+    return resolved
+
+
+def plan_tasks(
+    policies: Mapping[str, PolicyLike],
+    scenarios: Mapping[str, Scenario],
+    runs: int,
+    seed: int,
+    *,
+    tag: str = "",
+    env_fn: Callable[..., Any] | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
+    only: Iterable[tuple[str, str]] | None = None,
+) -> list[RunTask]:
+    """Every requested run in the canonical order: policies, then scenarios, then runs.
+
+    Args:
+        policies: name -> policy or factory.
+        scenarios: label -> scenario (see :func:`resolve_scenarios`).
+        runs: runs k per (policy, scenario).
+        seed: run r plays with seed ``seed + r``.
+        tag: configuration label of every task.
+        env_fn: env builder of every task.
+        env_kwargs: keyword arguments for ``env_fn``.
+        only: if given, just these (policy name, scenario label) pairs.
+
+    Raises:
+        ValueError: for a pair in ``only`` naming an unknown policy or scenario.
+    """
+    pairs = None if only is None else {(str(p), str(s)) for p, s in only}
+    if pairs is not None:
+        unknown = sorted(p for p in pairs if p[0] not in policies or p[1] not in scenarios)
+        if unknown:
+            raise ValueError(f"only: unknown (policy, scenario) pair {unknown[0]!r}")
+    kwargs = dict(env_kwargs or {})
+    return [
+        RunTask(name, policy, label, scenario, run, seed + run, tag, env_fn, kwargs)
+        for name, policy in policies.items()
+        for label, scenario in scenarios.items()
+        if pairs is None or (name, label) in pairs
+        for run in range(runs)
+    ]
