@@ -262,7 +262,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: Path) -> int:
-    from abc_env.suite import SuiteConfig, run_paper_suite
+    from abc_env.agents.paper import SuiteConfig, run_paper_suite
 
     if args.agents or args.scenario or args.robots is not None:
         parser.error(

@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from abc_env.agents.evaluate_cli import main
+from abc_env.agents.paper import SuiteConfig, run_paper_suite, suite_plan
 from abc_env.agents.registry import agent_factory, available_agents
 from abc_env.evaluation import TIMING_FIELDS, read_jsonl
-from abc_env.suite import SuiteConfig, run_paper_suite, suite_plan
 
 TINY_TOML = """
 name = "tiny"

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from contextlib import contextmanager
 from typing import Any
 
 from abc_env.evaluation.records import run_key
@@ -84,43 +85,58 @@ def evaluate(
     tasks = plan_tasks(
         policies, resolved, runs, seed, tag=tag, env_fn=env_fn, env_kwargs=env_kwargs, only=only
     )
-    slots = _restore(tasks, done)
-    index = {task.key(): number for number, task in enumerate(tasks)}
-    todo = [task for task, slot in zip(tasks, slots, strict=True) if slot is None]
+    slots = _Slots(tasks, done)
+    with _progress_bar(len(tasks), len(tasks) - len(slots.todo), progress) as bar:
 
+        def on_done(record: dict[str, Any]) -> None:
+            if slots.fill(record):
+                if on_record is not None:
+                    on_record(record)
+                bar.update(1)
+
+        runner.run(slots.todo, on_done)
+    return EvaluationResults(records=slots.records(), scenarios=resolved, policies=tuple(policies))
+
+
+@contextmanager
+def _progress_bar(total: int, initial: int, enabled: bool) -> Iterator[Any]:
+    """A tqdm bar over the runs (hidden unless ``enabled``), closed on exit."""
     from tqdm.auto import tqdm
 
-    bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc="episodes", unit="ep",
-               disable=not progress, dynamic_ncols=True)  # fmt: skip
-
-    def on_done(record: dict[str, Any]) -> None:
-        number = index[run_key(record)]
-        if slots[number] is not None:
-            return  # a run delivered twice (never expected) is recorded once
-        slots[number] = record
-        if on_record is not None:
-            on_record(record)
-        bar.update(1)
-
+    bar = tqdm(total=total, initial=initial, desc="episodes", unit="ep", disable=not enabled,
+               dynamic_ncols=True)  # fmt: skip
     try:
-        runner.run(todo, on_done)
+        yield bar
     finally:
         bar.close()
-    return EvaluationResults(
-        records=[slot for slot in slots if slot is not None],
-        scenarios=resolved,
-        policies=tuple(policies),
-    )
 
 
-def _restore(
-    tasks: list[RunTask], done: Iterable[Mapping[str, Any]]
-) -> list[dict[str, Any] | None]:
-    """One slot per task: the matching record of ``done`` (a copy), or None to play."""
-    wanted = {task.key(): number for number, task in enumerate(tasks)}
-    slots: list[dict[str, Any] | None] = [None] * len(tasks)
-    for record in done:
-        number = wanted.get(run_key(record))
-        if number is not None:
-            slots[number] = dict(record)
-    return slots
+class _Slots:
+    """One slot per task, in the canonical order: its record once known, else None.
+
+    Args:
+        tasks: every requested run.
+        done: records already played; those matching a task fill its slot (a copy).
+    """
+
+    def __init__(self, tasks: list[RunTask], done: Iterable[Mapping[str, Any]]) -> None:
+        self._index = {task.key(): number for number, task in enumerate(tasks)}
+        self._slots: list[dict[str, Any] | None] = [None] * len(tasks)
+        for record in done:
+            number = self._index.get(run_key(record))
+            if number is not None:
+                self._slots[number] = dict(record)
+        self.todo = [task for task, slot in zip(tasks, self._slots, strict=True) if slot is None]
+        """The tasks still to play."""
+
+    def fill(self, record: dict[str, Any]) -> bool:
+        """Keep a new record; False (and nothing kept) if its run already has one."""
+        number = self._index[run_key(record)]
+        if self._slots[number] is not None:
+            return False  # a run delivered twice (never expected) is recorded once
+        self._slots[number] = record
+        return True
+
+    def records(self) -> list[dict[str, Any]]:
+        """The known records, in the canonical order."""
+        return [slot for slot in self._slots if slot is not None]

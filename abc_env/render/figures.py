@@ -2,13 +2,14 @@
 
 Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas directly, so
 nothing here touches pyplot's global state or the process-wide backend. Every writer
-saves to a temporary file beside the destination and renames it into place
-(``os.replace``), so a killed run never leaves a half-written figure.
+goes through :func:`abc_env.files.atomic_path`, so a killed run never leaves a
+half-written figure. Robots have the colours of the env's frames
+(:func:`abc_env.render.frames.robot_colours`). Nothing here knows which agent drew a
+trajectory: panels and series are labelled by the caller.
 """
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -20,6 +21,8 @@ from matplotlib.collections import PatchCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
+from abc_env.files import atomic_path
+from abc_env.render.frames import robot_colours
 from abc_env.scenario import Scenario
 
 __all__ = [
@@ -42,18 +45,6 @@ _STYLE = {
     "lines.linewidth": 1.4,
     "pdf.fonttype": 42,  # embed TrueType: text stays text in the PDF
 }
-_ROBOT_COLORS = (
-    "#1f77b4",
-    "#ff7f0e",
-    "#2ca02c",
-    "#d62728",
-    "#9467bd",
-    "#8c564b",
-    "#e377c2",
-    "#7f7f7f",
-    "#bcbd22",
-    "#17becf",
-)
 _SERIES_STYLE = ("o-", "s--", "^-.", "D:", "v-", "P--", "X-.", "*:")
 UNITS = "world units"
 """Lengths are in the world's units (the paper's pixels)."""
@@ -83,8 +74,9 @@ def _styled(function):  # the rc context must be active while artists are create
 
 
 def robot_color(index: int) -> str:
-    """The colour of robot ``index`` in every figure."""
-    return _ROBOT_COLORS[index % len(_ROBOT_COLORS)]
+    """The colour of robot ``index`` in every figure and frame, as ``#rrggbb``."""
+    red, green, blue = robot_colours(index + 1)[index].tolist()
+    return f"#{red:02x}{green:02x}{blue:02x}"
 
 
 @_styled
@@ -355,9 +347,8 @@ def save_figure(
     written = []
     for extension in formats:
         path = stem.with_name(f"{stem.name}.{extension}")
-        temporary = path.with_name(f".{path.name}.tmp")
-        figure.savefig(temporary, format=extension, dpi=dpi)
-        os.replace(temporary, path)
+        with atomic_path(path) as temporary:
+            figure.savefig(temporary, format=extension, dpi=dpi)
         written.append(path)
     return written
 
@@ -415,17 +406,16 @@ def episode_gif(
         rgba = np.asarray(figure.canvas.buffer_rgba())
         frames.append(Image.fromarray(rgba[..., :3].copy()).quantize(colors=64))
     path = Path(path)
-    temporary = path.with_name(f".{path.name}.tmp")
     duration = round(1000 / fps)
     durations = [duration] * (len(frames) - 1) + [max(duration, 1500)]  # pause at the end
-    frames[0].save(
-        temporary,
-        format="GIF",
-        save_all=True,
-        append_images=frames[1:],
-        duration=durations,
-        loop=0,
-        optimize=True,
-    )
-    os.replace(temporary, path)
+    with atomic_path(path) as temporary:
+        frames[0].save(
+            temporary,
+            format="GIF",
+            save_all=True,
+            append_images=frames[1:],
+            duration=durations,
+            loop=0,
+            optimize=True,
+        )
     return path

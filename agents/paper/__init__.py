@@ -1,0 +1,42 @@
+"""The paper's experiments (NaBIC 2011, Fig. 4-11) from one call, with ``report.md``.
+
+Bhattacharjee et al. run ABC (and DE, PSO) with k = 10 runs per setting, robots of
+radius 6 moving at 12 units per step. This package lays out the same sweeps on our
+paper-style maps, plays them with :func:`abc_env.evaluation.evaluate` (resumable,
+local processes or Ray), draws each figure and writes a report that puts our numbers
+beside the paper's. The maps are ours (the paper's are not published), so the report
+compares trends, not exact values (``docs/model.md``, "Experiments").
+
+The policies come from the caller (``{"ABC": factory, "DE": ..., "PSO": ...}``).
+
+One job per module:
+
+- :mod:`~abc_env.agents.paper.plan`: the sweeps and every setting's label, built once;
+- :mod:`~abc_env.agents.paper.published`: the paper's own numbers and trends, cited;
+- :mod:`~abc_env.agents.paper.summary`: the aggregates, looked up by (algorithm, setting);
+- :mod:`~abc_env.agents.paper.stats`: paired Wilcoxon tests, Spearman trends, E_rms;
+- :mod:`~abc_env.agents.paper.figures`: Fig. 4-11, one function each (``viz`` extra);
+- :mod:`~abc_env.agents.paper.report`: ``report.md``, one function per section;
+- :mod:`~abc_env.agents.paper.run`: :func:`run_paper_suite`.
+"""
+
+from abc_env.agents.paper.plan import ALGORITHMS, SuiteConfig, SuitePlan, setting_label, suite_plan
+from abc_env.agents.paper.published import PAPER_E_RMS, PAPER_STEPS, PAPER_TRENDS
+from abc_env.agents.paper.report import write_report
+from abc_env.agents.paper.run import run_paper_suite
+from abc_env.agents.paper.stats import PATH_RESOLUTION, wilcoxon_comparison
+
+__all__ = [
+    "ALGORITHMS",
+    "PAPER_E_RMS",
+    "PAPER_STEPS",
+    "PAPER_TRENDS",
+    "PATH_RESOLUTION",
+    "SuiteConfig",
+    "SuitePlan",
+    "run_paper_suite",
+    "setting_label",
+    "suite_plan",
+    "wilcoxon_comparison",
+    "write_report",
+]

@@ -1,0 +1,141 @@
+"""The statistics the suite's report uses: paired Wilcoxon tests, Spearman trends, E_rms."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from abc_env import metrics
+from abc_env.evaluation import EvaluationResults
+
+__all__ = [
+    "PATH_RESOLUTION",
+    "e_rms_against",
+    "paired_values",
+    "spearman",
+    "trend_text",
+    "wilcoxon_comparison",
+]
+
+PATH_RESOLUTION = 1.0
+"""World units to which total paths are rounded in the paired tests: the maps' goal
+tolerance, the resolution at which the task itself is defined."""
+
+RecordValue = Callable[[dict[str, Any]], float]
+"""A per-run number read from a record (steps, total path...)."""
+
+
+def spearman(x: Sequence[float], y: Sequence[float]) -> tuple[float, float]:
+    """Spearman's rho and its p-value; (NaN, NaN) when either side is constant."""
+    if len(set(x)) < 2 or len(set(y)) < 2:
+        return float("nan"), float("nan")
+    result = stats.spearmanr(x, y)
+    return float(result.statistic), float(result.pvalue)
+
+
+def trend_text(
+    results: EvaluationResults, points: Iterable[tuple[str, str, float]], value: RecordValue
+) -> str:
+    """Spearman rho and p of a per-run value against a swept parameter, as text.
+
+    Args:
+        results: the suite's results.
+        points: (algorithm, setting label, swept parameter's value) triples.
+        value: the per-run value.
+    """
+    xs, ys = [], []
+    for algorithm, label, x in points:
+        for record in results.select(algorithm, label):
+            xs.append(x)
+            ys.append(value(record))
+    rho, p = spearman(xs, ys)
+    if math.isnan(rho):
+        return "n/a (constant)"
+    direction = "increases" if rho > 0 else "decreases"
+    significant = "" if p < 0.05 else ", not significant"
+    return f"{direction} (Spearman rho = {rho:+.2f}, p = {p:.2g}, {len(xs)} runs{significant})"
+
+
+def paired_values(
+    results: EvaluationResults,
+    labels: Iterable[str],
+    reference: str,
+    rival: str,
+    value: RecordValue,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-run values of two algorithms paired by (setting, seed): two (m,) float64."""
+    ours, theirs = [], []
+    for label in labels:
+        left = {r["seed"]: value(r) for r in results.select(reference, label)}
+        right = {r["seed"]: value(r) for r in results.select(rival, label)}
+        for seed in sorted(set(left) & set(right)):
+            ours.append(left[seed])
+            theirs.append(right[seed])
+    return np.array(ours, dtype=float), np.array(theirs, dtype=float)
+
+
+def wilcoxon_comparison(
+    abc: np.ndarray, rival: np.ndarray, resolution: float = 0.0
+) -> dict[str, Any]:
+    """Paired Wilcoxon signed-rank test of ABC against a rival (smaller is better).
+
+    Zero differences are ties, dropped by the test (scipy's ``zero_method="wilcox"``).
+
+    Args:
+        abc: (m,) ABC's per-run values.
+        rival: (m,) the rival's values on the same (setting, seed) pairs.
+        resolution: values are rounded to this step before comparing (0: exact), so
+            that differences far below what matters (e.g. 1e-6 units of path from
+            float32 headings) count as ties rather than as wins or losses.
+
+    Returns:
+        ``pairs``, ``wins``/``ties``/``losses`` of ABC, ``median_difference`` (ABC -
+        rival), ``p_less`` (one-sided: ABC smaller), ``p_greater`` and ``p_two_sided``
+        (NaN when every difference is zero), and a ``verdict`` sentence fragment.
+    """
+    if resolution > 0:
+        abc = np.round(np.asarray(abc) / resolution) * resolution
+        rival = np.round(np.asarray(rival) / resolution) * resolution
+    difference = abc - rival
+    out: dict[str, Any] = {
+        "pairs": len(difference),
+        "wins": int((difference < 0).sum()),
+        "ties": int((difference == 0).sum()),
+        "losses": int((difference > 0).sum()),
+        "median_difference": float(np.median(difference)) if len(difference) else float("nan"),
+        "mean_difference": float(np.mean(difference)) if len(difference) else float("nan"),
+    }
+    if len(difference) == 0 or np.all(difference == 0):
+        out.update(p_less=float("nan"), p_greater=float("nan"), p_two_sided=float("nan"))
+        out["verdict"] = "no difference (every pair tied)"
+        return out
+    for key, alternative in (
+        ("p_less", "less"),
+        ("p_greater", "greater"),
+        ("p_two_sided", "two-sided"),
+    ):
+        out[key] = float(stats.wilcoxon(abc, rival, alternative=alternative).pvalue)
+    if out["p_less"] < 0.05:
+        out["verdict"] = "ABC is better (p < 0.05)"
+    elif out["p_greater"] < 0.05:
+        out["verdict"] = "ABC is worse (p < 0.05)"
+    else:
+        out["verdict"] = "no significant difference at p < 0.05"
+    return out
+
+
+def e_rms_against(
+    series: dict[str, np.ndarray], reference: str, rivals: Sequence[str]
+) -> list[float]:
+    """E_rms of each rival's series against the reference's (:func:`abc_env.metrics.e_rms`).
+
+    Args:
+        series: algorithm -> (m,) float64 values over the swept settings (e.g. ATPT).
+        reference: the algorithm compared against (the paper's ABC).
+        rivals: the algorithms compared, in order.
+    """
+    return [metrics.e_rms(series[rival], series[reference]) for rival in rivals]
