@@ -3,24 +3,59 @@
 D. Karaboga, B. Basturk, "A powerful and efficient algorithm for numerical function
 optimization: artificial bee colony (ABC) algorithm", J. Global Optimization 39 (2007)
 459-471; as used by P. Bhattacharjee et al., "Multi-robot path-planning using artificial
-bee colony optimization algorithm", NaBIC 2011 (eq. 8-9, reconstructed in DESIGN.md).
+bee colony optimization algorithm", NaBIC 2011 (eq. 8-9; reconstructed in docs/model.md,
+section "ABC").
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from abc_env.agents.checks import check_int
 from abc_env.agents.search import (
+    BUDGET,
+    POPULATION,
     Budget,
     Objective,
     OptimizeResult,
     SearchBox,
+    configured,
     initial_population,
     run_budget,
 )
 
-__all__ = ["ArtificialBeeColony", "abc_fitness"]
+__all__ = ["ABCConfig", "ArtificialBeeColony", "abc_fitness"]
+
+
+@dataclass(frozen=True)
+class ABCConfig:
+    """The parameters of :class:`ArtificialBeeColony`, validated on construction.
+
+    Attributes:
+        n_sources: Np, number of food sources (= employed bees = onlookers), >= 2
+            (default :data:`agents.search.POPULATION`) [recon].
+        limit: trials before a source is abandoned, >= 1; None means ``Np * D`` [recon].
+        budget: objective evaluations per call of :meth:`ArtificialBeeColony.minimize`,
+            >= n_sources (default :data:`agents.search.BUDGET`) [recon].
+
+    Raises:
+        ValueError: naming the field and value, for a non-integer or too small one.
+    """
+
+    n_sources: int = POPULATION
+    limit: int | None = None
+    budget: int = BUDGET
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "n_sources", check_int("n_sources", self.n_sources, minimum=2))
+        if self.limit is not None:
+            object.__setattr__(self, "limit", check_int("limit", self.limit, minimum=1))
+        object.__setattr__(
+            self, "budget", check_int("budget", self.budget, minimum=self.n_sources)
+        )
 
 
 def abc_fitness(costs: np.ndarray) -> np.ndarray:
@@ -69,21 +104,22 @@ class ArtificialBeeColony:
     ``x_ij - x_kj`` and wraps ``v`` into (-pi, pi] [recon].
 
     Args:
-        n_sources: Np, number of food sources (= employed bees = onlookers), >= 2.
-            Default 20 [recon].
-        limit: trials before a source is abandoned; None means ``Np * D`` [recon].
-        budget: objective evaluations per call of :meth:`minimize`, >= n_sources.
-            The default 2,000 is the paper's Np = 20 over max_iter = 50 cycles of
-            2 Np evaluations [recon].
+        config: the parameters (default ``ABCConfig()``).
+        **overrides: fields of :class:`ABCConfig` replacing those of ``config``.
+
+    Attributes:
+        config: the validated parameters; ``n_sources``, ``limit`` and ``budget`` read
+            them.
 
     Raises:
         ValueError: naming the parameter and value, for a non-integer or too small one.
     """
 
-    def __init__(self, n_sources: int = 20, limit: int | None = None, budget: int = 2000) -> None:
-        self.n_sources = check_int("n_sources", n_sources, minimum=2)
-        self.limit = None if limit is None else check_int("limit", limit, minimum=1)
-        self.budget = check_int("budget", budget, minimum=self.n_sources)
+    def __init__(self, config: ABCConfig | None = None, **overrides: Any) -> None:
+        self.config = configured(ABCConfig, config, overrides)
+        self.n_sources = self.config.n_sources
+        self.limit = self.config.limit
+        self.budget = self.config.budget
 
     @property
     def size(self) -> int:

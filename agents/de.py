@@ -2,26 +2,32 @@
 
 R. Storn, K. Price, "Differential evolution - a simple and efficient heuristic for global
 optimization over continuous spaces", J. Global Optimization 11 (1997) 341-359; the DE
-baseline of Bhattacharjee et al., NaBIC 2011 (F = 0.5, CR = 0.9, DESIGN.md section 1).
+baseline of Bhattacharjee et al., NaBIC 2011 (F = 0.5, CR = 0.9; docs/model.md, section
+"DE and PSO").
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from abc_env.agents.checks import check_int, check_real
 from abc_env.agents.search import (
+    BUDGET,
+    POPULATION,
     Budget,
     Objective,
     OptimizeResult,
     SearchBox,
+    configured,
     initial_population,
     run_budget,
 )
 
-__all__ = ["MUTATIONS", "DifferentialEvolution"]
+__all__ = ["MUTATIONS", "DEConfig", "DifferentialEvolution"]
 
 
 def _distinct_others(rng: np.random.Generator, rounds: int, n: int, count: int) -> np.ndarray:
@@ -99,6 +105,45 @@ per row (the population must exceed k); on a periodic box a mutant lies within
 for ``reach * F <= 2`` one fold (:meth:`SearchBox.fold`) brings it back exactly."""
 
 
+@dataclass(frozen=True)
+class DEConfig:
+    """The parameters of :class:`DifferentialEvolution`, validated on construction.
+
+    Attributes:
+        population: members, > the strategy's k (>= 4 for rand/1, 3 for the best-based
+            strategies); default :data:`agents.search.POPULATION`, as ABC's Np.
+        factor: F, differential weight in (0, 2] (default 0.5, as the paper's DE).
+        crossover: CR, crossover probability in [0, 1] (default 0.9, as the paper's DE).
+        budget: objective evaluations per :meth:`DifferentialEvolution.minimize`,
+            >= population (default :data:`agents.search.BUDGET`, as ABC).
+        strategy: a key of :data:`MUTATIONS`.
+
+    Raises:
+        ValueError: naming the field and value.
+    """
+
+    population: int = POPULATION
+    factor: float = 0.5
+    crossover: float = 0.9
+    budget: int = BUDGET
+    strategy: str = "rand/1/bin"
+
+    def __post_init__(self) -> None:
+        if self.strategy not in MUTATIONS:
+            raise ValueError(
+                f"strategy: unknown {self.strategy!r} (known: {sorted(MUTATIONS)})"
+            )
+        smallest = MUTATIONS[self.strategy][1] + 1
+        checked = {
+            "population": check_int("population", self.population, minimum=smallest),
+            "factor": check_real("factor", self.factor, low=0.0, high=2.0, low_open=True),
+            "crossover": check_real("crossover", self.crossover, low=0.0, high=1.0),
+        }
+        checked["budget"] = check_int("budget", self.budget, minimum=checked["population"])
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+
 class DifferentialEvolution:
     """Differential evolution with binomial crossover and greedy one-to-one selection.
 
@@ -108,35 +153,27 @@ class DifferentialEvolution:
     by name in :data:`MUTATIONS`. On a periodic box differences are shortest signed
     arcs and trials wrap into (-pi, pi] [recon].
 
+    The last generation is cut short to land on the budget exactly.
+
     Args:
-        population: members, >= 4 for rand/1 (3 for the best-based strategies).
-            Default 20, the ABC colony size, for equal budgets.
-        factor: F, differential weight in (0, 2]. Default 0.5 (DESIGN.md).
-        crossover: CR, crossover probability in [0, 1]. Default 0.9 (DESIGN.md).
-        budget: objective evaluations per :meth:`minimize`, >= population (default
-            2,000, as ABC). The last generation is cut short to land on it exactly.
-        strategy: a key of :data:`MUTATIONS`.
+        config: the parameters (default ``DEConfig()``).
+        **overrides: fields of :class:`DEConfig` replacing those of ``config``.
+
+    Attributes:
+        config: the validated parameters; ``population``, ``factor``, ``crossover``,
+            ``budget`` and ``strategy`` read them.
 
     Raises:
         ValueError: naming the parameter and value.
     """
 
-    def __init__(
-        self,
-        population: int = 20,
-        factor: float = 0.5,
-        crossover: float = 0.9,
-        budget: int = 2000,
-        strategy: str = "rand/1/bin",
-    ) -> None:
-        if strategy not in MUTATIONS:
-            raise ValueError(f"strategy: unknown {strategy!r} (known: {sorted(MUTATIONS)})")
-        self.strategy = strategy
-        smallest = MUTATIONS[strategy][1] + 1
-        self.population = check_int("population", population, minimum=smallest)
-        self.factor = check_real("factor", factor, low=0.0, high=2.0, low_open=True)
-        self.crossover = check_real("crossover", crossover, low=0.0, high=1.0)
-        self.budget = check_int("budget", budget, minimum=self.population)
+    def __init__(self, config: DEConfig | None = None, **overrides: Any) -> None:
+        self.config = configured(DEConfig, config, overrides)
+        self.population = self.config.population
+        self.factor = self.config.factor
+        self.crossover = self.config.crossover
+        self.budget = self.config.budget
+        self.strategy = self.config.strategy
 
     @property
     def size(self) -> int:

@@ -2,7 +2,7 @@
 
 Bhattacharjee, Rakshit, Goswami, Konar, Nagar, "Multi-robot path-planning using
 artificial bee colony optimization algorithm", NaBIC 2011, eq. 1-7 as reconstructed in
-DESIGN.md section 1. A candidate is one heading per moving robot; :meth:`evaluate`
+docs/model.md, section "Objective". A candidate is one heading per moving robot; :meth:`evaluate`
 scores a whole population ``(P, D)`` in one numpy pass, with no Python loop over
 candidates or robots.
 """
@@ -12,18 +12,17 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from abc_env import geometry
-from abc_env.agents.checks import check_real
 from abc_env.agents.geodesic import GeodesicField, geodesic_field
+from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
+from abc_env.agents.search import configured
 from abc_env.world_view import WorldView
 
-__all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveTerms"]
-
-GOAL_METRICS: tuple[str, ...] = ("euclidean", "geodesic")
-"""Goal terms: the paper's straight-line distance, or the obstacle-free path length."""
+__all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveConfig", "ObjectiveTerms"]
 
 _FAR = 1e6  # a dummy segment this far away: every robot's reduction has one entry
 _SLACK = 1e-9  # culling keeps anything within reach plus this, world units
@@ -104,9 +103,8 @@ class HeadingObjective:
       is violated (world units), so the optimizer still gets a slope out of it; the
       cost stays finite (never NaN or inf).
 
-    The weights follow DESIGN.md (C_team = 5000, C_obs = 100; the paper gives 5000 and
-    100 without saying which term takes which [recon]): the ablation swaps them with
-    ``c_team=100, c_obs=5000``.
+    The options (weights, goal metric, margin, cap, floor, penalty) are the fields of
+    :class:`~agents.objective_config.ObjectiveConfig`, declared and validated there.
 
     Exactness of the segment test: with p outside every grown obstacle and ``s < 2r``
     the segment touches a grown polygon iff p' is within r of one of its edges or a
@@ -116,21 +114,16 @@ class HeadingObjective:
 
     Args:
         view: the world snapshot of this step.
-        c_team: teammate weight C_team >= 0 (default 5000).
-        c_obs: obstacle weight C_obs >= 0 (default 100).
-        goal_metric: one of :data:`GOAL_METRICS`.
-        margin: safety margin added to the radius in the feasibility tests, world
-            units, >= 0 (default 0.1) [recon]: it absorbs the float32 rounding of the
-            heading the env receives and keeps pymunk from registering a touch.
-        obstacle_range: cap of d_obs, world units, > margin (default 40; ``inf``
-            disables the cap) [recon].
-        eps: floor of d_obs, world units, > 0 (default 1e-3).
-        penalty: the infeasibility offset, > 0 (default 1e9).
+        config: the options (default ``ObjectiveConfig()``).
         geodesic: a precomputed :class:`agents.geodesic.GeodesicField` for the view's
             scenario (``"geodesic"`` only; default: the cached one for
             ``view.scenario``, built on first use).
+        **overrides: fields of :class:`ObjectiveConfig` replacing those of ``config``
+            (e.g. ``c_team=100``).
 
     Attributes:
+        config: the validated options; ``c_team``, ``c_obs``, ``goal_metric``,
+            ``margin``, ``obstacle_range``, ``eps`` and ``penalty`` read them.
         moving: (D,) int64 indices of the moving robots, the columns of a candidate.
         dim: D.
         starts: (D, 2) float64 positions p, world units.
@@ -145,29 +138,18 @@ class HeadingObjective:
     def __init__(
         self,
         view: WorldView,
+        config: ObjectiveConfig | None = None,
         *,
-        c_team: float = 5000.0,
-        c_obs: float = 100.0,
-        goal_metric: str = "euclidean",
-        margin: float = 0.1,
-        obstacle_range: float = 40.0,
-        eps: float = 1e-3,
-        penalty: float = 1e9,
         geodesic: GeodesicField | None = None,
+        **overrides: Any,
     ) -> None:
         if not isinstance(view, WorldView):
             raise ValueError(f"view: expected a WorldView, got {type(view).__name__}")
-        self.c_team = check_real("c_team", c_team, low=0.0)
-        self.c_obs = check_real("c_obs", c_obs, low=0.0)
-        if goal_metric not in GOAL_METRICS:
-            raise ValueError(f"goal_metric: expected one of {GOAL_METRICS}, got {goal_metric!r}")
-        self.goal_metric = goal_metric
-        self.margin = check_real("margin", margin, low=0.0)
-        self.obstacle_range = check_real(
-            "obstacle_range", obstacle_range, low=self.margin, low_open=True, allow_inf=True
-        )
-        self.eps = check_real("eps", eps, low=0.0, low_open=True)
-        self.penalty = check_real("penalty", penalty, low=0.0, low_open=True)
+        self.config = config = configured(ObjectiveConfig, config, overrides)
+        self.c_team, self.c_obs = config.c_team, config.c_obs
+        self.goal_metric = goal_metric = config.goal_metric
+        self.margin, self.obstacle_range = config.margin, config.obstacle_range
+        self.eps, self.penalty = config.eps, config.penalty
         self.view = view
         self.moving = view.moving
         self.radius = a = float(view.radius)
@@ -182,7 +164,9 @@ class HeadingObjective:
         self._to_goal = _complex(goals - p)  # (D,) complex
         self._field = None
         if goal_metric == "geodesic" and d:
-            field = geodesic if geodesic is not None else geodesic_field(view.scenario)
+            field = geodesic
+            if field is None:
+                field = geodesic_field(view.scenario, spacing=config.field_spacing)
             self._field = field.for_robots(self.moving, goals, p)
         parked = np.asarray(view.positions[view.arrived], dtype=np.float64).reshape(-1, 2)
         self._build_static(view, p, s, parked, a, r)

@@ -6,26 +6,89 @@ run over the headings of all moving robots minimizes the objective of eq. 5-7
 (:class:`agents.objective.HeadingObjective`). The three planners differ only in the
 optimizer (:mod:`agents.abc`, :mod:`agents.de`, :mod:`agents.pso`); the objective, the
 warm start, the budget and the random stream are shared, so comparisons are fair.
+
+Every option is declared once, as a field of a frozen config: the optimizer's
+(:class:`~agents.abc.ABCConfig`, :class:`~agents.de.DEConfig`,
+:class:`~agents.pso.PSOConfig`), the objective's
+(:class:`~agents.objective_config.ObjectiveConfig`) and the warm start's
+(:class:`PlannerConfig`). A planner takes those configs, or any of their fields as
+keyword arguments (``ABCPlanner(budget=500, c_team=100)``), and passes them through.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
-from abc_env.agents.abc import ArtificialBeeColony
-from abc_env.agents.checks import check_int, check_real
-from abc_env.agents.de import DifferentialEvolution
+from abc_env.agents.abc import ABCConfig, ArtificialBeeColony
+from abc_env.agents.checks import check_int
+from abc_env.agents.de import DEConfig, DifferentialEvolution
 from abc_env.agents.geodesic import geodesic_field
-from abc_env.agents.objective import GOAL_METRICS, HeadingObjective
+from abc_env.agents.objective import HeadingObjective
+from abc_env.agents.objective_config import ObjectiveConfig
 from abc_env.agents.prioritized import prioritized_headings
-from abc_env.agents.pso import ParticleSwarm
-from abc_env.agents.search import headings_box
+from abc_env.agents.pso import ParticleSwarm, PSOConfig
+from abc_env.agents.search import POPULATION, configured, headings_box
 from abc_env.scenario import Scenario
 from abc_env.world_view import WorldView
 
-__all__ = ["POPULATION", "ABCPlanner", "DEPlanner", "PSOPlanner", "SwarmPlanner"]
+__all__ = [
+    "POPULATION",
+    "ABCPlanner",
+    "DEPlanner",
+    "PSOPlanner",
+    "PlannerConfig",
+    "SwarmPlanner",
+]
+
+_SCAN = 64
+"""Warm-start scan headings per robot when ``scan`` is None (fewer if the budget is short)."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """The warm start shared by the three planners (beyond the paper).
+
+    Attributes:
+        warm_start: seed the initial population with good guesses (default True;
+            False gives the paper's uniform random start), see :class:`SwarmPlanner`.
+        scan: headings per robot in the warm-start scan, >= 1; None (default) means 64,
+            or ``budget - population`` if that is smaller (ignored without warm start).
+
+    Raises:
+        ValueError: naming the field and value.
+    """
+
+    warm_start: bool = True
+    scan: int | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.warm_start, bool | np.bool_):
+            raise ValueError(f"warm_start: expected True or False, got {self.warm_start!r}")
+        object.__setattr__(self, "warm_start", bool(self.warm_start))
+        if self.scan is not None:
+            object.__setattr__(self, "scan", check_int("scan", self.scan, minimum=1))
+
+
+def _split(kinds: tuple[type, ...], options: dict[str, Any]) -> list[dict[str, Any]]:
+    """Share keyword ``options`` out among the config types whose field each one names.
+
+    Raises:
+        ValueError: naming an option that is a field of none of ``kinds``.
+    """
+    parts: list[dict[str, Any]] = [{} for _ in kinds]
+    for name, value in options.items():
+        for part, kind in zip(parts, kinds, strict=True):
+            if name in {f.name for f in dataclasses.fields(kind)}:
+                part[name] = value
+                break
+        else:
+            known = sorted(f.name for kind in kinds for f in dataclasses.fields(kind))
+            raise ValueError(f"{name}: not a planner option (options: {', '.join(known)})")
+    return parts
 
 
 class SwarmPlanner:
@@ -56,17 +119,14 @@ class SwarmPlanner:
         optimizer: an object with ``minimize(objective, box, rng, initial, budget=)``
             and integer ``budget`` (evaluations per step) and ``size`` (population)
             attributes.
-        c_team: teammate weight (default 5000, DESIGN.md).
-        c_obs: obstacle weight (default 100, DESIGN.md).
-        goal_metric: ``"euclidean"`` (the paper) or ``"geodesic"``.
-        margin: feasibility margin, world units (see :class:`HeadingObjective`).
-        obstacle_range: d_obs cap, world units (see :class:`HeadingObjective`).
-        warm_start: seed the population as above.
-        scan: headings per robot in the warm-start scan, >= 1; None (default) means
-            64, or ``budget - population`` if that is smaller (ignored without warm
-            start).
+        objective: the objective's options (default ``ObjectiveConfig()``).
+        planner: the warm start's options (default ``PlannerConfig()``).
+        **options: fields of :class:`ObjectiveConfig` or :class:`PlannerConfig`
+            replacing those of ``objective`` and ``planner`` (e.g. ``c_team=100``).
 
     Attributes:
+        objective_config: the validated :class:`ObjectiveConfig`.
+        planner_config: the validated :class:`PlannerConfig`.
         last_evaluations: objective evaluations used by the last :meth:`act`.
         last_cost: the objective value of the optimizer's best headings in the last
             :meth:`act` (before their float32 rounding).
@@ -75,34 +135,26 @@ class SwarmPlanner:
             space (arrivals snapped to the goal as the env parks them), world units.
     """
 
+    config_types: ClassVar[tuple[type, ...]] = (ObjectiveConfig, PlannerConfig)
+    """The config types whose fields this planner takes as keyword options."""
+
     def __init__(
         self,
         optimizer: Any,
         *,
-        c_team: float = 5000.0,
-        c_obs: float = 100.0,
-        goal_metric: str = "euclidean",
-        margin: float = 0.1,
-        obstacle_range: float = 40.0,
-        warm_start: bool = True,
-        scan: int | None = None,
+        objective: ObjectiveConfig | None = None,
+        planner: PlannerConfig | None = None,
+        **options: Any,
     ) -> None:
-        if goal_metric not in GOAL_METRICS:
-            raise ValueError(f"goal_metric: expected one of {GOAL_METRICS}, got {goal_metric!r}")
+        objective_options, planner_options = _split((ObjectiveConfig, PlannerConfig), options)
+        self.objective_config = configured(ObjectiveConfig, objective, objective_options)
+        self.planner_config = configured(PlannerConfig, planner, planner_options)
         self.optimizer = optimizer
-        self.goal_metric = goal_metric
-        self.objective_options = {
-            "c_team": check_real("c_team", c_team, low=0.0),
-            "c_obs": check_real("c_obs", c_obs, low=0.0),
-            "goal_metric": goal_metric,
-            "margin": check_real("margin", margin, low=0.0),
-            "obstacle_range": check_real(
-                "obstacle_range", obstacle_range, low=margin, low_open=True, allow_inf=True
-            ),
-        }
-        self.warm_start = bool(warm_start)
+        self.goal_metric = self.objective_config.goal_metric
+        self.warm_start = self.planner_config.warm_start
+        scan = self.planner_config.scan
         room = optimizer.budget - optimizer.size  # the optimizer needs one population
-        self.scan = max(1, min(64, room)) if scan is None else check_int("scan", scan, minimum=1)
+        self.scan = max(1, min(_SCAN, room)) if scan is None else scan
         if self.warm_start and self.scan > room:
             raise ValueError(
                 f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
@@ -138,14 +190,14 @@ class SwarmPlanner:
         self._previous = {}
         self._field = None
         if self.goal_metric == "geodesic":
-            self._field = geodesic_field(scenario)
+            self._field = geodesic_field(scenario, spacing=self.objective_config.field_spacing)
 
     def objective(self, view: WorldView) -> HeadingObjective:
         """The objective this planner minimizes on ``view``."""
         # The field precomputed in reset, unless the view plays another scenario (then
         # the objective finds that scenario's field in the cache).
         field = self._field if view.scenario is self._scenario else None
-        return HeadingObjective(view, geodesic=field, **self.objective_options)
+        return HeadingObjective(view, self.objective_config, geodesic=field)
 
     def _initial(self, objective: HeadingObjective) -> tuple[np.ndarray, int]:
         """(4, D) warm-start rows and the evaluations the scan used."""
@@ -205,91 +257,61 @@ class SwarmPlanner:
         }
 
 
-POPULATION = 50
-"""Default population of the three planners (ABC's Np, DE's members, PSO's particles).
-
-[recon] DESIGN.md's Np = 20 is not in the paper. 50 is used instead: the objective is
-vectorized over candidates and a call has a fixed cost of ~50 numpy calls, so at
-Np = 20 a candidate costs ~1.7x what it costs at 50, and the issue measures the
-planners against the per-candidate cost at P = 50. The budget (2,000 evaluations per
-step) is unchanged, so ABC runs ~19 cycles instead of ~48; the planning tests (every
-robot home without contact on paper_o4 and paper_o8, geodesic on every map) hold at 50.
-The same for all three, so comparisons stay fair; ``n_sources=20`` (``population``,
-``swarm``) gives DESIGN.md's value.
-"""
-
-
 class ABCPlanner(SwarmPlanner):
     """The paper's planner: artificial bee colony over all headings each step.
 
     Args:
-        n_sources: ABC food sources Np (default :data:`POPULATION` = 50) [recon].
-        limit: scout limit; None means Np * D [recon].
-        budget: objective evaluations per step (default 2,000, DESIGN.md's Np = 20 over
-            max_iter = 50 cycles) [recon].
-        **options: objective and warm-start options of :class:`SwarmPlanner`.
+        abc: the colony's parameters (default ``ABCConfig()``: Np =
+            :data:`~agents.search.POPULATION` = 50, limit Np * D, budget 2,000 per step).
+        **options: fields of :class:`~agents.abc.ABCConfig` (``n_sources``, ``limit``,
+            ``budget``) and the options of :class:`SwarmPlanner`.
     """
 
-    def __init__(
-        self,
-        *,
-        n_sources: int = POPULATION,
-        limit: int | None = None,
-        budget: int = 2000,
-        **options: Any,
-    ) -> None:
-        super().__init__(ArtificialBeeColony(n_sources, limit, budget), **options)
+    config_types = (ABCConfig, *SwarmPlanner.config_types)
+
+    def __init__(self, abc: ABCConfig | None = None, **options: Any) -> None:
+        own, rest = _take(ABCConfig, options)
+        super().__init__(ArtificialBeeColony(abc, **own), **rest)
 
 
 class DEPlanner(SwarmPlanner):
     """DE/rand/1/bin over all headings each step, at ABC's population and budget.
 
     Args:
-        population: members (default :data:`POPULATION`, as ABC's Np).
-        factor: F (default 0.5).
-        crossover: CR (default 0.9).
-        budget: objective evaluations per step (default 2,000, as ABC).
-        strategy: a key of :data:`agents.de.MUTATIONS`.
-        **options: objective and warm-start options of :class:`SwarmPlanner`.
+        de: the parameters (default ``DEConfig()``: 50 members, F = 0.5, CR = 0.9,
+            rand/1/bin, budget 2,000 per step).
+        **options: fields of :class:`~agents.de.DEConfig` (``population``, ``factor``,
+            ``crossover``, ``budget``, ``strategy``) and the options of
+            :class:`SwarmPlanner`.
     """
 
-    def __init__(
-        self,
-        *,
-        population: int = POPULATION,
-        factor: float = 0.5,
-        crossover: float = 0.9,
-        budget: int = 2000,
-        strategy: str = "rand/1/bin",
-        **options: Any,
-    ) -> None:
-        optimizer = DifferentialEvolution(population, factor, crossover, budget, strategy)
-        super().__init__(optimizer, **options)
+    config_types = (DEConfig, *SwarmPlanner.config_types)
+
+    def __init__(self, de: DEConfig | None = None, **options: Any) -> None:
+        own, rest = _take(DEConfig, options)
+        super().__init__(DifferentialEvolution(de, **own), **rest)
 
 
 class PSOPlanner(SwarmPlanner):
     """Global-best PSO over all headings each step, at ABC's population and budget.
 
     Args:
-        swarm: particles (default :data:`POPULATION`, as ABC's Np).
-        inertia: w (default 0.729).
-        cognitive: c1 (default 1.494).
-        social: c2 (default 1.494).
-        v_max: velocity clamp, fraction of 2 pi (default 0.2).
-        budget: objective evaluations per step (default 2,000, as ABC).
-        **options: objective and warm-start options of :class:`SwarmPlanner`.
+        pso: the parameters (default ``PSOConfig()``: 50 particles, w = 0.729,
+            c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step).
+        **options: fields of :class:`~agents.pso.PSOConfig` (``swarm``, ``inertia``,
+            ``cognitive``, ``social``, ``v_max``, ``budget``) and the options of
+            :class:`SwarmPlanner`.
     """
 
-    def __init__(
-        self,
-        *,
-        swarm: int = POPULATION,
-        inertia: float = 0.729,
-        cognitive: float = 1.494,
-        social: float = 1.494,
-        v_max: float = 0.2,
-        budget: int = 2000,
-        **options: Any,
-    ) -> None:
-        optimizer = ParticleSwarm(swarm, inertia, cognitive, social, v_max, budget)
-        super().__init__(optimizer, **options)
+    config_types = (PSOConfig, *SwarmPlanner.config_types)
+
+    def __init__(self, pso: PSOConfig | None = None, **options: Any) -> None:
+        own, rest = _take(PSOConfig, options)
+        super().__init__(ParticleSwarm(pso, **own), **rest)
+
+
+def _take(kind: type, options: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Split ``options`` into the fields of ``kind`` and the rest."""
+    names = {f.name for f in dataclasses.fields(kind)}
+    own = {k: v for k, v in options.items() if k in names}
+    return own, {k: v for k, v in options.items() if k not in names}

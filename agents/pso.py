@@ -2,24 +2,68 @@
 
 J. Kennedy, R. Eberhart, "Particle swarm optimization", Proc. ICNN 1995; the
 constriction-equivalent constants w = 0.729, c1 = c2 = 1.494 of M. Clerc, J. Kennedy,
-IEEE TEVC 6 (2002); the PSO baseline of Bhattacharjee et al., NaBIC 2011 (DESIGN.md).
+IEEE TEVC 6 (2002); the PSO baseline of Bhattacharjee et al., NaBIC 2011 (docs/model.md,
+section "DE and PSO").
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from abc_env.agents.checks import check_int, check_real
 from abc_env.agents.search import (
+    BUDGET,
+    POPULATION,
     Budget,
     Objective,
     OptimizeResult,
     SearchBox,
+    configured,
     initial_population,
     run_budget,
 )
 
-__all__ = ["ParticleSwarm"]
+__all__ = ["PSOConfig", "ParticleSwarm"]
+
+
+@dataclass(frozen=True)
+class PSOConfig:
+    """The parameters of :class:`ParticleSwarm`, validated on construction.
+
+    Attributes:
+        swarm: particles, >= 2 (default :data:`agents.search.POPULATION`, as ABC's Np).
+        inertia: w in [0, 1) (default 0.729, Clerc & Kennedy).
+        cognitive: c1 >= 0 (default 1.494).
+        social: c2 >= 0 (default 1.494).
+        v_max: velocity clamp as a fraction of the box width, in (0, 1] (default 0.2).
+        budget: objective evaluations per :meth:`ParticleSwarm.minimize`, >= swarm
+            (default :data:`agents.search.BUDGET`, as ABC).
+
+    Raises:
+        ValueError: naming the field and value.
+    """
+
+    swarm: int = POPULATION
+    inertia: float = 0.729
+    cognitive: float = 1.494
+    social: float = 1.494
+    v_max: float = 0.2
+    budget: int = BUDGET
+
+    def __post_init__(self) -> None:
+        checked = {
+            "swarm": check_int("swarm", self.swarm, minimum=2),
+            "inertia": check_real("inertia", self.inertia, low=0.0, high=1.0, high_open=True),
+            "cognitive": check_real("cognitive", self.cognitive, low=0.0),
+            "social": check_real("social", self.social, low=0.0),
+            "v_max": check_real("v_max", self.v_max, low=0.0, high=1.0, low_open=True),
+        }
+        checked["budget"] = check_int("budget", self.budget, minimum=checked["swarm"])
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
 
 
 class ParticleSwarm:
@@ -29,36 +73,29 @@ class ParticleSwarm:
     objective call per iteration (the usual synchronous PSO). Velocities are clamped to
     ``+-v_max * (upper - lower)`` per dimension. On a periodic box the attractions use
     the shortest signed arc and positions wrap into (-pi, pi] [recon]; otherwise
-    positions clip to the box.
+    positions clip to the box. The last iteration is cut short to land on the budget
+    exactly.
 
     Args:
-        swarm: particles, >= 2. Default 20, the ABC colony size, for equal budgets.
-        inertia: w in [0, 1). Default 0.729.
-        cognitive: c1 >= 0. Default 1.494.
-        social: c2 >= 0. Default 1.494.
-        v_max: velocity clamp as a fraction of the box width, in (0, 1]. Default 0.2.
-        budget: objective evaluations per :meth:`minimize`, >= swarm (default 2,000,
-            as ABC). The last iteration is cut short to land on it exactly.
+        config: the parameters (default ``PSOConfig()``).
+        **overrides: fields of :class:`PSOConfig` replacing those of ``config``.
+
+    Attributes:
+        config: the validated parameters; ``swarm``, ``inertia``, ``cognitive``,
+            ``social``, ``v_max`` and ``budget`` read them.
 
     Raises:
         ValueError: naming the parameter and value.
     """
 
-    def __init__(
-        self,
-        swarm: int = 20,
-        inertia: float = 0.729,
-        cognitive: float = 1.494,
-        social: float = 1.494,
-        v_max: float = 0.2,
-        budget: int = 2000,
-    ) -> None:
-        self.swarm = check_int("swarm", swarm, minimum=2)
-        self.inertia = check_real("inertia", inertia, low=0.0, high=1.0, high_open=True)
-        self.cognitive = check_real("cognitive", cognitive, low=0.0)
-        self.social = check_real("social", social, low=0.0)
-        self.v_max = check_real("v_max", v_max, low=0.0, high=1.0, low_open=True)
-        self.budget = check_int("budget", budget, minimum=self.swarm)
+    def __init__(self, config: PSOConfig | None = None, **overrides: Any) -> None:
+        self.config = configured(PSOConfig, config, overrides)
+        self.swarm = self.config.swarm
+        self.inertia = self.config.inertia
+        self.cognitive = self.config.cognitive
+        self.social = self.config.social
+        self.v_max = self.config.v_max
+        self.budget = self.config.budget
 
     @property
     def size(self) -> int:

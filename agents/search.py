@@ -7,22 +7,70 @@ rows scored, i.e. objective evaluations.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import dataclasses
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from abc_env.agents.checks import check_int
 
 __all__ = [
+    "BUDGET",
+    "POPULATION",
     "Budget",
     "Objective",
     "OptimizeResult",
     "SearchBox",
+    "configured",
     "headings_box",
     "initial_population",
 ]
+
+POPULATION = 50
+"""Default population of the three optimizers (ABC's Np, DE's members, PSO's particles).
+
+[recon] Not in the paper; docs/model.md (section "ABC") reconstructs Np = 20. 50 is used
+instead: the objective is vectorized over candidates and a call has a fixed cost of ~50
+numpy calls, so at Np = 20 a candidate costs ~1.7x what it costs at 50. The budget
+(:data:`BUDGET` evaluations per step) is unchanged, so ABC runs ~19 cycles instead of ~48;
+the planning tests (every robot home without contact on paper_o4 and paper_o8, geodesic
+on every map) hold at 50. The same for all three, so comparisons stay fair;
+``n_sources=20`` (``population``, ``swarm``) gives the reconstructed value.
+"""
+
+BUDGET = 2000
+"""Default objective evaluations per optimizer run (one planning step) [recon]: Np = 20
+food sources over max_iter = 50 cycles of 2 Np evaluations (docs/model.md, "ABC")."""
+
+_Config = TypeVar("_Config")
+
+
+def configured(
+    kind: type[_Config], config: _Config | None, overrides: Mapping[str, Any]
+) -> _Config:
+    """``config`` (default ``kind()``) with ``overrides`` replacing some of its fields.
+
+    Args:
+        kind: a frozen dataclass type (e.g. :class:`agents.abc.ABCConfig`).
+        config: an instance of ``kind``, or None for its defaults.
+        overrides: field name -> value; the dataclass validates the result.
+
+    Raises:
+        ValueError: for a ``config`` of another type or a name that is not a field.
+    """
+    if config is None:
+        config = kind()
+    elif not isinstance(config, kind):
+        raise ValueError(f"config: expected a {kind.__name__}, got {type(config).__name__}")
+    names = {f.name for f in dataclasses.fields(kind)}  # type: ignore[arg-type]
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise ValueError(
+            f"{unknown[0]}: not an option of {kind.__name__} (options: {', '.join(sorted(names))})"
+        )
+    return dataclasses.replace(config, **overrides) if overrides else config  # type: ignore[type-var]
 
 Objective = Callable[[np.ndarray], np.ndarray]
 """A population objective: ``(P, D)`` float64 decision vectors -> ``(P,)`` costs."""

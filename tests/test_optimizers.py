@@ -26,10 +26,11 @@ BOX = SearchBox(np.full(DIM, -5.12), np.full(DIM, 5.12))
 
 
 def optimizers(budget: int = BUDGET) -> list:
+    # population 20 (the planners' default is agents.search.POPULATION = 50)
     return [
-        ArtificialBeeColony(budget=budget),
-        DifferentialEvolution(budget=budget),
-        ParticleSwarm(budget=budget),
+        ArtificialBeeColony(n_sources=20, budget=budget),
+        DifferentialEvolution(population=20, budget=budget),
+        ParticleSwarm(swarm=20, budget=budget),
     ]
 
 
