@@ -1,37 +1,42 @@
 """``evaluate-agents``: compare agents on scenarios, or run the paper's experiments.
 
-With no arguments it plays ``abc``, ``de``, ``pso`` and ``greedy`` (and ``rl`` when a
-trained model is installed) on ``paper_o4`` with 6 robots, k = 10 runs each, prints a
-table, and writes to ``results/``:
+With no arguments it plays ``abc``, ``de``, ``pso`` and ``greedy`` (and ``rl`` when torch
+and stable-baselines3 are installed) on ``paper_o4`` with 6 robots, k = 10 runs each,
+prints a table, and writes to ``results/``:
 
 * ``runs.jsonl``: one JSON record per finished run (metrics and trajectory), appended and
   flushed as each run ends; rerunning the same command skips the runs already there;
 * ``runs.csv`` (the tidy per-run table) and ``aggregates.csv`` (per agent and scenario,
   with 95 % confidence intervals);
-* figures (PDF and PNG): ``map_<scenario>`` with every agent's trajectories (as the
-  paper's Fig. 10-11), ``autd_<scenario>`` (AUTD against steps by agent, Fig. 9), and
-  ``episode_<scenario>_<agent>.gif``, an animation of run 0.
+* figures (PDF and PNG; they need the ``viz`` extra): ``map_<scenario>`` with every
+  agent's trajectories (as the paper's Fig. 10-11), ``autd_<scenario>`` (AUTD against
+  steps by agent, Fig. 9), and ``episode_<scenario>_<agent>.gif``, an animation of run 0.
 
-``--suite paper`` instead plays the paper's sweeps (Fig. 4-11, speed 12, k = 10) and
-writes ``report.md`` beside the figures; see :mod:`abc_env.suite`.
-
-Examples::
-
-    evaluate-agents
-    evaluate-agents --agents abc,greedy --scenario paper_o8 --robots 10 --runs 5
-    evaluate-agents --scenario my_map.toml --workers 2 --out results/my_map
-    evaluate-agents --suite paper --workers 2
-    evaluate-agents --suite paper --backend ray --address auto
+Agents are the rows of :data:`agents.registry.AGENTS`, any ``module:Class`` Policy, or
+names installed packages register in the ``abc_env.agents`` entry-point group; every
+option of an agent (:func:`agents.registry.agent_options`) can be set with
+``--set NAME=VALUE``. ``--suite paper`` instead plays the paper's sweeps (Fig. 4-11,
+speed 12, k = 10) and writes ``report.md`` beside the figures; see :mod:`abc_env.suite`.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from abc_env.agents.registry import GOAL_METRICS, AgentFactory, agent_factory, default_agents
+from abc_env.agents.objective_config import GOAL_METRICS
+from abc_env.agents.registry import (
+    AGENTS,
+    AgentFactory,
+    agent_factory,
+    agent_options,
+    default_selection,
+    parse_option,
+)
 from abc_env.evaluation import EvaluationResults, RecordLog, evaluate, write_csv
 from abc_env.scenario import Scenario
 from abc_env.scenario_files import BUILTIN_SCENARIOS, load_scenario
@@ -40,6 +45,37 @@ __all__ = ["build_parser", "main"]
 
 DEFAULT_SCENARIO = "paper_o4"
 DEFAULT_ROBOTS = 6
+VIZ_HINT = "figures need the viz extra (pip install 'abc_env[viz]')"
+
+EXAMPLES = """examples:
+  evaluate-agents
+  evaluate-agents --agents abc,greedy --scenario paper_o8 --robots 10 --runs 5
+  evaluate-agents --agents abc --set c_team=100 --set c_obs=5000    # swapped weights
+  evaluate-agents --agents abc,de,pso --set n_sources=20 --set population=20 --set swarm=20
+  evaluate-agents --agents rl,rl-shield --model runs/ppo_shared/model.zip
+  evaluate-agents --agents my_package.module:MyPolicy,greedy
+  evaluate-agents --scenario my_map.toml --workers 2 --out results/my_map
+  evaluate-agents --suite paper --workers 2
+  evaluate-agents --suite paper --backend ray --address auto
+"""
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("abc_env")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+def _agents_help() -> str:
+    """The agents and their ``--set`` options, generated from the registry table."""
+    lines = ["agents and their --set options:"]
+    for name, spec in AGENTS.items():
+        options = ", ".join(agent_options(name))
+        lines.append(f"  {name:<10} {spec.summary}; options: {options}")
+    lines.append("  module:Class   any Policy class, built with no arguments")
+    lines.append(f"built-in scenarios: {', '.join(BUILTIN_SCENARIOS)}")
+    return "\n".join(lines)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,16 +84,29 @@ def build_parser() -> argparse.ArgumentParser:
         prog="evaluate-agents",
         description="Compare multi-robot planners on abc_env scenarios (metrics of "
         "Bhattacharjee et al., NaBIC 2011), or reproduce the paper's experiments.",
-        epilog=f"Built-in scenarios: {', '.join(BUILTIN_SCENARIOS)}. Agents: "
-        f"{', '.join(default_agents())}.",
+        epilog=f"{_agents_help()}\n\n{EXAMPLES}",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     parser.add_argument(
         "--agents",
         nargs="+",
         metavar="NAME",
-        help="agents to compare, comma- or space-separated (default: "
-        f"{','.join(default_agents())})",
+        help="agents to compare, comma- or space-separated: built-in names, entry points "
+        "of the abc_env.agents group, or module:Class (default: "
+        f"{','.join(default_selection()[0])})",
     )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        dest="options",
+        help="set an agent option on every selected agent that has it, e.g. c_team=100; "
+        "repeatable (options are listed below)",
+    )
+    parser.add_argument("--model", type=Path, help="the model .zip of rl and rl-shield "
+                        "(written by train-rl; default: the shipped one)")  # fmt: skip
     parser.add_argument(
         "--scenario",
         action="append",
@@ -100,16 +149,69 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _agents(parser: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, AgentFactory]:
-    names = [n for item in (args.agents or []) for n in item.split(",") if n.strip()]
-    names = names or list(default_agents())
+def _selected(args: argparse.Namespace) -> tuple[list[str], list[str]]:
+    """The agent names asked for (or the defaults) and notes on defaults left out."""
+    names = [n.strip() for item in (args.agents or []) for n in item.split(",") if n.strip()]
+    if names:
+        return names, []
+    defaults, notes = default_selection()
+    return list(defaults), notes
+
+
+def _set_options(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, names: Sequence[str]
+) -> dict[str, dict[str, Any]]:
+    """Per agent name, the ``--set`` and ``--model`` options it takes, parsed to type.
+
+    Exits through ``parser.error`` for malformed text, a value of the wrong type, or an
+    option that none of the selected agents has.
+    """
+    offered = {name: agent_options(name.lower()) for name in names}
+    requested: list[tuple[str, str]] = []
+    for item in args.options:
+        key, equals, text = item.partition("=")
+        if not equals or not key.strip():
+            parser.error(f"--set: expected NAME=VALUE, got {item!r}")
+        requested.append((key.strip(), text))
+    if args.model is not None:
+        requested.append(("model_path", str(args.model)))
+    chosen: dict[str, dict[str, Any]] = {name: {} for name in names}
+    for key, text in requested:
+        flag = "--model" if key == "model_path" else f"--set {key}"
+        takers = [name for name in names if key in offered[name]]
+        if not takers:
+            parser.error(f"{flag}: no selected agent has the option {key!r} "
+                         f"(agents: {', '.join(names)})")  # fmt: skip
+        for name in takers:
+            try:
+                chosen[name][key] = parse_option(key, text, offered[name][key][0])
+            except ValueError as error:
+                parser.error(f"{flag}: {error}")
+    return chosen
+
+
+def _legacy_options(args: argparse.Namespace, suite: bool) -> dict[str, Any]:
+    """``--budget``, ``--goal-metric``, ``--warm-start``: for the planners only."""
+    return {
+        "budget": args.budget,
+        "goal_metric": args.goal_metric,
+        "warm_start": _warm_start(args, suite=suite),
+    }
+
+
+def _agents(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, names: Sequence[str]
+) -> dict[str, AgentFactory]:
+    set_options = _set_options(parser, args, names)
     factories: dict[str, AgentFactory] = {}
     for name in names:
+        options = dict(set_options[name])
+        offered = agent_options(name.lower())
+        for key, value in _legacy_options(args, suite=False).items():
+            if key in offered and key not in options:
+                options[key] = value
         try:
-            factory = agent_factory(
-                name, budget=args.budget, goal_metric=args.goal_metric,
-                warm_start=_warm_start(args, suite=False),
-            )  # fmt: skip
+            factory = agent_factory(name, **options)
         except ValueError as error:
             parser.error(str(error))
         factories[factory.name] = factory
@@ -142,11 +244,20 @@ def _warm_start(args: argparse.Namespace, suite: bool) -> bool | None:
 
 
 def _tag(args: argparse.Namespace) -> str:
+    """The configuration label of every record (part of a run's key).
+
+    The planner flags, then ``--set`` and ``--model``: a rerun with other options plays
+    its runs again instead of reusing the records of another configuration.
+    """
     budget = "default" if args.budget is None else args.budget
     warm = _warm_start(args, suite=args.suite == "paper")
     warm_text = "default" if warm is None else ("on" if warm else "off")
+    extra = sorted(item.strip() for item in args.options)
+    if args.model is not None:
+        extra.append(f"model={args.model}")
     return (
         f"budget={budget};goal_metric={args.goal_metric or 'euclidean'};warm_start={warm_text}"
+        + "".join(f";{item}" for item in extra)
     )
 
 
@@ -219,7 +330,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``evaluate-agents`` with ``argv`` (default: the process's arguments).
 
     Returns:
-        The exit status (0 on success; argument errors exit with status 2).
+        The exit status (0 on success, figures skipped for want of matplotlib
+        included; argument errors exit with status 2).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -233,7 +345,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if args.suite == "paper":
         return _run_suite(parser, args, out)
-    factories = _agents(parser, args)
+    names, notes = _selected(args)
+    factories = _agents(parser, args, names)
     scenarios = _scenarios(parser, args)
     with RecordLog(out / "runs.jsonl") as log:
         results = evaluate(
@@ -252,12 +365,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(_format_table(results))
     write_csv(out / "runs.csv", results.table())
     write_csv(out / "aggregates.csv", results.aggregates())
-    if not args.no_figures:
-        _write_figures(results, out)
-    print(
-        f"\nwrote {out}/runs.jsonl, runs.csv, aggregates.csv"
-        + ("" if args.no_figures else ", figures")
-    )
+    figures = not args.no_figures
+    if figures:
+        try:
+            _write_figures(results, out)
+        except ImportError as error:  # a core install: no matplotlib / pygame / pillow
+            figures = False
+            notes.insert(0, f"no figures: {VIZ_HINT}; {error}")
+    print(f"\nwrote {out}/runs.jsonl, runs.csv, aggregates.csv" + (", figures" if figures else ""))
+    if notes:
+        print("note: " + "; ".join(notes))
     return 0
 
 
@@ -268,10 +385,10 @@ def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: P
         parser.error(
             "--suite paper plays its own agents and scenarios; drop --agents/--scenario/--robots"
         )
+    set_options = _set_options(parser, args, ("abc", "de", "pso"))
     policies = {
         name.upper(): agent_factory(
-            name, budget=args.budget, goal_metric=args.goal_metric,
-            warm_start=_warm_start(args, suite=True),
+            name, **{**_legacy_options(args, suite=True), **set_options[name]}
         )
         for name in ("abc", "de", "pso")
     }

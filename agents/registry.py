@@ -1,110 +1,250 @@
-"""Agents by name: ``abc``, ``de``, ``pso``, ``greedy`` and (with a trained model) ``rl``.
+"""Agents by name: one table, :data:`AGENTS`, from which ``evaluate-agents`` is built.
 
-:func:`agent_factory` returns an :class:`AgentFactory`, a small frozen recipe that
-builds a fresh agent when called. Recipes pickle, so the evaluator can ship them to
+Each row is an :class:`AgentSpec`: the class to build (``"module:Class"``), keyword
+arguments it is always built with (``rl-shield`` is ``RLPolicy(shield=True)``), the
+packages it needs and whether the default comparison plays it. The options an agent
+takes are read off the class, never re-typed here: a planner's are the fields of its
+``config_types`` (:class:`~agents.abc.ABCConfig`,
+:class:`~agents.objective_config.ObjectiveConfig`, ...), any other class's are the
+keyword parameters of its ``__init__``; each option's type comes from the annotation
+(:func:`agent_options`), so ``--set c_team=100`` is parsed to a float.
+
+Beyond the table, an agent is any ``"module:Class"`` (imported and instantiated with no
+arguments; it must satisfy :class:`abc_env.policy.Policy`) or a name an installed
+distribution registers in the entry-point group :data:`ENTRY_POINT_GROUP`::
+
+    [project.entry-points."abc_env.agents"]
+    my-planner = "my_package.planner:MyPlanner"
+
+:func:`agent_factory` returns an :class:`AgentFactory`, a small frozen recipe that builds
+a fresh agent when called. Recipes hold strings and plain values only, so they pickle to
 worker processes or Ray tasks; the agents' modules are imported only when one is built.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
+import importlib.metadata
 import importlib.util
-from collections.abc import Callable
-from dataclasses import dataclass
+import inspect
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from abc_env.policy import Policy
 
 __all__ = [
+    "AGENTS",
     "AGENT_NAMES",
-    "GOAL_METRICS",
+    "ENTRY_POINT_GROUP",
     "AgentFactory",
+    "AgentSpec",
     "agent_factory",
+    "agent_options",
     "available_agents",
-    "default_agents",
-    "make_agent",
+    "default_selection",
+    "parse_option",
     "rl_available",
 ]
 
-AGENT_NAMES: tuple[str, ...] = ("abc", "de", "pso", "greedy", "rl")
-"""Every agent name the registry knows (``rl`` is offered only with a trained model)."""
-
-GOAL_METRICS: tuple[str, ...] = ("euclidean", "geodesic")
-"""Goal terms of the planners' objective (DESIGN.md §1)."""
-
-_PLANNERS = {"abc": "ABCPlanner", "de": "DEPlanner", "pso": "PSOPlanner"}
+ENTRY_POINT_GROUP = "abc_env.agents"
+"""Entry-point group through which installed distributions add agents by name."""
 
 
-def rl_available() -> tuple[bool, str]:
+@dataclass(frozen=True)
+class AgentSpec:
+    """One row of the agent table.
+
+    Attributes:
+        target: ``"module:Class"`` of the agent (any callable returning a Policy).
+        summary: one line for ``--help``.
+        fixed: keyword arguments the agent is always built with (not options).
+        requires: importable packages it needs (checked before it is offered).
+        default: whether ``evaluate-agents`` plays it when no ``--agents`` is given.
+    """
+
+    target: str
+    summary: str
+    fixed: Mapping[str, Any] = field(default_factory=dict)
+    requires: tuple[str, ...] = ()
+    default: bool = True
+
+
+_RL_NEEDS = ("torch", "stable_baselines3")
+
+AGENTS: dict[str, AgentSpec] = {
+    "abc": AgentSpec("abc_env.agents.planners:ABCPlanner", "artificial bee colony, the paper's"),
+    "de": AgentSpec("abc_env.agents.planners:DEPlanner", "differential evolution, rand/1/bin"),
+    "pso": AgentSpec("abc_env.agents.planners:PSOPlanner", "global-best particle swarm"),
+    "greedy": AgentSpec("abc_env.agents.greedy:GreedyPolicy", "head at the goal, smallest turn"),
+    "rl": AgentSpec(
+        "abc_env.agents.rl:RLPolicy", "shared PPO policy (train-rl)", requires=_RL_NEEDS
+    ),
+    "rl-shield": AgentSpec(
+        "abc_env.agents.rl:RLPolicy",
+        "rl with a robot-robot shield",
+        fixed={"shield": True},
+        requires=_RL_NEEDS,
+        default=False,
+    ),
+}
+"""Every built-in agent by name."""
+
+AGENT_NAMES: tuple[str, ...] = tuple(AGENTS)
+"""The built-in agent names (``rl`` and ``rl-shield`` need the ``rl`` extra)."""
+
+
+def _load(target: str) -> Any:
+    """Import ``"module:attribute"`` and return the attribute."""
+    module, _, attribute = target.partition(":")
+    value: Any = importlib.import_module(module)
+    for part in attribute.split("."):
+        value = getattr(value, part)
+    return value
+
+
+def _entry_points() -> dict[str, str]:
+    """Agent name -> ``"module:attr"`` registered by installed distributions."""
+    return {ep.name: ep.value for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def _installed(package: str) -> bool:
+    """Whether ``package`` can be imported (without importing it)."""
+    try:
+        return importlib.util.find_spec(package) is not None
+    except (ImportError, ValueError):  # a finder that refuses it, or a None module
+        return False
+
+
+def rl_available(model: str | Path | None = None) -> tuple[bool, str]:
     """Whether ``rl`` can be built here, and why not if it cannot.
 
-    It needs ``agents.rl`` to import, torch and stable-baselines3 to be installed, and
-    the shipped model (``agents.rl.DEFAULT_MODEL``) with its JSON sidecar on disk.
+    It needs torch and stable-baselines3, and the model (``model``, default the shipped
+    ``agents.rl.DEFAULT_MODEL``) with its JSON sidecar on disk.
     """
-    for package in ("torch", "stable_baselines3"):
-        if importlib.util.find_spec(package) is None:
+    for package in _RL_NEEDS:
+        if not _installed(package):
             return False, f"{package} is not installed (pip install 'abc_env[rl]')"
-    try:
-        rl = importlib.import_module("abc_env.agents.rl")
-    except ImportError as error:
-        return False, f"abc_env.agents.rl does not import ({error})"
-    model = getattr(rl, "DEFAULT_MODEL", None)
-    if model is None or not model.is_file():
-        return False, f"no trained model at {model} (train one with train-rl)"
-    sidecar = rl.sidecar_path(model) if hasattr(rl, "sidecar_path") else model.with_suffix(".json")
-    if not sidecar.is_file():
-        return False, f"the model's sidecar {sidecar} is missing"
+    rl = importlib.import_module("abc_env.agents.rl")
+    path = rl.DEFAULT_MODEL if model is None else Path(model)
+    if not path.is_file():
+        return False, f"no trained model at {path} (train one with train-rl)"
+    if not rl.sidecar_path(path).is_file():
+        return False, f"the model's sidecar {rl.sidecar_path(path)} is missing"
     return True, ""
 
 
-_MODULES = dict.fromkeys(("abc", "de", "pso"), "abc_env.agents.planners")
-_MODULES.update(greedy="abc_env.agents.greedy", rl="abc_env.agents.rl")
+def _unavailable(name: str, options: Mapping[str, Any] | None = None) -> str | None:
+    """Why built-in agent ``name`` cannot be built here, or None if it can."""
+    spec = AGENTS[name]
+    if spec.requires == _RL_NEEDS:
+        ok, reason = rl_available((options or {}).get("model_path"))
+        return None if ok else reason
+    missing = [p for p in spec.requires if not _installed(p)]
+    return f"{missing[0]} is not installed" if missing else None
 
 
 def available_agents() -> tuple[str, ...]:
-    """The agent names that can be built in this installation."""
-    return tuple(
-        name
-        for name in AGENT_NAMES
-        if importlib.util.find_spec(_MODULES[name]) is not None
-        and (name != "rl" or rl_available()[0])
-    )
+    """The agent names that can be built here: built-in ones, then entry points."""
+    built_in = tuple(name for name in AGENTS if _unavailable(name) is None)
+    return built_in + tuple(sorted(set(_entry_points()) - set(AGENTS)))
 
 
-def default_agents() -> tuple[str, ...]:
-    """What ``evaluate-agents`` compares by default: abc, de, pso, greedy (+ rl)."""
-    return available_agents()
+def default_selection() -> tuple[tuple[str, ...], list[str]]:
+    """What ``evaluate-agents`` plays by default, and a note per default agent left out.
+
+    Returns:
+        ``(names, notes)``: the default agents that can be built here, and e.g.
+        ``"rl left out (torch is not installed (pip install 'abc_env[rl]'))"``.
+    """
+    names, notes = [], []
+    for name, spec in AGENTS.items():
+        if not spec.default:
+            continue
+        reason = _unavailable(name)
+        if reason is None:
+            names.append(name)
+        else:
+            notes.append(f"{name} left out ({reason})")
+    return tuple(names), notes
 
 
-def _build_planner(factory: AgentFactory) -> Policy:
-    planners = importlib.import_module("abc_env.agents.planners")
-    kwargs: dict[str, Any] = {}
-    if factory.budget is not None:
-        kwargs["budget"] = factory.budget
-    if factory.goal_metric is not None:
-        kwargs["goal_metric"] = factory.goal_metric
-    if factory.warm_start is not None:
-        kwargs["warm_start"] = factory.warm_start
-    return getattr(planners, _PLANNERS[factory.name])(**kwargs)
+# -- options ------------------------------------------------------------------------
 
 
-def _build_greedy(factory: AgentFactory) -> Policy:
-    greedy = importlib.import_module("abc_env.agents.greedy")
-    return greedy.GreedyPolicy()
+def _config_hints(cls: Any) -> dict[str, tuple[Any, Any]]:
+    """Option name -> (type, default) of a class, read off its configs or ``__init__``."""
+    options: dict[str, tuple[Any, Any]] = {}
+    kinds = getattr(cls, "config_types", None)
+    if kinds:
+        for kind in kinds:
+            hints = typing.get_type_hints(kind)
+            for f in dataclasses.fields(kind):
+                options[f.name] = (hints[f.name], f.default)
+        return options
+    init = cls.__init__ if isinstance(cls, type) else cls
+    hints = typing.get_type_hints(init)
+    for parameter in inspect.signature(init).parameters.values():
+        if parameter.name == "self" or parameter.kind in (
+            parameter.VAR_KEYWORD,
+            parameter.VAR_POSITIONAL,
+        ):
+            continue
+        options[parameter.name] = (hints.get(parameter.name, str), parameter.default)
+    return options
 
 
-def _build_rl(factory: AgentFactory) -> Policy:
-    rl = importlib.import_module("abc_env.agents.rl")
-    return rl.RLPolicy()
+def agent_options(name: str) -> dict[str, tuple[Any, Any]]:
+    """The options of built-in agent ``name``: option -> (type, default).
+
+    External agents (``module:Class``, entry points) take none: they are built with no
+    arguments. Options the table fixes (``rl-shield``'s ``shield``) are not offered.
+    """
+    spec = AGENTS.get(name)
+    if spec is None:
+        return {}
+    options = _config_hints(_load(spec.target))
+    return {k: v for k, v in options.items() if k not in spec.fixed}
 
 
-_BUILDERS: dict[str, Callable[[AgentFactory], Policy]] = {
-    "abc": _build_planner,
-    "de": _build_planner,
-    "pso": _build_planner,
-    "greedy": _build_greedy,
-    "rl": _build_rl,
-}
+_TRUE, _FALSE = ("true", "on", "yes", "1"), ("false", "off", "no", "0")
+
+
+def parse_option(name: str, text: str, hint: Any) -> Any:
+    """Parse the command-line text of option ``name`` to its annotated type ``hint``.
+
+    Handles ``bool`` (true/false, on/off, yes/no, 1/0), ``int``, ``float`` (``inf``
+    too), ``str``, ``Path`` and their unions with None (``none``).
+
+    Raises:
+        ValueError: naming the option, the text and the type expected.
+    """
+    choices = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
+    if typing.get_origin(hint) is typing.Union:
+        choices = typing.get_args(hint)
+    if type(None) in choices and text.strip().lower() == "none":
+        return None
+    for kind in (bool, int, float, Path, str):
+        if kind not in choices:
+            continue
+        word = text.strip().lower()
+        if kind is bool:
+            if word in _TRUE or word in _FALSE:
+                return word in _TRUE
+            continue
+        try:
+            return kind(text)
+        except ValueError:
+            continue
+    wanted = " or ".join(getattr(c, "__name__", str(c)) for c in choices)
+    raise ValueError(f"{name}: expected {wanted}, got {text!r}")
+
+
+# -- recipes ------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -112,87 +252,86 @@ class AgentFactory:
     """A picklable recipe for a fresh agent; call it to build one.
 
     Attributes:
-        name: one of :data:`AGENT_NAMES`.
-        budget: objective evaluations per step for the swarm planners (None: their
-            default, 2,000); other agents ignore it.
-        goal_metric: the planners' goal term, "euclidean" or "geodesic" (None: their
-            default, "euclidean"); other agents ignore it.
-        warm_start: seed the planners' populations with good guesses (True, their
-            default) or start uniformly at random as the paper does (False); other
-            agents ignore it.
+        name: the agent's name in the results (a table name, an entry-point name or
+            ``"module:Class"``).
+        target: ``"module:Class"`` built.
+        options: ``(option, value)`` pairs passed as keyword arguments, with the
+            table's fixed ones.
     """
 
     name: str
-    budget: int | None = None
-    goal_metric: str | None = None
-    warm_start: bool | None = None
+    target: str
+    options: tuple[tuple[str, Any], ...] = ()
 
     def __call__(self) -> Policy:
         """Build a new agent."""
-        return _BUILDERS[self.name](self)
-
-    @property
-    def uses_budget(self) -> bool:
-        """Whether ``budget`` and ``goal_metric`` change this agent (the planners)."""
-        return self.name in _PLANNERS
+        fixed = AGENTS[self.name].fixed if self.name in AGENTS else {}
+        return _load(self.target)(**fixed, **dict(self.options))
 
     def describe(self) -> str:
-        """The recipe as text, e.g. ``abc(budget=2000, goal_metric=euclidean)``."""
-        if not self.uses_budget:
+        """The recipe as text, e.g. ``abc(budget=2000, goal_metric=geodesic)``."""
+        if not self.options:
             return self.name
-        budget = "default" if self.budget is None else self.budget
-        metric = self.goal_metric or "euclidean"
-        warm = "" if self.warm_start is None else f", warm_start={self.warm_start}"
-        return f"{self.name}(budget={budget}, goal_metric={metric}{warm})"
+        return f"{self.name}({', '.join(f'{k}={v}' for k, v in self.options)})"
 
 
-def agent_factory(
-    name: str,
-    *,
-    budget: int | None = None,
-    goal_metric: str | None = None,
-    warm_start: bool | None = None,
-) -> AgentFactory:
+def _external(name: str) -> AgentFactory:
+    """The recipe of a ``module:Class`` or entry-point agent, checked by building it."""
+    target = name if ":" in name else _entry_points()[name]
+    try:
+        agent = _load(target)()
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"agent {name!r}: cannot import {target} ({error})") from None
+    except TypeError as error:
+        raise ValueError(f"agent {name!r}: {target}() takes no arguments here ({error})") from None
+    if not isinstance(agent, Policy):
+        raise ValueError(
+            f"agent {name!r}: {target}() is a {type(agent).__name__}, not an "
+            "abc_env.policy.Policy (it needs reset(scenario, seed) and act(observations, view))"
+        )
+    return AgentFactory(name, target)
+
+
+def agent_factory(name: str, **options: Any) -> AgentFactory:
     """Validate a name and options and return the recipe for that agent.
 
     Args:
-        name: an agent name (case-insensitive), see :func:`available_agents`.
-        budget: objective evaluations per step for the planners, >= 1.
-        goal_metric: "euclidean" or "geodesic", for the planners.
-        warm_start: warm-started (True) or uniform random (False) initial populations,
-            for the planners; None keeps their default.
+        name: a built-in name (case-insensitive, see :data:`AGENTS`), an entry-point
+            name of :data:`ENTRY_POINT_GROUP`, or ``"module:Class"``.
+        **options: options of the agent (see :func:`agent_options`), e.g.
+            ``budget=300, goal_metric="geodesic"``; None values keep the default.
 
     Raises:
-        ValueError: naming the valid agents for an unknown name, saying why ``rl`` is
-            unavailable, or for a bad budget or goal metric.
+        ValueError: naming the valid agents for an unknown name, saying why a built-in
+            agent is unavailable, naming an option the agent does not take, or the
+            agent's own message for a bad value.
     """
-    key = str(name).strip().lower()
-    if key not in AGENT_NAMES or (key != "rl" and key not in available_agents()):
+    given = {k: v for k, v in options.items() if v is not None}
+    key = str(name).strip()
+    if key.lower() in AGENTS:
+        key = key.lower()
+    elif ":" in key or key in _entry_points():
+        if given:
+            raise ValueError(f"agent {key!r}: takes no options (got {', '.join(given)})")
+        return _external(key)
+    else:
         raise ValueError(f"unknown agent {name!r}; valid agents: {', '.join(available_agents())}")
-    if key == "rl":
-        ok, reason = rl_available()
-        if not ok:
-            raise ValueError(
-                f"agent 'rl' is not available: {reason}; valid agents: "
-                f"{', '.join(available_agents())}"
-            )
-    if budget is not None and (isinstance(budget, bool) or int(budget) != budget or budget < 1):
-        raise ValueError(f"budget: expected an integer >= 1, got {budget!r}")
-    if goal_metric is not None and goal_metric not in GOAL_METRICS:
+    reason = _unavailable(key, given)
+    if reason is not None:
         raise ValueError(
-            f"goal_metric: expected one of {', '.join(GOAL_METRICS)}, got {goal_metric!r}"
+            f"agent {key!r} is not available: {reason}; valid agents: "
+            f"{', '.join(available_agents())}"
         )
-    if warm_start is not None and not isinstance(warm_start, bool):
-        raise ValueError(f"warm_start: expected True or False, got {warm_start!r}")
-    factory = AgentFactory(key, None if budget is None else int(budget), goal_metric, warm_start)
-    if factory.uses_budget:
-        try:  # planners are cheap to build: let them validate the options now
+    known = agent_options(key)
+    unknown = sorted(set(given) - set(known))
+    if unknown:
+        raise ValueError(
+            f"agent {key!r}: no option {unknown[0]!r} (options: {', '.join(known)})"
+        )
+    factory = AgentFactory(key, AGENTS[key].target, tuple(sorted(given.items())))
+    if not AGENTS[key].requires:
+        try:  # planners and greedy are cheap to build: let them validate the options now
             factory()
         except ValueError as error:
             raise ValueError(f"agent {key!r}: {error}") from None
     return factory
-
-
-def make_agent(name: str, **options: Any) -> Policy:
-    """Build an agent by name (see :func:`agent_factory` for the options)."""
-    return agent_factory(name, **options)()

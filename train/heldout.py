@@ -25,7 +25,6 @@ Example::
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import sys
 from collections.abc import Sequence
@@ -57,13 +56,11 @@ def heldout_scenarios(
 
 
 def _factory(name: str, model: str | None) -> Any:
-    """The agent as ``evaluate-agents`` builds it (``rl`` from ``model`` if given)."""
-    if name == "rl-shield" or (name == "rl" and model is not None):
-        from abc_env.agents.rl import RLPolicy
-
-        return functools.partial(RLPolicy, model, shield=name == "rl-shield")
+    """The agent as ``evaluate-agents`` builds it (``rl``, ``rl-shield`` from ``model``)."""
     from abc_env.agents.registry import agent_factory
 
+    if name in ("rl", "rl-shield"):
+        return agent_factory(name, model_path=model)
     return agent_factory(name)
 
 
@@ -107,8 +104,8 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--agents", nargs="+", default=["rl", "abc", "greedy"],
-                        help="agent names of agents.registry to compare, or rl-shield "
-                        "(RLPolicy(shield=True))")  # fmt: skip
+                        help="agent names of agents.registry to compare (rl-shield is "
+                        "RLPolicy(shield=True))")  # fmt: skip
     parser.add_argument("--model", default=None, help="RL model .zip (default: shipped)")
     parser.add_argument("--count", type=int, default=50, help="held-out scenarios")
     parser.add_argument("--robots", type=int, default=6, help="robots per scenario")
