@@ -19,6 +19,10 @@ __all__ = [
     "polygon_edges",
     "polygon_problem",
     "signed_area",
+    "swept_distance",
+    "swept_violation",
+    "turn_offsets",
+    "wrap_angle",
 ]
 
 
@@ -105,3 +109,82 @@ def convex_pieces(vertices: np.ndarray) -> list[np.ndarray]:
         for t in triangles.geoms
         if t.area > 1e-12
     ]
+
+
+# -- moving discs and headings (shared by the planners, greedy and the RL shield) -------
+
+
+def swept_distance(
+    gap_x: np.ndarray, gap_y: np.ndarray, move_x: np.ndarray, move_y: np.ndarray
+) -> np.ndarray:
+    """Closest approach of two points moving linearly over one step, broadcasting.
+
+    Point i starts at ``p_i`` and moves by ``m_i``, point j likewise; with the gap
+    ``g = p_i - p_j`` and the relative move ``v = m_i - m_j`` the distance at time
+    ``t`` in [0, 1] is ``|g + t v|``, smallest at ``t* = clip(-(g . v) / |v|^2, 0, 1)``
+    (``t* = 0`` when ``v = 0``).
+
+    Args:
+        gap_x: (...,) x of the start gap g, world units; ``gap_y`` its y.
+        gap_y: (...,) y of g.
+        move_x: (...,) x of the relative move v, world units; ``move_y`` its y.
+        move_y: (...,) y of v.
+
+    Returns:
+        (...,) float64, ``min_t |g + t v|``, world units.
+    """
+    vv = move_x * move_x
+    vv += move_y * move_y
+    vv += 1e-300  # v = 0 gives t = -0 / 1e-300 = 0; exact for any |v| > 1e-142
+    t = gap_x * move_x
+    t += gap_y * move_y
+    np.negative(t, out=t)  # -(g . v)
+    np.divide(t, vv, out=t)
+    np.minimum(t, 1.0, out=t)
+    np.maximum(t, 0.0, out=t)
+    closest_x = t * move_x
+    closest_x += gap_x
+    closest_y = np.multiply(t, move_y, out=t)
+    closest_y += gap_y
+    np.square(closest_x, out=closest_x)
+    np.square(closest_y, out=closest_y)
+    closest_x += closest_y
+    return np.sqrt(closest_x, out=closest_x)
+
+
+def swept_violation(
+    gap_x: np.ndarray,
+    gap_y: np.ndarray,
+    move_x: np.ndarray,
+    move_y: np.ndarray,
+    reach: float,
+) -> np.ndarray:
+    """How far two discs moving linearly over a step come inside ``reach`` of each other.
+
+    The robot-robot test of the planners' objective, the greedy/prioritized choice and
+    the RL shield: two discs of radius a keep ``reach = 2a + margin`` between their
+    centres over the whole step iff this is 0 (see :func:`swept_distance` for the
+    arguments).
+
+    Returns:
+        (...,) float64, ``max(reach - swept_distance, 0)``, world units.
+    """
+    distance = swept_distance(gap_x, gap_y, move_x, move_y)
+    np.subtract(reach, distance, out=distance)
+    return np.maximum(distance, 0.0, out=distance)
+
+
+def wrap_angle(angles: np.ndarray) -> np.ndarray:
+    """Angles (radians, any shape) wrapped into [-pi, pi)."""
+    return np.mod(angles + np.pi, 2.0 * np.pi) - np.pi
+
+
+def turn_offsets(turns: int) -> np.ndarray:
+    """(turns,) heading offsets in trial order: 0, +d, -d, +2d, -2d, ..., ``d = 2 pi / turns``.
+
+    The smallest turn first, left (counter-clockwise) before right on a tie; with an
+    even ``turns`` the half turn comes last, once.
+    """
+    steps = np.arange(1, turns // 2 + 1)
+    order = np.stack([steps, -steps], axis=1).ravel()[: turns - 1]
+    return 2.0 * np.pi / turns * np.concatenate([[0], order])

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from abc_env import geometry
 from abc_env.agents.checks import check_int, check_real
 from abc_env.agents.objective import HeadingObjective
 from abc_env.agents.prioritized import prioritized_headings
@@ -40,9 +41,7 @@ class GreedyPolicy:
     def __init__(self, turns: int = 360, margin: float = 0.1) -> None:
         self.turns = check_int("turns", turns, minimum=2)
         self.margin = check_real("margin", margin, low=0.0)
-        steps = np.arange(1, self.turns // 2 + 1)
-        order = np.stack([steps, -steps], axis=1).ravel()[: self.turns - 1]
-        self._offsets = 2.0 * np.pi / self.turns * np.concatenate([[0], order])  # (turns,)
+        self._offsets = geometry.turn_offsets(self.turns)  # (turns,), smallest turn first
         self.last_evaluations = 0
         self.last_headings = np.zeros(0, dtype=np.float32)
 
@@ -70,7 +69,7 @@ class GreedyPolicy:
         to_goal = objective.goals - objective.starts
         direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
         candidates = direct[None, :] + self._offsets[:, None]  # (turns, D), smallest first
-        candidates = np.mod(candidates + np.pi, 2.0 * np.pi) - np.pi
+        candidates = geometry.wrap_angle(candidates)
         preference = np.broadcast_to(np.arange(self.turns, dtype=np.float64)[:, None],
                                      candidates.shape)  # fmt: skip
         headings = prioritized_headings(objective, candidates, preference).astype(np.float32)

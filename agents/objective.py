@@ -251,7 +251,6 @@ class HeadingObjective:
         near = np.abs(gap) <= s[first] + s[second] + 2.0 * a + self.margin + _SLACK
         self._team_i, self._team_j = first[near], second[near]
         self._team_g = gap[near]
-        self._team_ncg = -np.conj(gap[near])  # Re(v * ncg) = -(g . v)
 
     # -- evaluation -----------------------------------------------------------------
 
@@ -346,17 +345,11 @@ class HeadingObjective:
         np.square(overlap, out=overlap)
         team = _row_sum(overlap)
         team *= self.c_team
-        # Closest approach over the step: tau = -(g . v) / |v|^2, clipped to [0, 1].
-        tau = np.abs(v)
-        np.square(tau, out=tau)
-        tau += 1e-300
-        np.divide((v * self._team_ncg).real, tau, out=tau)
-        np.minimum(tau, 1.0, out=tau)
-        np.maximum(tau, 0.0, out=tau)
-        v *= tau
-        v += self._team_g
-        depth = 2.0 * self.radius + self.margin - np.abs(v)
-        np.maximum(depth, 0.0, out=depth)
+        # Closest approach over the step, both robots moving linearly.
+        gap = self._team_g
+        depth = geometry.swept_violation(
+            gap.real, gap.imag, v.real, v.imag, 2.0 * self.radius + self.margin
+        )
         return team, _row_sum(depth)
 
     def _obstacle(self, clearance: np.ndarray) -> np.ndarray:

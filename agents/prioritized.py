@@ -4,13 +4,15 @@ Shared by :class:`agents.greedy.GreedyPolicy` (pick the smallest turn away from 
 direction) and the planners' warm start (pick the cheapest heading on one's own). The
 feasibility test is the objective's own: a robot's move must be statically feasible
 (:meth:`HeadingObjective.static_violation`) and keep ``2a + margin`` from the moves of
-the robots that chose before it, over the whole step (:func:`swept_gap`).
+the robots that chose before it, over the whole step
+(:func:`abc_env.geometry.swept_violation`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from abc_env import geometry
 from abc_env.agents.objective import HeadingObjective
 
 __all__ = ["prioritized_headings"]
@@ -67,11 +69,7 @@ def prioritized_headings(
         gx, gy = gaps[i, j, 0], gaps[i, j, 1]
         vx = dx[:, i : i + 1] - move_x[j]  # (K, m) relative moves
         vy = dy[:, i : i + 1] - move_y[j]
-        vv = vx * vx + vy * vy
-        dot = gx * vx + gy * vy
-        tau = np.clip(np.divide(-dot, vv, out=np.zeros_like(vv), where=vv > 0), 0.0, 1.0)
-        cx, cy = gx + tau * vx, gy + tau * vy
-        depth = static[:, i] + np.maximum(reach - np.sqrt(cx * cx + cy * cy), 0.0).sum(axis=1)
+        depth = static[:, i] + geometry.swept_violation(gx, gy, vx, vy, reach).sum(axis=1)
         ok = depth <= 0.0
         if ok.any():
             pick = int(np.argmin(np.where(ok, scores[:, i], np.inf)))

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from abc_env import geometry
 from abc_env.scenario import Scenario
 from abc_env.world_view import WorldView
 
@@ -154,8 +155,7 @@ def offsets_to_headings(offsets: np.ndarray, bearings: np.ndarray) -> np.ndarray
         (D,) float32 headings, radians, wrapped into [-pi, pi).
     """
     offsets = np.clip(np.asarray(offsets, dtype=np.float64).reshape(-1), -1.0, 1.0)
-    headings = np.mod(np.asarray(bearings, dtype=np.float64) + math.pi * offsets + math.pi,
-                      2.0 * math.pi) - math.pi  # fmt: skip
+    headings = geometry.wrap_angle(np.asarray(bearings, dtype=np.float64) + math.pi * offsets)
     return headings.astype(np.float32)
 
 
@@ -260,9 +260,7 @@ class RLPolicy:
         self.deterministic = deterministic
         self.shield = shield
         self.shield_margin = float(shield_margin)
-        steps = np.arange(1, shield_turns // 2 + 1)
-        order = np.stack([steps, -steps], axis=1).ravel()[: shield_turns - 1]
-        self._turns = 2.0 * np.pi / shield_turns * np.concatenate([[0], order])
+        self._turns = geometry.turn_offsets(shield_turns)
         self._actor = NumpyActor.from_policy(_load_torch_policy(self.model_path, device))
         self._rng = np.random.default_rng()
 
@@ -340,16 +338,14 @@ class RLPolicy:
                 candidates = chosen[k] + self._turns  # (K,)
                 move = lengths[k] * np.stack([np.cos(candidates), np.sin(candidates)], axis=1)
                 relative = move[:, None, :] - fixed_moves[: p + k][near][None]  # (K, m, 2)
-                vv = (relative**2).sum(-1)
-                dot = (gap[None] * relative).sum(-1)
-                tau = np.clip(np.divide(-dot, vv, out=np.zeros_like(vv), where=vv > 0), 0.0, 1.0)
-                closest = np.linalg.norm(gap[None] + tau[..., None] * relative, axis=-1)
-                depth = np.maximum(reach - closest, 0.0).sum(axis=1)  # (K,)
+                depth = geometry.swept_violation(
+                    gap[:, 0], gap[:, 1], relative[..., 0], relative[..., 1], reach
+                ).sum(axis=1)  # (K,)
                 free = np.flatnonzero(depth <= 0.0)
                 pick = int(free[0]) if len(free) else int(np.argmin(depth))
                 chosen[k] = candidates[pick]
             fixed_moves[p + k] = lengths[k] * np.array([np.cos(chosen[k]), np.sin(chosen[k])])
-        return (np.mod(chosen + np.pi, 2.0 * np.pi) - np.pi).astype(np.float32)
+        return geometry.wrap_angle(chosen).astype(np.float32)
 
 
 _ACTIVATIONS = {"Tanh": np.tanh, "ReLU": lambda x: np.maximum(x, 0.0), "Identity": lambda x: x}
