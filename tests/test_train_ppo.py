@@ -37,18 +37,34 @@ def test_every_config_field_is_documented(capsys):
     assert "Slot steps to train for" in capsys.readouterr().out
 
 
-def test_atomic_write_keeps_the_old_file_when_interrupted(tmp_path):
-    target = tmp_path / "checkpoint.json"
+def test_atomic_write_keeps_the_old_file_when_interrupted(tmp_path, monkeypatch):
+    target = tmp_path / "episodes.csv"
     target.write_text("old")
 
-    def crash(handle):
-        handle.write("half a fi")
-        raise KeyboardInterrupt
+    class Crash:
+        def __init__(self, handle):
+            self.handle = handle
 
+        def writerow(self, row):
+            self.handle.write("half a ro")
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(ppo.csv, "writer", Crash)
     with pytest.raises(KeyboardInterrupt):
-        ppo._atomic(target, crash, mode="w")
+        ppo._write_episodes(target, [(1, 0.5, 3, 1, 0, 2)])
     assert target.read_text() == "old"
     assert list(tmp_path.iterdir()) == [target]
+
+
+def test_curriculum_fields_are_flags_declared_once():
+    config = parse_args(["--robots-max", "6", "--warmup", "0.5", "--seed-offset", "2000000"])
+    assert config.curriculum.robots_max == 6 and config.curriculum.warmup == 0.5
+    assert config.curriculum.seed_offset == 2_000_000
+    assert not {"robots_max", "warmup", "max_steps"} & {f.name for f in fields(TrainConfig)}
+    flat = ppo._jsonable(config)
+    assert flat["robots_max"] == 6 and "curriculum" not in flat
+    with pytest.raises(ValueError, match="robots"):
+        parse_args(["--robots-min", "5", "--robots-max", "3"])
 
 
 def read_episodes(path):

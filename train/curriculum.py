@@ -56,27 +56,28 @@ class Curriculum:
     to the ``*_max`` values over the first ``warmup`` fraction of training; each episode
     draws its counts uniformly between the minimum and the current upper bound.
 
-    Attributes:
-        robots_min: fewest robots in an episode.
-        robots_max: most robots in an episode once warmed up (the VecEnv pads to this).
-        obstacles_min: fewest obstacles.
-        obstacles_max: most obstacles once warmed up.
-        start_robots_max: upper bound on robots at progress 0.
-        start_obstacles_max: upper bound on obstacles at progress 0.
-        warmup: fraction of training over which the bounds grow, in [0, 1].
-        seed_offset: scenario seeds are drawn from [seed_offset, seed_offset + 2**30).
-        max_steps: episode length limit of the drawn scenarios, steps.
+    Each field is also a ``train-rl`` flag (``--robots-max``...); its docstring is the
+    flag's help.
     """
 
     robots_min: int = 2
+    """Fewest robots in a training episode."""
     robots_max: int = 10
+    """Most robots in a training episode once warmed up; also the slots per world copy."""
     obstacles_min: int = 0
+    """Fewest obstacles in a training episode."""
     obstacles_max: int = 10
+    """Most obstacles in a training episode once warmed up."""
     start_robots_max: int = 4
+    """Upper bound on robots at the start of training."""
     start_obstacles_max: int = 3
+    """Upper bound on obstacles at the start of training."""
     warmup: float = 0.3
+    """Fraction of training over which the bounds rise to their maxima, in [0, 1]."""
     seed_offset: int = TRAINING_SEED_OFFSET
+    """Scenario seeds are drawn from [seed_offset, seed_offset + 2**30) (held-out: below)."""
     max_steps: int = 300
+    """Episode length limit of the training scenarios, steps."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.robots_min <= self.robots_max:

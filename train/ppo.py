@@ -18,7 +18,7 @@ Outputs in ``--out-dir``:
 * ``learning_curve.png``: episode return and success rate against timesteps;
 * ``tb/``: TensorBoard logs, when tensorboard is installed;
 * ``checkpoint.json`` naming the latest ``checkpoint-<t>.zip``, its VecNormalize state
-  and its episode log. Every file is written to a temporary name and ``os.replace``\ d,
+  and its episode log. Every file is written whole through :mod:`abc_env.files`,
   and the manifest last, so a run killed at any moment leaves a complete checkpoint that
   ``--resume`` continues from.
 
@@ -42,12 +42,11 @@ import importlib.util
 import inspect
 import itertools
 import json
-import os
 import sys
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +63,7 @@ from abc_env.agents.rl import (
     ObservationNormalizer,
     sidecar_path,
 )
+from abc_env.files import atomic_open, atomic_write_bytes, atomic_write_text
 from abc_env.rewards import RewardWeights
 from abc_env.train.curriculum import Curriculum
 from abc_env.train.masking import MaskedVecNormalize, install_masking
@@ -76,7 +76,11 @@ EPISODE_COLUMNS = ("timesteps", "return", "length", "success", "contacts", "n_ro
 
 @dataclass
 class TrainConfig:
-    """Everything ``train-rl`` needs; each field is a ``--flag`` (underscores as dashes)."""
+    """Everything ``train-rl`` needs; each field is a ``--flag`` (underscores as dashes).
+
+    The curriculum's fields are flags too (``--robots-max``...), declared once in
+    :class:`train.curriculum.Curriculum`.
+    """
 
     total_timesteps: int = 15_000_000
     """Slot steps to train for, idle slots included (SB3's ``num_timesteps``)."""
@@ -94,22 +98,8 @@ class TrainConfig:
     torch_threads: int = 1
     """Threads torch may use (the workers take the other cores)."""
 
-    robots_min: int = 2
-    """Fewest robots in a training episode."""
-    robots_max: int = 10
-    """Most robots in a training episode; also the slots per world copy."""
-    obstacles_min: int = 0
-    """Fewest obstacles in a training episode."""
-    obstacles_max: int = 10
-    """Most obstacles in a training episode."""
-    start_robots_max: int = 4
-    """Curriculum: upper bound on robots at the start of training."""
-    start_obstacles_max: int = 3
-    """Curriculum: upper bound on obstacles at the start of training."""
-    warmup: float = 0.3
-    """Curriculum: fraction of training over which the bounds rise to their maxima."""
-    max_steps: int = 300
-    """Episode length limit of the training scenarios, steps."""
+    curriculum: Curriculum = field(default_factory=Curriculum)
+    """The random training scenarios: each field of train.curriculum.Curriculum is a flag."""
     lidar_rays: int = 16
     """``lidar_rays`` of the env (fixes the observation layout)."""
     k_nearest: int = 4
@@ -164,20 +154,6 @@ class TrainConfig:
     """Write TensorBoard logs to ``<out_dir>/tb`` when tensorboard is installed."""
 
     @property
-    def curriculum(self) -> Curriculum:
-        """The scenario sampler these fields describe."""
-        return Curriculum(
-            robots_min=self.robots_min,
-            robots_max=self.robots_max,
-            obstacles_min=self.obstacles_min,
-            obstacles_max=self.obstacles_max,
-            start_robots_max=self.start_robots_max,
-            start_obstacles_max=self.start_obstacles_max,
-            warmup=self.warmup,
-            max_steps=self.max_steps,
-        )
-
-    @property
     def env_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``abc_env.parallel_env`` that RLPolicy's env needs."""
         return {"lidar_rays": self.lidar_rays, "k_nearest": self.k_nearest}
@@ -206,15 +182,12 @@ def _field_docs(cls: type) -> dict[str, str]:
     return docs
 
 
-def parse_args(args: Sequence[str] | None = None) -> TrainConfig:
-    """Parse ``train-rl`` arguments into a :class:`TrainConfig` (one flag per field)."""
-    parser = argparse.ArgumentParser(
-        prog="train-rl",
-        description="Train a PPO policy shared by every robot on random abc_env scenarios.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
-    docs = _field_docs(TrainConfig)
-    for f in fields(TrainConfig):
+def _add_flags(parser: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = ()) -> None:
+    """One ``--flag`` per dataclass field of ``cls``, its docstring as the help."""
+    docs = _field_docs(cls)
+    for f in fields(cls):
+        if f.name in skip:
+            continue
         flag = "--" + f.name.replace("_", "-")
         default = f.default
         if isinstance(default, bool):
@@ -224,39 +197,35 @@ def parse_args(args: Sequence[str] | None = None) -> TrainConfig:
             parser.add_argument(flag, type=int, nargs="+", default=default, help=docs.get(f.name))
         else:
             parser.add_argument(flag, type=type(default), default=default, help=docs.get(f.name))
-    namespace = parser.parse_args(args)
-    values = vars(namespace)
+
+
+def parse_args(args: Sequence[str] | None = None) -> TrainConfig:
+    """Parse ``train-rl`` arguments into a :class:`TrainConfig` (one flag per field)."""
+    parser = argparse.ArgumentParser(
+        prog="train-rl",
+        description="Train a PPO policy shared by every robot on random abc_env scenarios.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    _add_flags(parser, TrainConfig, skip=("curriculum",))
+    _add_flags(parser.add_argument_group("curriculum"), Curriculum)  # type: ignore[arg-type]
+    values = vars(parser.parse_args(args))
     values["net_arch"] = tuple(values["net_arch"])
-    return TrainConfig(**values)
+    curriculum = {f.name: values.pop(f.name) for f in fields(Curriculum)}
+    return TrainConfig(**values, curriculum=Curriculum(**curriculum))
 
 
 # -- files ---------------------------------------------------------------------------
 
 
-def _atomic(path: Path, write: Callable[[Any], None], mode: str = "wb") -> None:
-    """Write ``path`` through a temporary file and ``os.replace``, so it is never partial."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        with open(tmp, mode) as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def _write_json(path: Path, data: dict[str, Any]) -> None:
-    _atomic(path, lambda h: h.write(json.dumps(data, indent=2) + "\n"), mode="w")
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
 
 
 def _write_episodes(path: Path, episodes: list[tuple]) -> None:
-    def write(handle: Any) -> None:
+    with atomic_open(path, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(EPISODE_COLUMNS)
         writer.writerows(episodes)
-
-    _atomic(path, write, mode="w")
 
 
 def _read_episodes(path: Path) -> list[tuple]:
@@ -337,7 +306,8 @@ def write_learning_curve(episodes: list[tuple], path: Path, window: int = 500) -
     bottom.set_xlabel("timesteps (slot steps)")
     for axes in (top, bottom):
         axes.grid(alpha=0.3)
-    _atomic(path, lambda h: figure.savefig(h, format="png", dpi=110))
+    with atomic_open(path, "wb") as handle:
+        figure.savefig(handle, format="png", dpi=110)
 
 
 # -- callbacks -----------------------------------------------------------------------
@@ -442,6 +412,118 @@ def _build_model(config: TrainConfig, env: MaskedVecNormalize, out_dir: Path) ->
     )
 
 
+def _resume(
+    config: TrainConfig, vec_env: SlotVecEnv, out_dir: Path, manifest_path: Path
+) -> tuple[MaskedVecNormalize, PPO, list[tuple], list[dict[str, Any]]]:
+    """Load the latest checkpoint: ``(env, model, episodes, history)``.
+
+    ``history`` lists the earlier stages of the run: ``[{"from", "to", "config"}]``.
+    """
+    manifest = json.loads(manifest_path.read_text())
+    env = MaskedVecNormalize.load(str(out_dir / manifest["vecnormalize"]), vec_env)
+    env.training = True
+    model = PPO.load(out_dir / manifest["model"], env=env, device="cpu")
+    episodes = _read_episodes(out_dir / manifest["episodes"])
+    history = [*manifest.get("history", [])]
+    history.append({
+        "from": history[-1]["to"] if history else 0,
+        "to": model.num_timesteps,
+        "config": manifest["config"],
+    })  # fmt: skip
+    # New scenario seeds for the rest of the run: replaying the first episodes
+    # after a resume would repeat data the model has already learned from.
+    env.seed(config.seed + 7919 * (model.num_timesteps // 1000 + 1))
+    model._last_obs = None  # make learn() reset the (re-seeded) env
+    print(f"train-rl: resuming from {manifest['model']} at {model.num_timesteps} steps")
+    return env, model, episodes, history
+
+
+def _start(
+    config: TrainConfig, vec_env: SlotVecEnv, out_dir: Path
+) -> tuple[MaskedVecNormalize, PPO]:
+    """A fresh normalized env and PPO model."""
+    env = MaskedVecNormalize(
+        vec_env,
+        norm_obs=True,
+        norm_reward=config.norm_reward,
+        clip_obs=config.clip_obs,
+        gamma=config.gamma,
+    )
+    return env, _build_model(config, env, out_dir)
+
+
+def _save_model(path: Path, model: PPO) -> None:
+    with atomic_open(path, "wb") as handle:
+        model.save(handle)
+
+
+def _save_state(
+    out_dir: Path,
+    names: dict[str, str],
+    model: PPO,
+    env: MaskedVecNormalize,
+    episodes: list[tuple],
+) -> None:
+    """Write the model, VecNormalize state and episode log under ``names`` in ``out_dir``."""
+    _save_model(out_dir / names["model"], model)
+    atomic_write_bytes(out_dir / names["vecnormalize"], _pickled(env))
+    _write_episodes(out_dir / names["episodes"], episodes)
+
+
+def _checkpointer(
+    config: TrainConfig,
+    out_dir: Path,
+    model: PPO,
+    env: MaskedVecNormalize,
+    episodes: list[tuple],
+    history: list[dict[str, Any]],
+) -> Callable[[], None]:
+    """A function that writes a complete checkpoint, the manifest last, and prunes older."""
+
+    def save_checkpoint() -> None:
+        t = model.num_timesteps
+        names = {
+            "model": f"checkpoint-{t}.zip",
+            "vecnormalize": f"checkpoint-{t}-vecnormalize.pkl",
+            "episodes": f"checkpoint-{t}-episodes.csv",
+        }
+        _save_state(out_dir, names, model, env, episodes)
+        _write_json(
+            out_dir / "checkpoint.json",
+            {"timesteps": t, **names, "config": _jsonable(config), "history": history},
+        )
+        for old in out_dir.glob("checkpoint-*"):
+            if old.name not in names.values():
+                old.unlink()
+
+    return save_checkpoint
+
+
+def _write_outputs(
+    config: TrainConfig,
+    out_dir: Path,
+    model: PPO,
+    env: MaskedVecNormalize,
+    episodes: list[tuple],
+    history: list[dict[str, Any]],
+) -> dict[str, Path]:
+    """Write the final model, sidecar, VecNormalize state, episode log and curve."""
+    paths = {
+        "model": out_dir / "model.zip",
+        "sidecar": sidecar_path(out_dir / "model.zip"),
+        "vecnormalize": out_dir / "vecnormalize.pkl",
+        "episodes": out_dir / "episodes.csv",
+        "curve": out_dir / "learning_curve.png",
+        "checkpoint": out_dir / "checkpoint.json",
+    }
+    _save_model(paths["model"], model)
+    _write_json(paths["sidecar"], _sidecar(config, env, model.num_timesteps, history))
+    atomic_write_bytes(paths["vecnormalize"], _pickled(env))
+    _write_episodes(paths["episodes"], episodes)
+    write_learning_curve(episodes, paths["curve"])
+    return paths
+
+
 def main(args: Sequence[str] | TrainConfig | None = None) -> dict[str, Path]:
     """Train (or resume) and write every output; returns the paths written.
 
@@ -463,62 +545,19 @@ def main(args: Sequence[str] | TrainConfig | None = None) -> dict[str, Path]:
     vec_env = SlotVecEnv(
         config.curriculum,
         n_copies=config.n_copies,
-        max_robots=config.robots_max,
+        max_robots=config.curriculum.robots_max,
         n_workers=config.n_workers,
         env_kwargs=config.train_env_kwargs,
         features=EgocentricFeatures(config.lidar_rays, config.k_nearest),
         shaping=ProximityShaping(config.proximity_weight, config.proximity_margin),
     )
-    episodes: list[tuple] = []
-    # earlier stages of a resumed run: [{"from", "to", "config"}] (their timesteps)
-    history: list[dict[str, Any]] = []
     try:
         if config.resume:
-            manifest = json.loads(manifest_path.read_text())
-            env = MaskedVecNormalize.load(str(out_dir / manifest["vecnormalize"]), vec_env)
-            env.training = True
-            model = PPO.load(out_dir / manifest["model"], env=env, device="cpu")
-            episodes = _read_episodes(out_dir / manifest["episodes"])
-            history = [*manifest.get("history", [])]
-            history.append({
-                "from": history[-1]["to"] if history else 0,
-                "to": model.num_timesteps,
-                "config": manifest["config"],
-            })  # fmt: skip
-            # New scenario seeds for the rest of the run: replaying the first episodes
-            # after a resume would repeat data the model has already learned from.
-            env.seed(config.seed + 7919 * (model.num_timesteps // 1000 + 1))
-            model._last_obs = None  # make learn() reset the (re-seeded) env
-            print(f"train-rl: resuming from {manifest['model']} at {model.num_timesteps} steps")
+            env, model, episodes, history = _resume(config, vec_env, out_dir, manifest_path)
         else:
-            env = MaskedVecNormalize(
-                vec_env,
-                norm_obs=True,
-                norm_reward=config.norm_reward,
-                clip_obs=config.clip_obs,
-                gamma=config.gamma,
-            )
-            model = _build_model(config, env, out_dir)
+            (env, model), episodes, history = _start(config, vec_env, out_dir), [], []
         mask_callback = install_masking(model, seed=config.seed)
-
-        def save_checkpoint() -> None:
-            t = model.num_timesteps
-            names = {
-                "model": f"checkpoint-{t}.zip",
-                "vecnormalize": f"checkpoint-{t}-vecnormalize.pkl",
-                "episodes": f"checkpoint-{t}-episodes.csv",
-            }
-            _atomic(out_dir / names["model"], model.save)
-            _atomic(out_dir / names["vecnormalize"], lambda h: h.write(_pickled(env)))
-            _write_episodes(out_dir / names["episodes"], episodes)
-            _write_json(
-                manifest_path,
-                {"timesteps": t, **names, "config": _jsonable(config), "history": history},
-            )
-            for old in out_dir.glob("checkpoint-*"):
-                if old.name not in names.values():
-                    old.unlink()
-
+        save_checkpoint = _checkpointer(config, out_dir, model, env, episodes, history)
         monitor = _TrainingMonitor(config, vec_env, episodes, save_checkpoint)
         remaining = max(0, config.total_timesteps - model.num_timesteps)
         interrupted = False
@@ -534,19 +573,7 @@ def main(args: Sequence[str] | TrainConfig | None = None) -> dict[str, Path]:
             interrupted = True
             print("train-rl: interrupted; saving a checkpoint", file=sys.stderr)
         save_checkpoint()
-        paths = {
-            "model": out_dir / "model.zip",
-            "sidecar": sidecar_path(out_dir / "model.zip"),
-            "vecnormalize": out_dir / "vecnormalize.pkl",
-            "episodes": out_dir / "episodes.csv",
-            "curve": out_dir / "learning_curve.png",
-            "checkpoint": manifest_path,
-        }
-        _atomic(paths["model"], model.save)
-        _write_json(paths["sidecar"], _sidecar(config, env, model.num_timesteps, history))
-        _atomic(paths["vecnormalize"], lambda h: h.write(_pickled(env)))
-        _write_episodes(paths["episodes"], episodes)
-        write_learning_curve(episodes, paths["curve"])
+        paths = _write_outputs(config, out_dir, model, env, episodes, history)
         minutes = (time.perf_counter() - started) / 60.0
         status = "interrupted" if interrupted else "done"
         print(f"train-rl: {status} at {model.num_timesteps} steps in {minutes:.1f} min; "
@@ -563,7 +590,9 @@ def _pickled(env: MaskedVecNormalize) -> bytes:
 
 
 def _jsonable(config: TrainConfig) -> dict[str, Any]:
+    """The config as flat JSON data (the curriculum's fields beside the others, as flags)."""
     data = dataclasses.asdict(config)
+    data.update(data.pop("curriculum"))
     data["net_arch"] = list(config.net_arch)
     return data
 
