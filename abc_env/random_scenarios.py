@@ -28,6 +28,86 @@ def _random_polygon(rng: np.random.Generator, center: np.ndarray, size: float) -
     return center + local @ rotation.T
 
 
+def _place_obstacles(
+    rng: np.random.Generator,
+    n_obstacles: int,
+    width: float,
+    height: float,
+    gap: float,
+    obstacle_size: tuple[float, float],
+) -> list[np.ndarray]:
+    """Draw ``n_obstacles`` polygons keeping ``gap`` from each other and from the walls.
+
+    Raises:
+        ValueError: if 200 draws per obstacle cannot place them all.
+    """
+    polygons: list[np.ndarray] = []
+    shapes: list[shapely.Polygon] = []
+    for _ in range(200 * max(n_obstacles, 1)):
+        if len(polygons) == n_obstacles:
+            break
+        size = rng.uniform(*obstacle_size)
+        margin = gap + size * 1.6
+        if width <= 2 * margin or height <= 2 * margin:
+            continue
+        center = rng.uniform([margin, margin], [width - margin, height - margin])
+        polygon = _random_polygon(rng, center, size)
+        shape = shapely.Polygon(polygon)
+        x0, y0, x1, y1 = shape.bounds
+        if min(x0, y0, width - x1, height - y1) < gap:
+            continue
+        if any(shape.distance(other) < gap for other in shapes):
+            continue
+        polygons.append(np.round(polygon, 3))
+        shapes.append(shape)
+    else:
+        if len(polygons) < n_obstacles:
+            raise ValueError(
+                f"n_obstacles: could not place {n_obstacles} obstacles in a "
+                f"{width} x {height} world (placed {len(polygons)})"
+            )
+    return polygons
+
+
+def _place_robots(
+    rng: np.random.Generator,
+    n_robots: int,
+    polygons: list[np.ndarray],
+    width: float,
+    height: float,
+    a: float,
+    min_start_goal_distance: float,
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Draw starts, then goals: 2a from obstacles and walls, 3a from each other.
+
+    Raises:
+        ValueError: if a point cannot be placed in 10,000 draws.
+    """
+
+    def clear_point(taken: list[np.ndarray]) -> np.ndarray:
+        for _ in range(10_000):
+            point = rng.uniform([2 * a, 2 * a], [width - 2 * a, height - 2 * a])
+            if any(np.linalg.norm(point - q) < 3 * a for q in taken):
+                continue
+            if all(
+                geometry.point_polygon_distance(point[None], p)[0] >= 2 * a for p in polygons
+            ):
+                return np.round(point, 3)
+        raise ValueError(f"n_robots: could not place {n_robots} robots in this world")
+
+    starts: list[np.ndarray] = []
+    goals: list[np.ndarray] = []
+    for _ in range(n_robots):
+        starts.append(clear_point(starts + goals))
+    for index in range(n_robots):
+        for _ in range(1000):
+            goal = clear_point(goals + [s for j, s in enumerate(starts) if j != index])
+            if np.linalg.norm(goal - starts[index]) >= min_start_goal_distance:
+                break
+        goals.append(goal)
+    return starts, goals
+
+
 def random_scenario(
     n_robots: int,
     n_obstacles: int,
@@ -71,55 +151,10 @@ def random_scenario(
     if n_obstacles < 0:
         raise ValueError(f"n_obstacles: must be >= 0, got {n_obstacles}")
     rng = np.random.default_rng(seed)
-    a = robot_radius
-    gap = 6.0 * a
-    polygons: list[np.ndarray] = []
-    shapes: list[shapely.Polygon] = []
-    for _ in range(200 * max(n_obstacles, 1)):
-        if len(polygons) == n_obstacles:
-            break
-        size = rng.uniform(*obstacle_size)
-        margin = gap + size * 1.6
-        if width <= 2 * margin or height <= 2 * margin:
-            continue
-        center = rng.uniform([margin, margin], [width - margin, height - margin])
-        polygon = _random_polygon(rng, center, size)
-        shape = shapely.Polygon(polygon)
-        x0, y0, x1, y1 = shape.bounds
-        if min(x0, y0, width - x1, height - y1) < gap:
-            continue
-        if any(shape.distance(other) < gap for other in shapes):
-            continue
-        polygons.append(np.round(polygon, 3))
-        shapes.append(shape)
-    else:
-        if len(polygons) < n_obstacles:
-            raise ValueError(
-                f"n_obstacles: could not place {n_obstacles} obstacles in a "
-                f"{width} x {height} world (placed {len(polygons)})"
-            )
-
-    def clear_point(taken: list[np.ndarray]) -> np.ndarray:
-        for _ in range(10_000):
-            point = rng.uniform([2 * a, 2 * a], [width - 2 * a, height - 2 * a])
-            if any(np.linalg.norm(point - q) < 3 * a for q in taken):
-                continue
-            if all(
-                geometry.point_polygon_distance(point[None], p)[0] >= 2 * a for p in polygons
-            ):
-                return np.round(point, 3)
-        raise ValueError(f"n_robots: could not place {n_robots} robots in this world")
-
-    starts: list[np.ndarray] = []
-    goals: list[np.ndarray] = []
-    for _ in range(n_robots):
-        starts.append(clear_point(starts + goals))
-    for index in range(n_robots):
-        for _ in range(1000):
-            goal = clear_point(goals + [s for j, s in enumerate(starts) if j != index])
-            if np.linalg.norm(goal - starts[index]) >= min_start_goal_distance:
-                break
-        goals.append(goal)
+    polygons = _place_obstacles(rng, n_obstacles, width, height, 6.0 * robot_radius,
+                                obstacle_size)  # fmt: skip
+    starts, goals = _place_robots(rng, n_robots, polygons, width, height, robot_radius,
+                                  min_start_goal_distance)  # fmt: skip
     return Scenario(
         width=width,
         height=height,

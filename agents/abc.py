@@ -155,9 +155,7 @@ class ArtificialBeeColony:
         n, dim = self.n_sources, box.dim
         limit = n * dim if self.limit is None else self.limit
         counter = Budget(objective, run_budget(self.budget, budget, n), track_best=False)
-        sources = initial_population(box, n, rng, initial)
-        costs = counter(sources)
-        trials = np.zeros(n, dtype=np.int64)
+        colony = _Colony(initial_population(box, n, rng, initial), counter)
         # Every cycle's random numbers at once (an upper bound of cycles), so a cycle
         # costs few numpy calls; scouts draw theirs when they fly. Eq. 9 changes one
         # element x_ij per bee: it works on flat indices i * D + j into the sources.
@@ -168,70 +166,18 @@ class ArtificialBeeColony:
         spin = rng.random((cycles, n))
         rows = np.arange(n)
         target = rows * dim + column  # (cycles, 2, n): where each bee's x_ij goes
-        employed_i = target[:, 0]
         employed_k = (partner[:, 0] + (partner[:, 0] >= rows)) * dim + column[:, 0]
-        flat = sources.reshape(-1)
-        candidates = np.empty_like(sources)
-        candidate_flat = candidates.reshape(-1)
-        best_of = np.empty(n)
-        kept = (np.inf, None)  # the best source a scout threw away: (cost, x)
         for cycle in range(cycles):
-            # Employed bees (a cut-short phase: the first `count` bees only).
-            count = min(n, counter.remaining)
-            x_ij = flat[employed_i[cycle, :count]]
-            step = self._step(box, x_ij, flat[employed_k[cycle, :count]], u[cycle, 0, :count],
-                              column[cycle, 0, :count])  # fmt: skip
-            np.copyto(candidates, sources)
-            candidate_flat[employed_i[cycle, :count]] = step
-            candidate_costs = counter(candidates[:count])
-            better = candidate_costs < costs[:count]
-            np.copyto(sources[:count], candidates[:count], where=better[:, None])
-            np.copyto(costs[:count], candidate_costs, where=better)
-            trials[:count] += 1
-            np.putmask(trials[:count], better, 0)
+            colony.employed(box, target[cycle, 0], employed_k[cycle], u[cycle, 0],
+                            column[cycle, 0])  # fmt: skip
             if counter.remaining == 0:
                 break
-            # Onlookers: roulette on eq. 8 fitness, all picks from the post-employed state.
-            count = min(n, counter.remaining)
-            wheel = np.cumsum(abc_fitness(costs))
-            chosen = np.searchsorted(wheel, spin[cycle, :count] * wheel[-1], side="right")
-            np.minimum(chosen, n - 1, out=chosen)
-            draw, j = partner[cycle, 1, :count], column[cycle, 1, :count]
-            x_ij = flat[chosen * dim + j]
-            step = self._step(box, x_ij, flat[(draw + (draw >= chosen)) * dim + j],
-                              u[cycle, 1, :count], j)  # fmt: skip
-            np.take(sources, chosen, axis=0, out=candidates[:count])
-            candidate_flat[target[cycle, 1, :count]] = step
-            candidate_costs = counter(candidates[:count])
-            # Each picked source keeps its best neighbour if that beats it; the trial
-            # count grows by the onlookers that picked it (then resets for a winner).
-            np.copyto(best_of, costs)
-            np.minimum.at(best_of, chosen, candidate_costs)
-            won = best_of < costs
-            trials += np.bincount(chosen, minlength=n)
-            if won.any():
-                hit = candidate_costs == best_of[chosen]
-                hit &= won[chosen]
-                bees = np.flatnonzero(hit)[::-1]  # on a tie the first bee writes last
-                sources[chosen[bees]] = candidates[bees]
-                costs[chosen[bees]] = candidate_costs[bees]
-                np.putmask(trials, won, 0)
-            # Scout: at most one abandoned source per cycle.
-            worn = int(trials.argmax())
-            if trials[worn] > limit and counter.remaining > 0:
-                if costs[worn] < kept[0]:
-                    kept = (float(costs[worn]), sources[worn].copy())
-                sources[worn] = box.uniform(rng, 1)[0]
-                costs[worn] = counter(sources[worn : worn + 1])[0]
-                trials[worn] = 0
+            colony.onlookers(box, spin[cycle], partner[cycle, 1], column[cycle, 1],
+                             u[cycle, 1], target[cycle, 1])  # fmt: skip
+            colony.scout(box, rng, limit)
             if counter.remaining == 0:
                 break
-        best = int(costs.argmin())
-        if kept[1] is not None and kept[0] < costs[best]:
-            return OptimizeResult(x=kept[1], cost=kept[0], evaluations=counter.used)
-        return OptimizeResult(
-            x=sources[best].copy(), cost=float(costs[best]), evaluations=counter.used
-        )
+        return colony.result()
 
     @staticmethod
     def _step(
@@ -255,3 +201,125 @@ class ArtificialBeeColony:
         step *= u
         step += x_ij
         return box.fold(step)
+
+
+class _Colony:
+    """The food sources of one :meth:`ArtificialBeeColony.minimize` run and its phases.
+
+    Args:
+        sources: (n, D) initial sources (modified in place as the colony improves).
+        counter: the run's evaluation budget (scores the initial sources now).
+    """
+
+    def __init__(self, sources: np.ndarray, counter: Budget) -> None:
+        self.n = n = len(sources)
+        self.dim = sources.shape[1]
+        self.counter = counter
+        self.sources = sources
+        self.flat = sources.reshape(-1)
+        self.costs = counter(sources)
+        self.trials = np.zeros(n, dtype=np.int64)
+        self.candidates = np.empty_like(sources)
+        self.candidate_flat = self.candidates.reshape(-1)
+        self.best_of = np.empty(n)
+        self.kept: tuple[float, np.ndarray | None] = (np.inf, None)  # best scouted-out source
+
+    def employed(
+        self,
+        box: SearchBox,
+        target: np.ndarray,
+        partner: np.ndarray,
+        u: np.ndarray,
+        column: np.ndarray,
+    ) -> None:
+        """Employed bees (a cut-short phase: the first ``count`` bees only).
+
+        Args:
+            box: the search box.
+            target: (n,) flat index i * D + j of each bee's changed element.
+            partner: (n,) flat index k * D + j of its partner's element.
+            u: (n,) eq. 9 factors.
+            column: (n,) the dimension j.
+        """
+        count = min(self.n, self.counter.remaining)
+        sources, costs, trials = self.sources, self.costs, self.trials
+        step = ArtificialBeeColony._step(box, self.flat[target[:count]],
+                                         self.flat[partner[:count]], u[:count],
+                                         column[:count])  # fmt: skip
+        np.copyto(self.candidates, sources)
+        self.candidate_flat[target[:count]] = step
+        candidate_costs = self.counter(self.candidates[:count])
+        better = candidate_costs < costs[:count]
+        np.copyto(sources[:count], self.candidates[:count], where=better[:, None])
+        np.copyto(costs[:count], candidate_costs, where=better)
+        trials[:count] += 1
+        np.putmask(trials[:count], better, 0)
+
+    def onlookers(
+        self,
+        box: SearchBox,
+        spin: np.ndarray,
+        draw: np.ndarray,
+        j: np.ndarray,
+        u: np.ndarray,
+        target: np.ndarray,
+    ) -> None:
+        """Onlookers: roulette on eq. 8 fitness, all picks from the post-employed state.
+
+        Args:
+            box: the search box.
+            spin: (n,) uniform draws of the roulette.
+            draw: (n,) partner draws in [0, n - 1) (mapped past the chosen source).
+            j: (n,) the dimension changed.
+            u: (n,) eq. 9 factors.
+            target: (n,) flat index bee * D + j where each onlooker's element goes.
+        """
+        n, dim = self.n, self.dim
+        sources, costs, trials, flat = self.sources, self.costs, self.trials, self.flat
+        count = min(n, self.counter.remaining)
+        wheel = np.cumsum(abc_fitness(costs))
+        chosen = np.searchsorted(wheel, spin[:count] * wheel[-1], side="right")
+        np.minimum(chosen, n - 1, out=chosen)
+        draw, j = draw[:count], j[:count]
+        x_ij = flat[chosen * dim + j]
+        step = ArtificialBeeColony._step(box, x_ij, flat[(draw + (draw >= chosen)) * dim + j],
+                                         u[:count], j)  # fmt: skip
+        candidates = self.candidates
+        np.take(sources, chosen, axis=0, out=candidates[:count])
+        self.candidate_flat[target[:count]] = step
+        candidate_costs = self.counter(candidates[:count])
+        # Each picked source keeps its best neighbour if that beats it; the trial
+        # count grows by the onlookers that picked it (then resets for a winner).
+        best_of = self.best_of
+        np.copyto(best_of, costs)
+        np.minimum.at(best_of, chosen, candidate_costs)
+        won = best_of < costs
+        trials += np.bincount(chosen, minlength=n)
+        if won.any():
+            hit = candidate_costs == best_of[chosen]
+            hit &= won[chosen]
+            bees = np.flatnonzero(hit)[::-1]  # on a tie the first bee writes last
+            sources[chosen[bees]] = candidates[bees]
+            costs[chosen[bees]] = candidate_costs[bees]
+            np.putmask(trials, won, 0)
+
+    def scout(self, box: SearchBox, rng: np.random.Generator, limit: int) -> None:
+        """Scout: at most one abandoned source per cycle, replaced uniformly at random."""
+        worn = int(self.trials.argmax())
+        if self.trials[worn] > limit and self.counter.remaining > 0:
+            if self.costs[worn] < self.kept[0]:
+                self.kept = (float(self.costs[worn]), self.sources[worn].copy())
+            self.sources[worn] = box.uniform(rng, 1)[0]
+            self.costs[worn] = self.counter(self.sources[worn : worn + 1])[0]
+            self.trials[worn] = 0
+
+    def result(self) -> OptimizeResult:
+        """The best source, or the best one a scout threw away if that was better."""
+        best = int(self.costs.argmin())
+        cost, x = self.kept
+        if x is not None and cost < self.costs[best]:
+            return OptimizeResult(x=x, cost=cost, evaluations=self.counter.used)
+        return OptimizeResult(
+            x=self.sources[best].copy(), cost=float(self.costs[best]),
+            evaluations=self.counter.used,
+        )  # fmt: skip
