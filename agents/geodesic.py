@@ -1,6 +1,6 @@
 """Geodesic goal distance: the length of the shortest obstacle-free path to each goal.
 
-Beyond the paper (DESIGN.md section 1, ``goal_metric="geodesic"``): the one-step
+Beyond the paper (docs/model.md, section "Objective", ``goal_metric="geodesic"``): the one-step
 Euclidean goal term of NaBIC 2011 has local minima in front of concave obstacles; the
 obstacle-free path length has none but the goal. It is precomputed once per scenario as
 a distance field per goal on a regular grid and read back by bilinear interpolation.
