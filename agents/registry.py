@@ -240,7 +240,9 @@ def parse_option(name: str, text: str, hint: Any) -> Any:
             return kind(text)
         except ValueError:
             continue
-    wanted = " or ".join(getattr(c, "__name__", str(c)) for c in choices)
+    wanted = " or ".join(
+        "none" if c is type(None) else getattr(c, "__name__", str(c)) for c in choices
+    )
     raise ValueError(f"{name}: expected {wanted}, got {text!r}")
 
 
