@@ -3,24 +3,59 @@
 D. Karaboga, B. Basturk, "A powerful and efficient algorithm for numerical function
 optimization: artificial bee colony (ABC) algorithm", J. Global Optimization 39 (2007)
 459-471; as used by P. Bhattacharjee et al., "Multi-robot path-planning using artificial
-bee colony optimization algorithm", NaBIC 2011 (eq. 8-9, reconstructed in DESIGN.md).
+bee colony optimization algorithm", NaBIC 2011 (eq. 8-9; reconstructed in docs/model.md,
+section "ABC").
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from abc_env.agents.checks import check_int
 from abc_env.agents.search import (
+    BUDGET,
+    POPULATION,
     Budget,
     Objective,
     OptimizeResult,
     SearchBox,
+    configured,
     initial_population,
     run_budget,
 )
 
-__all__ = ["ArtificialBeeColony", "abc_fitness"]
+__all__ = ["ABCConfig", "ArtificialBeeColony", "abc_fitness"]
+
+
+@dataclass(frozen=True)
+class ABCConfig:
+    """The parameters of :class:`ArtificialBeeColony`, validated on construction.
+
+    Attributes:
+        n_sources: Np, number of food sources (= employed bees = onlookers), >= 2
+            (default :data:`agents.search.POPULATION`) [recon].
+        limit: trials before a source is abandoned, >= 1; None means ``Np * D`` [recon].
+        budget: objective evaluations per call of :meth:`ArtificialBeeColony.minimize`,
+            >= n_sources (default :data:`agents.search.BUDGET`) [recon].
+
+    Raises:
+        ValueError: naming the field and value, for a non-integer or too small one.
+    """
+
+    n_sources: int = POPULATION
+    limit: int | None = None
+    budget: int = BUDGET
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "n_sources", check_int("n_sources", self.n_sources, minimum=2))
+        if self.limit is not None:
+            object.__setattr__(self, "limit", check_int("limit", self.limit, minimum=1))
+        object.__setattr__(
+            self, "budget", check_int("budget", self.budget, minimum=self.n_sources)
+        )
 
 
 def abc_fitness(costs: np.ndarray) -> np.ndarray:
@@ -69,21 +104,22 @@ class ArtificialBeeColony:
     ``x_ij - x_kj`` and wraps ``v`` into (-pi, pi] [recon].
 
     Args:
-        n_sources: Np, number of food sources (= employed bees = onlookers), >= 2.
-            Default 20 [recon].
-        limit: trials before a source is abandoned; None means ``Np * D`` [recon].
-        budget: objective evaluations per call of :meth:`minimize`, >= n_sources.
-            The default 2,000 is the paper's Np = 20 over max_iter = 50 cycles of
-            2 Np evaluations [recon].
+        config: the parameters (default ``ABCConfig()``).
+        **overrides: fields of :class:`ABCConfig` replacing those of ``config``.
+
+    Attributes:
+        config: the validated parameters; ``n_sources``, ``limit`` and ``budget`` read
+            them.
 
     Raises:
         ValueError: naming the parameter and value, for a non-integer or too small one.
     """
 
-    def __init__(self, n_sources: int = 20, limit: int | None = None, budget: int = 2000) -> None:
-        self.n_sources = check_int("n_sources", n_sources, minimum=2)
-        self.limit = None if limit is None else check_int("limit", limit, minimum=1)
-        self.budget = check_int("budget", budget, minimum=self.n_sources)
+    def __init__(self, config: ABCConfig | None = None, **overrides: Any) -> None:
+        self.config = configured(ABCConfig, config, overrides)
+        self.n_sources = self.config.n_sources
+        self.limit = self.config.limit
+        self.budget = self.config.budget
 
     @property
     def size(self) -> int:
@@ -119,9 +155,7 @@ class ArtificialBeeColony:
         n, dim = self.n_sources, box.dim
         limit = n * dim if self.limit is None else self.limit
         counter = Budget(objective, run_budget(self.budget, budget, n), track_best=False)
-        sources = initial_population(box, n, rng, initial)
-        costs = counter(sources)
-        trials = np.zeros(n, dtype=np.int64)
+        colony = _Colony(initial_population(box, n, rng, initial), counter)
         # Every cycle's random numbers at once (an upper bound of cycles), so a cycle
         # costs few numpy calls; scouts draw theirs when they fly. Eq. 9 changes one
         # element x_ij per bee: it works on flat indices i * D + j into the sources.
@@ -132,70 +166,18 @@ class ArtificialBeeColony:
         spin = rng.random((cycles, n))
         rows = np.arange(n)
         target = rows * dim + column  # (cycles, 2, n): where each bee's x_ij goes
-        employed_i = target[:, 0]
         employed_k = (partner[:, 0] + (partner[:, 0] >= rows)) * dim + column[:, 0]
-        flat = sources.reshape(-1)
-        candidates = np.empty_like(sources)
-        candidate_flat = candidates.reshape(-1)
-        best_of = np.empty(n)
-        kept = (np.inf, None)  # the best source a scout threw away: (cost, x)
         for cycle in range(cycles):
-            # Employed bees (a cut-short phase: the first `count` bees only).
-            count = min(n, counter.remaining)
-            x_ij = flat[employed_i[cycle, :count]]
-            step = self._step(box, x_ij, flat[employed_k[cycle, :count]], u[cycle, 0, :count],
-                              column[cycle, 0, :count])  # fmt: skip
-            np.copyto(candidates, sources)
-            candidate_flat[employed_i[cycle, :count]] = step
-            candidate_costs = counter(candidates[:count])
-            better = candidate_costs < costs[:count]
-            np.copyto(sources[:count], candidates[:count], where=better[:, None])
-            np.copyto(costs[:count], candidate_costs, where=better)
-            trials[:count] += 1
-            np.putmask(trials[:count], better, 0)
+            colony.employed(box, target[cycle, 0], employed_k[cycle], u[cycle, 0],
+                            column[cycle, 0])  # fmt: skip
             if counter.remaining == 0:
                 break
-            # Onlookers: roulette on eq. 8 fitness, all picks from the post-employed state.
-            count = min(n, counter.remaining)
-            wheel = np.cumsum(abc_fitness(costs))
-            chosen = np.searchsorted(wheel, spin[cycle, :count] * wheel[-1], side="right")
-            np.minimum(chosen, n - 1, out=chosen)
-            draw, j = partner[cycle, 1, :count], column[cycle, 1, :count]
-            x_ij = flat[chosen * dim + j]
-            step = self._step(box, x_ij, flat[(draw + (draw >= chosen)) * dim + j],
-                              u[cycle, 1, :count], j)  # fmt: skip
-            np.take(sources, chosen, axis=0, out=candidates[:count])
-            candidate_flat[target[cycle, 1, :count]] = step
-            candidate_costs = counter(candidates[:count])
-            # Each picked source keeps its best neighbour if that beats it; the trial
-            # count grows by the onlookers that picked it (then resets for a winner).
-            np.copyto(best_of, costs)
-            np.minimum.at(best_of, chosen, candidate_costs)
-            won = best_of < costs
-            trials += np.bincount(chosen, minlength=n)
-            if won.any():
-                hit = candidate_costs == best_of[chosen]
-                hit &= won[chosen]
-                bees = np.flatnonzero(hit)[::-1]  # on a tie the first bee writes last
-                sources[chosen[bees]] = candidates[bees]
-                costs[chosen[bees]] = candidate_costs[bees]
-                np.putmask(trials, won, 0)
-            # Scout: at most one abandoned source per cycle.
-            worn = int(trials.argmax())
-            if trials[worn] > limit and counter.remaining > 0:
-                if costs[worn] < kept[0]:
-                    kept = (float(costs[worn]), sources[worn].copy())
-                sources[worn] = box.uniform(rng, 1)[0]
-                costs[worn] = counter(sources[worn : worn + 1])[0]
-                trials[worn] = 0
+            colony.onlookers(box, spin[cycle], partner[cycle, 1], column[cycle, 1],
+                             u[cycle, 1], target[cycle, 1])  # fmt: skip
+            colony.scout(box, rng, limit)
             if counter.remaining == 0:
                 break
-        best = int(costs.argmin())
-        if kept[1] is not None and kept[0] < costs[best]:
-            return OptimizeResult(x=kept[1], cost=kept[0], evaluations=counter.used)
-        return OptimizeResult(
-            x=sources[best].copy(), cost=float(costs[best]), evaluations=counter.used
-        )
+        return colony.result()
 
     @staticmethod
     def _step(
@@ -219,3 +201,125 @@ class ArtificialBeeColony:
         step *= u
         step += x_ij
         return box.fold(step)
+
+
+class _Colony:
+    """The food sources of one :meth:`ArtificialBeeColony.minimize` run and its phases.
+
+    Args:
+        sources: (n, D) initial sources (modified in place as the colony improves).
+        counter: the run's evaluation budget (scores the initial sources now).
+    """
+
+    def __init__(self, sources: np.ndarray, counter: Budget) -> None:
+        self.n = n = len(sources)
+        self.dim = sources.shape[1]
+        self.counter = counter
+        self.sources = sources
+        self.flat = sources.reshape(-1)
+        self.costs = counter(sources)
+        self.trials = np.zeros(n, dtype=np.int64)
+        self.candidates = np.empty_like(sources)
+        self.candidate_flat = self.candidates.reshape(-1)
+        self.best_of = np.empty(n)
+        self.kept: tuple[float, np.ndarray | None] = (np.inf, None)  # best scouted-out source
+
+    def employed(
+        self,
+        box: SearchBox,
+        target: np.ndarray,
+        partner: np.ndarray,
+        u: np.ndarray,
+        column: np.ndarray,
+    ) -> None:
+        """Employed bees (a cut-short phase: the first ``count`` bees only).
+
+        Args:
+            box: the search box.
+            target: (n,) flat index i * D + j of each bee's changed element.
+            partner: (n,) flat index k * D + j of its partner's element.
+            u: (n,) eq. 9 factors.
+            column: (n,) the dimension j.
+        """
+        count = min(self.n, self.counter.remaining)
+        sources, costs, trials = self.sources, self.costs, self.trials
+        step = ArtificialBeeColony._step(box, self.flat[target[:count]],
+                                         self.flat[partner[:count]], u[:count],
+                                         column[:count])  # fmt: skip
+        np.copyto(self.candidates, sources)
+        self.candidate_flat[target[:count]] = step
+        candidate_costs = self.counter(self.candidates[:count])
+        better = candidate_costs < costs[:count]
+        np.copyto(sources[:count], self.candidates[:count], where=better[:, None])
+        np.copyto(costs[:count], candidate_costs, where=better)
+        trials[:count] += 1
+        np.putmask(trials[:count], better, 0)
+
+    def onlookers(
+        self,
+        box: SearchBox,
+        spin: np.ndarray,
+        draw: np.ndarray,
+        j: np.ndarray,
+        u: np.ndarray,
+        target: np.ndarray,
+    ) -> None:
+        """Onlookers: roulette on eq. 8 fitness, all picks from the post-employed state.
+
+        Args:
+            box: the search box.
+            spin: (n,) uniform draws of the roulette.
+            draw: (n,) partner draws in [0, n - 1) (mapped past the chosen source).
+            j: (n,) the dimension changed.
+            u: (n,) eq. 9 factors.
+            target: (n,) flat index bee * D + j where each onlooker's element goes.
+        """
+        n, dim = self.n, self.dim
+        sources, costs, trials, flat = self.sources, self.costs, self.trials, self.flat
+        count = min(n, self.counter.remaining)
+        wheel = np.cumsum(abc_fitness(costs))
+        chosen = np.searchsorted(wheel, spin[:count] * wheel[-1], side="right")
+        np.minimum(chosen, n - 1, out=chosen)
+        draw, j = draw[:count], j[:count]
+        x_ij = flat[chosen * dim + j]
+        step = ArtificialBeeColony._step(box, x_ij, flat[(draw + (draw >= chosen)) * dim + j],
+                                         u[:count], j)  # fmt: skip
+        candidates = self.candidates
+        np.take(sources, chosen, axis=0, out=candidates[:count])
+        self.candidate_flat[target[:count]] = step
+        candidate_costs = self.counter(candidates[:count])
+        # Each picked source keeps its best neighbour if that beats it; the trial
+        # count grows by the onlookers that picked it (then resets for a winner).
+        best_of = self.best_of
+        np.copyto(best_of, costs)
+        np.minimum.at(best_of, chosen, candidate_costs)
+        won = best_of < costs
+        trials += np.bincount(chosen, minlength=n)
+        if won.any():
+            hit = candidate_costs == best_of[chosen]
+            hit &= won[chosen]
+            bees = np.flatnonzero(hit)[::-1]  # on a tie the first bee writes last
+            sources[chosen[bees]] = candidates[bees]
+            costs[chosen[bees]] = candidate_costs[bees]
+            np.putmask(trials, won, 0)
+
+    def scout(self, box: SearchBox, rng: np.random.Generator, limit: int) -> None:
+        """Scout: at most one abandoned source per cycle, replaced uniformly at random."""
+        worn = int(self.trials.argmax())
+        if self.trials[worn] > limit and self.counter.remaining > 0:
+            if self.costs[worn] < self.kept[0]:
+                self.kept = (float(self.costs[worn]), self.sources[worn].copy())
+            self.sources[worn] = box.uniform(rng, 1)[0]
+            self.costs[worn] = self.counter(self.sources[worn : worn + 1])[0]
+            self.trials[worn] = 0
+
+    def result(self) -> OptimizeResult:
+        """The best source, or the best one a scout threw away if that was better."""
+        best = int(self.costs.argmin())
+        cost, x = self.kept
+        if x is not None and cost < self.costs[best]:
+            return OptimizeResult(x=x, cost=cost, evaluations=self.counter.used)
+        return OptimizeResult(
+            x=self.sources[best].copy(), cost=float(self.costs[best]),
+            evaluations=self.counter.used,
+        )  # fmt: skip
