@@ -18,8 +18,10 @@ __all__ = ["BUILTIN_SCENARIOS", "load_scenario"]
 
 BUILTIN_SCENARIOS: tuple[str, ...] = (
     "paper_o2", "paper_o4", "paper_o5", "paper_o6", "paper_o8", "paper_o10",
+    "long_o2", "long_o4", "long_o5", "long_o6", "long_o8", "long_o10",
 )  # fmt: skip
-"""Names of the paper-style maps shipped in ``abc_env/maps`` (640 x 480, 10 robots)."""
+"""Names of the maps shipped in ``abc_env/maps`` (640 x 480, 10 robots): ``paper_o*`` at the
+paper's scale, ``long_o*`` the first release's maps (~3.7x longer paths); docs/maps.md."""
 
 
 def _read_table(path: Path, text: str) -> dict:
