@@ -212,7 +212,7 @@ def test_geodesic_escapes_the_u_cavity_where_euclidean_is_trapped():
 def test_geodesic_field_matches_exact_shortest_paths():
     from abc_env.shortest_path import ShortestPaths
 
-    scenario = abc_env.load_scenario("paper_o8")
+    scenario = abc_env.load_scenario("long_o8")
     field = geodesic_field(scenario)
     exact = ShortestPaths(scenario.obstacles, scenario.robot_radius, scenario.bounds)
     rng = np.random.default_rng(0)
