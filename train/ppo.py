@@ -274,40 +274,17 @@ def write_learning_curve(episodes: list[tuple], path: Path, window: int = 500) -
         path: the PNG to write.
         window: robot episodes per rolling mean.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from abc_env.render.learning import write_learning_curve as draw
 
-    figure = Figure(figsize=(7.0, 5.5), tight_layout=True)
-    FigureCanvasAgg(figure)
-    top, bottom = figure.subplots(2, 1, sharex=True)
-    if episodes:
-        data = np.asarray(episodes, dtype=np.float64)
-        steps = data[:, 0]
-        width = max(1, min(window, len(data) // 5 or 1))
-        kernel = np.ones(width) / width
-
-        def smooth(values: np.ndarray) -> np.ndarray:
-            return np.convolve(values, kernel, mode="valid")
-
-        x = steps[width - 1 :]
-        returns = smooth(data[:, 1])
-        top.plot(x, returns, color="C0")
-        # a robot pinned against another for a whole episode scores far below the rest;
-        # frame the bulk of the returns, not the outliers
-        low, high = np.percentile(data[:, 1], [5, 95])
-        top.set_ylim(min(low, returns.min()) - 1.0, max(high, returns.max()) + 1.0)
-        bottom.plot(x, smooth(data[:, 3]), color="C2", label="arrived")
-        bottom.plot(x, smooth(np.minimum(data[:, 4], 1.0)), color="C3", label="touched anything")
-        bottom.legend(loc="center right")
-        top.set_title(f"PPO, shared policy: rolling mean over {width} robot episodes")
-    top.set_ylabel("episode return (per robot)")
-    bottom.set_ylabel("fraction of robot episodes")
-    bottom.set_ylim(-0.02, 1.02)
-    bottom.set_xlabel("timesteps (slot steps)")
-    for axes in (top, bottom):
-        axes.grid(alpha=0.3)
-    with atomic_open(path, "wb") as handle:
-        figure.savefig(handle, format="png", dpi=110)
+    data = np.asarray(episodes, dtype=np.float64).reshape(-1, len(EPISODE_COLUMNS))
+    draw(
+        path,
+        data[:, 0],
+        data[:, 1],
+        {"arrived": data[:, 3], "touched anything": np.minimum(data[:, 4], 1.0)},
+        title="PPO, shared policy (per robot episode)",
+        window=window,
+    )
 
 
 # -- callbacks -----------------------------------------------------------------------
