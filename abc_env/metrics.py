@@ -1,6 +1,7 @@
 """Metrics of the paper (section V) and safety metrics: pure functions of trajectories.
 
-Definitions follow Bhattacharjee et al., NaBIC 2011, as reconstructed in DESIGN.md §1.
+Definitions follow Bhattacharjee et al., NaBIC 2011, section V, as written out in
+docs/model.md ("Metrics").
 For one scenario run ``k`` times with different seeds:
 
 * ``L(P)``: the length of a robot's traversed polyline (:func:`path_lengths`);
