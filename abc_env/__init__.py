@@ -3,24 +3,36 @@
 P. Bhattacharjee, P. Rakshit, I. Goswami, A. Konar, A. K. Nagar, "Multi-robot
 path-planning using artificial bee colony optimization algorithm", NaBIC 2011,
 pp. 219-224. The environment is a PettingZoo parallel env on pymunk; importing this
-package registers the centralized Gymnasium env ``abc_env/MultiRobot-v0``.
+package registers ``abc_env/MultiRobot-v1`` (and the first release's
+``abc_env/MultiRobot-v0``) with Gymnasium (the centralized env) and with PettingZoo's
+parallel and AEC registries (see :mod:`abc_env.registration`).
 """
+
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _distribution_version
 
 from abc_env.env import MultiRobotEnv, env, parallel_env
 from abc_env.random_scenarios import random_scenario
-from abc_env.registration import ENV_ID, register_envs
+from abc_env.registration import ENV_ID, ENV_ID_V0, register_envs
 from abc_env.scenario import Scenario
 from abc_env.scenario_files import BUILTIN_SCENARIOS, load_scenario
 from abc_env.world_view import WorldView
+
+try:
+    __version__: str = _distribution_version("abc_env")
+except PackageNotFoundError:  # a source tree on sys.path, not installed
+    __version__ = "0+unknown"
 
 register_envs()
 
 __all__ = [
     "BUILTIN_SCENARIOS",
     "ENV_ID",
+    "ENV_ID_V0",
     "MultiRobotEnv",
     "Scenario",
     "WorldView",
+    "__version__",
     "env",
     "load_scenario",
     "parallel_env",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -12,6 +13,7 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
+from abc_env.infos import agent_infos, check_info_layout
 from abc_env.observations import ObservationModel
 from abc_env.physics import CONTACT_KINDS, PhysicsWorld
 from abc_env.rewards import REWARD_TERMS, RewardWeights, reward_terms
@@ -40,7 +42,9 @@ class MultiRobotEnv(ParallelEnv):
 
     **Agents.** ``robot_0 .. robot_{n-1}`` (``possible_agents``). An agent that
     arrives (goal within ``goal_tolerance``) parks exactly on its goal as a static disc,
-    is terminated and leaves ``agents``; all others truncate after ``max_steps``.
+    is terminated and leaves ``agents``. The step that reaches ``max_steps`` (or
+    ``max_cycles``) ends the episode: every agent in that step's dicts reads
+    ``truncations[a] = True``, one that arrives on that step reads both flags True.
 
     **Action space.** ``Box(-pi, pi, (1,), float32)`` per agent: the absolute heading
     in radians (0 = +x, counter-clockwise). Values outside (-pi, pi] wrap.
@@ -61,14 +65,20 @@ class MultiRobotEnv(ParallelEnv):
                         nearest first, zero-padded
     ==================  =======================================================
 
-    **Rewards** (per agent and step; each weighted term is in ``infos[a]["reward_terms"]``;
+    **Rewards** (per agent and step; each weighted term is in ``infos[a]["reward_<term>"]``;
     weights in :class:`~abc_env.rewards.RewardWeights`): potential-based progress
     ``(d_before - d_after) / (v dt)``, minus 1 for a step touching anything, plus 10 on
     arrival, minus 0.01 per step.
 
-    **Infos.** ``position`` ((2,) float64, world units), ``path_length`` (world units
-    so far), ``contacts`` ({"robot", "obstacle", "wall"}: contacts begun so far),
-    ``arrived``, ``reward_terms``.
+    **Infos** (``info_layout="flat"``, the default): one flat mapping of numbers with
+    the keys :data:`abc_env.infos.FLAT_INFO_KEYS`: ``x``, ``y`` (position, world units),
+    ``path_length`` (world units so far), ``arrived`` (bool), ``contacts_robot``,
+    ``contacts_obstacle``, ``contacts_wall`` (contacts begun so far, int),
+    ``reward_progress``, ``reward_contact``, ``reward_arrival``, ``reward_time`` (this
+    step's weighted terms). ``info_layout="nested"`` gives v0's infos: ``position``
+    ((2,) float64), ``path_length``, ``contacts`` ({kind: int}), ``arrived``,
+    ``reward_terms`` ({term: float}). Every robot's counts are also the properties
+    ``contacts`` and ``path_lengths``.
 
     **State.** ``state()``: positions and goals / max(width, height), velocities / max
     speed (each (n, 2), flattened) and arrived flags (n), float32 of length 7n.
@@ -84,16 +94,22 @@ class MultiRobotEnv(ParallelEnv):
         lidar_rays, lidar_range, k_nearest: the observation's lidar and neighbours.
         reward_weights: a :class:`~abc_env.rewards.RewardWeights`.
         render_scale: pixels per world unit of rendered frames.
+        max_cycles: if given, replaces the scenario's ``max_steps`` (PettingZoo's name;
+            ``pettingzoo.make(..., max_cycles=k)`` passes it).
+        info_layout: ``"flat"`` (default) or ``"nested"`` (v0's infos); see Infos.
 
     **Bad input.** ``step`` before ``reset``, a missing or unknown agent, an agent that
     already arrived, an action of the wrong shape, NaN or inf raise ``ValueError``
     naming the agent, and leave the state unchanged.
 
-    **Version history.** v0: first release.
+    **Version history.**
+        v1: flat numeric infos with fixed keys (TorchRL/BenchMARL can spec them); every
+        agent of the last step reads ``truncations[a] = True``; ``max_cycles``.
+        v0: first release (nested infos; ``abc_env/MultiRobot-v0`` still builds them).
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 - PettingZoo's convention
-        "name": "abc_env_multirobot_v0",
+        "name": "abc_env_multirobot_v1",
         "render_modes": ["human", "rgb_array"],
         "render_fps": 10,
         "is_parallelizable": True,
@@ -110,6 +126,8 @@ class MultiRobotEnv(ParallelEnv):
         k_nearest: int = 4,
         reward_weights: RewardWeights | None = None,
         render_scale: float = 1.0,
+        max_cycles: int | None = None,
+        info_layout: str = "flat",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -119,6 +137,13 @@ class MultiRobotEnv(ParallelEnv):
         self.render_scale = float(render_scale)
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
         self._observation_config = (lidar_rays, lidar_range, k_nearest)
+        self.info_layout = check_info_layout(info_layout)
+        if max_cycles is not None and (
+            isinstance(max_cycles, bool) or not isinstance(max_cycles, (int, np.integer))
+            or max_cycles < 1
+        ):  # fmt: skip
+            raise ValueError(f"max_cycles: expected an integer >= 1 or None, got {max_cycles!r}")
+        self.max_cycles = None if max_cycles is None else int(max_cycles)
         self._set_scenario(load_scenario(scenario, n_robots))
         self.agents: list[str] = []
         self._world: PhysicsWorld | None = None
@@ -126,6 +151,8 @@ class MultiRobotEnv(ParallelEnv):
         self.np_random, _ = seeding.np_random(None)
 
     def _set_scenario(self, scenario: Scenario) -> None:
+        if self.max_cycles is not None and scenario.max_steps != self.max_cycles:
+            scenario = dataclasses.replace(scenario, max_steps=self.max_cycles)
         self.scenario = scenario
         n = scenario.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
@@ -196,21 +223,11 @@ class MultiRobotEnv(ParallelEnv):
 
     def _infos(self, indices: list[int], terms: np.ndarray) -> dict[str, dict[str, Any]]:
         """Infos of the robots ``indices``; ``terms`` is (4, len(indices)) reward terms."""
-        positions = self._world.positions[indices]
-        path_lengths = self._path_lengths[indices].tolist()
-        contacts = self._contacts[indices].tolist()
-        arrived = self._world.arrived[indices].tolist()
-        terms_by_robot = terms.T.tolist()
-        return {
-            self.possible_agents[index]: {
-                "position": positions[k],
-                "path_length": path_lengths[k],
-                "contacts": dict(zip(CONTACT_KINDS, contacts[k], strict=True)),
-                "arrived": arrived[k],
-                "reward_terms": dict(zip(REWARD_TERMS, terms_by_robot[k], strict=True)),
-            }
-            for k, index in enumerate(indices)
-        }
+        return agent_infos(
+            self.info_layout, [self.possible_agents[index] for index in indices],
+            self._world.positions[indices], self._path_lengths[indices],
+            self._contacts[indices], self._world.arrived[indices], terms,
+        )  # fmt: skip
 
     def _headings(self, actions: Mapping[str, Any]) -> np.ndarray:
         """Validate ``actions`` and return (n,) headings wrapped to [-pi, pi)."""
@@ -304,7 +321,7 @@ class MultiRobotEnv(ParallelEnv):
         rewards = dict(zip(agents, terms.sum(axis=0).tolist(), strict=True))
         arrived_list = arrived_now.tolist()
         terminations = dict(zip(agents, arrived_list, strict=True))
-        truncations = {a: truncated and not done for a, done in terminations.items()}
+        truncations = dict.fromkeys(agents, truncated)  # all of them: the episode ends
         infos = self._infos(live_list, terms)
         self.agents = [] if truncated else [
             agent for agent, done in zip(agents, arrived_list, strict=True) if not done

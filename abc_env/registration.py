@@ -1,13 +1,59 @@
-"""Registers the centralized env with Gymnasium as ``abc_env/MultiRobot-v0``."""
+"""Registers the envs with Gymnasium and PettingZoo (on ``import abc_env``).
+
+==================================  ==========================================================
+id                                  what
+==================================  ==========================================================
+``abc_env/MultiRobot-v1``           flat numeric infos (the default; see ``MultiRobotEnv``)
+``abc_env/MultiRobot-v0``           the first release's nested infos (``info_layout="nested"``)
+==================================  ==========================================================
+
+Each id is registered three times: Gymnasium (``gymnasium.make(id, ...)``: the centralized
+single-agent :class:`~abc_env.centralized.CentralizedEnv`), and PettingZoo's parallel and
+AEC registries (``pettingzoo.make("parallel" | "aec", id, max_cycles=k, ...)``, PettingZoo
+1.28+; ``max_cycles`` replaces the scenario's ``max_steps``). Keyword arguments go to
+:class:`~abc_env.env.MultiRobotEnv` (``scenario``, ``n_robots``, ...).
+"""
 
 from __future__ import annotations
 
-import gymnasium
+from typing import Any
 
-ENV_ID = "abc_env/MultiRobot-v0"
+import gymnasium
+import pettingzoo
+
+ENV_ID = "abc_env/MultiRobot-v1"
+"""The current id (flat infos)."""
+
+ENV_ID_V0 = "abc_env/MultiRobot-v0"
+"""The first release's id (nested infos)."""
+
+ENV_KWARGS: dict[str, dict[str, Any]] = {
+    ENV_ID: {"info_layout": "flat"},
+    ENV_ID_V0: {"info_layout": "nested"},
+}
+"""The keyword arguments each id fixes."""
+
+__all__ = ["ENV_ID", "ENV_ID_V0", "ENV_KWARGS", "register_envs"]
+
+_ENTRY_POINTS = {"parallel": "abc_env.env:parallel_env", "aec": "abc_env.env:env"}
 
 
 def register_envs() -> None:
-    """Register :class:`~abc_env.centralized.CentralizedEnv` (idempotent)."""
-    if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="abc_env.centralized:CentralizedEnv")
+    """Register every id of :data:`ENV_KWARGS` with Gymnasium and PettingZoo (idempotent).
+
+    PettingZoo before 1.28 has no registry; then only Gymnasium's ids are registered.
+    """
+    for env_id, kwargs in ENV_KWARGS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(
+                id=env_id, entry_point="abc_env.centralized:CentralizedEnv", kwargs=kwargs
+            )
+    if getattr(pettingzoo, "register", None) is None:
+        return
+    from pettingzoo.env_registry.registration import aec_registry, parallel_registry
+
+    registries = {"parallel": parallel_registry, "aec": aec_registry}
+    for env_id, kwargs in ENV_KWARGS.items():
+        for env_type, entry_point in _ENTRY_POINTS.items():
+            if env_id not in registries[env_type]:
+                pettingzoo.register(env_type, env_id, entry_point=entry_point, kwargs=kwargs)

@@ -93,8 +93,8 @@ def test_spaces_are_documented_shapes():
     state = env.state()
     assert state.shape == (42,) and env.state_space.contains(state)
     info = infos["robot_0"]
-    assert set(info) >= {"position", "path_length", "contacts", "arrived", "reward_terms"}
-    assert set(info["contacts"]) == {"robot", "obstacle", "wall"}
+    assert tuple(info) == abc_env.infos.FLAT_INFO_KEYS  # flat numeric infos (v1)
+    assert {"contacts_robot", "contacts_obstacle", "contacts_wall"} <= set(info)
 
 
 def test_observation_contents_goal_vector_and_lidar():
@@ -134,8 +134,8 @@ def test_arrival_terminates_parks_and_removes_agent():
     assert terminations == {"robot_0": True} and truncations == {"robot_0": False}
     assert env.agents == []
     info = infos["robot_0"]
-    assert info["arrived"] and info["reward_terms"]["arrival"] == 10.0
-    np.testing.assert_array_equal(info["position"], [50.0, 30.0])
+    assert info["arrived"] and info["reward_arrival"] == 10.0
+    assert (info["x"], info["y"]) == (50.0, 30.0)
     assert info["path_length"] == pytest.approx(30.0, abs=1e-9)
     assert total == pytest.approx(30.0 / 12.0 + 10.0 - 3 * 0.01)
     view = env.world_view()
@@ -156,7 +156,7 @@ def test_arrived_agent_stays_as_an_obstacle_and_rejects_actions():
         env.step({"robot_0": np.array([0.0]), "robot_1": np.array([np.pi])})
     for _ in range(5):  # drive robot_1 into the parked robot_0
         *_, infos = env.step({"robot_1": np.array([np.pi])})
-    assert infos["robot_1"]["contacts"]["robot"] >= 1
+    assert infos["robot_1"]["contacts_robot"] >= 1
     gap = np.linalg.norm(env.world_view().positions[1] - env.world_view().positions[0])
     assert gap >= 12.0 - 0.5
     np.testing.assert_array_equal(env.world_view().positions[0], [40.0, 30.0])
