@@ -11,6 +11,7 @@ import pytest
 import abc_env
 from abc_env import Scenario
 from abc_env.infos import FLAT_INFO_KEYS
+from abc_env.wrappers import IgnoreArrivedActions
 
 K = 4  # steps of the last-step-arrival scenario
 
@@ -161,3 +162,17 @@ def test_gymnasium_ids(env_id, layout):
 
 def test_version_comes_from_the_installed_distribution():
     assert abc_env.__version__ == importlib.metadata.version("abc_env")
+
+
+def test_ignore_arrived_actions_drops_only_arrived_agents():
+    env = IgnoreArrivedActions(abc_env.parallel_env(last_step_arrival(max_steps=K + 2)))
+    env.reset(seed=0)
+    for _ in range(K):
+        env.step(dict.fromkeys(env.possible_agents, EAST))
+    assert env.agents == ["robot_1"] and env.metadata is env.unwrapped.metadata
+    _, _, terminations, _, _ = env.step(dict.fromkeys(env.possible_agents, EAST))
+    assert set(terminations) == {"robot_1"}
+    with pytest.raises(ValueError, match="unknown agent 'robot_7'"):
+        env.step({"robot_1": EAST, "robot_7": EAST})
+    with pytest.raises(ValueError, match="already arrived"):
+        env.unwrapped.step({"robot_0": EAST, "robot_1": EAST})

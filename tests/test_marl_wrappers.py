@@ -1,0 +1,109 @@
+"""TorchRL's PettingZooWrapper and RLlib's ParallelPettingZooEnv play our env to its end.
+
+Both libraries come with the ``marl`` extra, which ``.ci/run`` installs, so these tests run
+in CI; without the extra they are skipped.
+"""
+
+import numpy as np
+import pettingzoo
+import pytest
+
+import abc_env
+from abc_env import Scenario
+from abc_env.wrappers import IgnoreArrivedActions
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("torchrl")
+pytest.importorskip("ray.rllib")
+
+from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv  # noqa: E402
+from torchrl.envs.libs.pettingzoo import PettingZooWrapper  # noqa: E402
+
+K = 4  # robot_0 is exactly speed * K from its goal
+
+
+def last_step_arrival(max_steps=K):
+    return Scenario(width=200.0, height=120.0, starts=[[20.0, 30.0], [20.0, 90.0]],
+                    goals=[[20.0 + 12.0 * K, 30.0], [180.0, 90.0]], speed=12.0,
+                    max_steps=max_steps)
+
+
+def torchrl_env(parallel):
+    # TorchRL passes every group member's action, arrived robots' included
+    return PettingZooWrapper(IgnoreArrivedActions(parallel), use_mask=True, done_on_any=False)
+
+
+def play_torchrl(env):
+    """Drive every robot east (heading 0) until the wrapper's ``done``; each step's "next"."""
+    td = env.reset()
+    history = []
+    while True:
+        td["robot", "action"] = env.full_action_spec["robot", "action"].zero()
+        td = env.step(td)
+        history.append(td["next"])
+        if td["next", "done"].all():
+            return history
+        td = env.step_mdp(td)
+
+
+@pytest.mark.parametrize("max_steps", [K, K + 2])
+def test_torchrl_wrapper_plays_to_the_end(max_steps):
+    env = torchrl_env(abc_env.parallel_env(last_step_arrival(max_steps)))
+    assert env.group_map == {"robot": ["robot_0", "robot_1"]}
+    history = play_torchrl(env)
+    assert len(history) == max_steps
+    assert not any(step["done"].item() for step in history[:-1])
+    last = history[-1]
+    assert last["robot", "done"].all() and last["robot", "truncated"][1].item()
+    arrival = history[K - 1]
+    assert arrival["robot", "terminated"].flatten().tolist() == [True, False]
+    assert arrival["robot", "info", "arrived"].tolist() == [1.0, 0.0]
+    assert arrival["robot", "info", "x"][0].item() == 20.0 + 12.0 * K
+    if max_steps > K:  # robot_0 parked: masked out of the later steps
+        assert last["robot", "mask"].tolist() == [False, False]
+        assert history[K]["robot", "mask"].tolist() == [False, True]
+
+
+def test_torchrl_rollout_of_a_registered_env_stops_at_max_cycles():
+    env = torchrl_env(pettingzoo.make("parallel", "abc_env/MultiRobot-v1", n_robots=6,
+                                      max_cycles=5))
+    rollout = env.rollout(100)
+    assert rollout.shape == (5,)
+    assert rollout["next", "done"].flatten().tolist() == [False] * 4 + [True]
+    assert rollout["next", "robot", "observation"].shape == (5, 6, 37)
+
+
+def play_rllib(env):
+    obs, _ = env.reset(seed=0)
+    history = []
+    done = set()
+    while True:  # as RLlib's runners do: actions for the agents not done yet
+        obs, rewards, terminations, truncations, infos = env.step(
+            {agent: np.zeros(1, np.float32) for agent in obs if agent not in done})
+        done |= {a for a in terminations if terminations[a] or truncations[a]}
+        history.append((rewards, terminations, truncations, infos))
+        if terminations["__all__"] or truncations["__all__"]:
+            return history
+
+
+@pytest.mark.parametrize("max_steps", [K, K + 2])
+def test_rllib_wrapper_plays_to_the_end(max_steps):
+    env = ParallelPettingZooEnv(abc_env.parallel_env(last_step_arrival(max_steps)))
+    history = play_rllib(env)
+    assert len(history) == max_steps
+    _, terminations, truncations, infos = history[K - 1]
+    assert terminations["robot_0"] and infos["robot_0"]["arrived"]
+    _, terminations, truncations, _ = history[-1]
+    assert truncations["__all__"] and not terminations["__all__"]
+    assert truncations["robot_1"]
+    assert ("robot_0" in truncations) == (max_steps == K)
+
+
+def test_rllib_wrapper_on_a_registered_env_with_max_cycles():
+    env = ParallelPettingZooEnv(pettingzoo.make("parallel", "abc_env/MultiRobot-v1",
+                                                scenario="paper_o2", max_cycles=6))
+    history = play_rllib(env)
+    assert len(history) == 6
+    _, _, truncations, _ = history[-1]
+    assert all(truncations.values())
+    assert len(truncations) == 1 + len(env.par_env.possible_agents)
