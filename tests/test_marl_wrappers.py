@@ -4,6 +4,10 @@ Both libraries come with the ``marl`` extra, which ``.ci/run`` installs, so thes
 in CI; without the extra they are skipped.
 """
 
+import runpy
+import sys
+from pathlib import Path
+
 import numpy as np
 import pettingzoo
 import pytest
@@ -107,3 +111,15 @@ def test_rllib_wrapper_on_a_registered_env_with_max_cycles():
     _, _, truncations, _ = history[-1]
     assert all(truncations.values())
     assert len(truncations) == 1 + len(env.par_env.possible_agents)
+
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+@pytest.mark.parametrize("name", ["torchrl_pettingzoo.py", "rllib_pettingzoo.py"])
+def test_examples_play_an_episode(name, monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", [name, "--robots", "3", "--max-cycles", "8"])
+    runpy.run_path(str(EXAMPLES / name), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "steps: 8" in out
+    assert out.count("True") >= 3  # every robot truncated at max_cycles
