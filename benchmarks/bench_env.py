@@ -4,8 +4,10 @@ Run: ``python benchmarks/bench_env.py [--rounds 10 --steps 300]``. Both envs ste
 through pre-drawn random actions, observations included, resetting when an episode
 ends. Rounds of each env alternate, so both see the same machine load; the best
 round of each (the one least disturbed by other processes) gives the printed rates
-and their ratio, and the medians are printed beside them. The peer is mpe2's
-simple_spread_v3 with N = 10 and continuous actions, when installed (``pip install mpe2``).
+and their ratio, and the medians are printed beside them. The peer is mpe2's simple
+spread with N = 10 and continuous actions, when installed (``pip install mpe2``):
+``simple_spread_v4`` (mpe2 1.2) or ``simple_spread_v3`` (mpe2 1.1); the output names the
+one that ran.
 The observations use the numba kernels of the ``fast`` extra when it is installed; set
 ``ABC_ENV_NO_NUMBA=1`` to time the numpy path.
 """
@@ -13,6 +15,7 @@ The observations use the numba kernels of the ``fast`` extra when it is installe
 from __future__ import annotations
 
 import argparse
+import importlib
 import statistics
 import time
 from collections.abc import Callable
@@ -45,12 +48,27 @@ def abc_env_stepper(steps: int, seed: int) -> Callable[[], float]:
     return stepper(env, actions, seed)
 
 
-def mpe2_stepper(steps: int, seed: int) -> Callable[[], float] | None:
+MPE2_SIMPLE_SPREAD = ("simple_spread_v4", "simple_spread_v3")
+"""mpe2's simple spread modules, newest first: v4 in mpe2 1.2, v3 in mpe2 1.1."""
+
+
+def mpe2_simple_spread() -> tuple[str, str, object] | None:
+    """``(mpe2 version, module name, module)`` of the newest simple spread, or None."""
     try:
-        from mpe2 import simple_spread_v3
+        import mpe2
     except ImportError:
         return None
-    env = simple_spread_v3.parallel_env(N=10, continuous_actions=True, max_cycles=300)
+    for name in MPE2_SIMPLE_SPREAD:
+        try:
+            module = importlib.import_module(f"mpe2.{name}")
+        except ImportError:
+            continue
+        return getattr(mpe2, "__version__", "?"), name, module
+    return None
+
+
+def mpe2_stepper(module, steps: int, seed: int) -> Callable[[], float]:
+    env = module.parallel_env(N=10, continuous_actions=True, max_cycles=300)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     shape = (steps, 10, *env.action_space(env.possible_agents[0]).shape)
@@ -66,7 +84,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     ours_run = abc_env_stepper(args.steps, args.seed)
-    theirs_run = mpe2_stepper(args.steps, args.seed)
+    peer = mpe2_simple_spread()
+    theirs_run = None if peer is None else mpe2_stepper(peer[2], args.steps, args.seed)
     ours, theirs = [], []
     for _ in range(args.rounds):
         ours.append(ours_run())
@@ -79,10 +98,12 @@ def main() -> None:
     print(f"abc_env paper_o8 n=10 random headings ({path} observations): "
           f"best {max(ours):,.0f} steps/s, median {statistics.median(ours):,.0f} "
           f"({total} steps)")  # fmt: skip
-    if theirs_run is None:
-        print("mpe2 not installed: no side-by-side figure (pip install mpe2)")
+    if peer is None or theirs_run is None:
+        print(f"mpe2 not installed or without {' / '.join(MPE2_SIMPLE_SPREAD)}: "
+              "no side-by-side figure (pip install mpe2)")
         return
-    print(f"mpe2 simple_spread_v3 N=10 continuous: best {max(theirs):,.0f} steps/s, "
+    version, name, _ = peer
+    print(f"mpe2 {version} {name} N=10 continuous: best {max(theirs):,.0f} steps/s, "
           f"median {statistics.median(theirs):,.0f} ({total} steps)")  # fmt: skip
     ratios = [a / b for a, b in zip(ours, theirs, strict=True)]
     print(f"ratio abc_env / mpe2: best-to-best {max(ours) / max(theirs):.1f}x, "
