@@ -223,10 +223,11 @@ class MultiRobotEnv(ParallelEnv):
 
     def _infos(self, indices: list[int], terms: np.ndarray) -> dict[str, dict[str, Any]]:
         """Infos of the robots ``indices``; ``terms`` is (4, len(indices)) reward terms."""
+        world = self._require_reset("infos")
         return agent_infos(
             self.info_layout, [self.possible_agents[index] for index in indices],
-            self._world.positions[indices], self._path_lengths[indices],
-            self._contacts[indices], self._world.arrived[indices], terms,
+            world.positions[indices], self._path_lengths[indices],
+            self._contacts[indices], world.arrived[indices], terms,
         )  # fmt: skip
 
     def _headings(self, actions: Mapping[str, Any]) -> np.ndarray:
@@ -289,7 +290,7 @@ class MultiRobotEnv(ParallelEnv):
             agents that were live before the step.
         """
         headings = self._headings(actions)
-        world = self._world
+        world = self._require_reset("step")
         scenario = self.scenario
         live_list = [self._index[agent] for agent in self.agents]
         live = np.array(live_list)
@@ -353,9 +354,10 @@ class MultiRobotEnv(ParallelEnv):
         self._require_reset("observations")
         return self._observations.copy()
 
-    def _require_reset(self, what: str) -> None:
+    def _require_reset(self, what: str) -> PhysicsWorld:
         if self._world is None:
             raise ValueError(f"{what}: call env.reset() first")
+        return self._world
 
     def world_view(self) -> WorldView:
         """A frozen snapshot of the world for planners (see :class:`WorldView`)."""
