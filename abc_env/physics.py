@@ -8,7 +8,7 @@ than half its radius in one, so a disc cannot tunnel through a wall 2 units thic
 Robots are velocity-controlled: at each substep a moving robot's velocity is set to
 carry it ``min(speed dt, distance to goal)`` along its heading over the whole step; the
 solver only changes that when the disc touches something. In free space the robot
-therefore ends exactly where the planners' kinematics (DESIGN.md, eq. 1-4) say.
+therefore ends exactly where the planners' kinematics (docs/model.md, "Kinematics") say.
 """
 
 from __future__ import annotations
@@ -29,6 +29,39 @@ CONTACT_KINDS: tuple[str, ...] = ("robot", "obstacle", "wall")
 
 _ROBOT, _PARKED, _OBSTACLE, _WALL = 1, 2, 3, 4
 _KIND_COLUMN = {_ROBOT: 0, _PARKED: 0, _OBSTACLE: 1, _WALL: 2}
+
+
+class _BatchBuffer(pymunk.batch.Buffer):
+    """A ``pymunk.batch.Buffer`` that frees its C arrays when it is collected.
+
+    pymunk 7.4's ``Buffer`` mallocs a float and an int array (``pmFloatArrayNew``,
+    ``pmIntArrayNew``) and never frees them: about 0.15 KB per Buffer, plus whatever
+    ``get_space_bodies`` grew them to. A world made three per episode and three more
+    per parked robot, so memory grew by ~1 KB per reset. Here each array is freed by
+    ``ffi.gc``; an array whose storage ``set_float_buf`` replaced by a numpy array
+    gets its own storage back first, so only memory that pymunk allocated is freed.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        ffi, lib = pymunk.batch.ffi, pymunk.batch.lib
+        # pymunk's own float storage while set_float_buf has a numpy array in its place.
+        own_storage: list[object] = []
+        self._own_float_storage = own_storage
+
+        def free_floats(array: object) -> None:
+            if own_storage:
+                array.arr = own_storage[0]
+            lib.pmFloatArrayFree(array)
+
+        self._float_arr = ffi.gc(self._float_arr, free_floats)
+        self._int_arr = ffi.gc(self._int_arr, lib.pmIntArrayFree)
+
+    def set_float_buf(self, buffer: object) -> None:
+        """Use ``buffer``'s memory as the float array (never grown into afterwards)."""
+        if not self._own_float_storage:
+            self._own_float_storage.append(self._float_arr.arr)
+        super().set_float_buf(buffer)
 
 
 class PhysicsWorld:
@@ -124,7 +157,7 @@ class PhysicsWorld:
         (``pymunk.batch``), in the order in which the space iterates its bodies; this
         order changes only when bodies are removed, so it is read again after parking.
         """
-        ids = pymunk.batch.Buffer()
+        ids = _BatchBuffer()
         pymunk.batch.get_space_bodies(self._space, pymunk.batch.BodyFields.BODY_ID, ids)
         row_of = {body_id: row for row, body_id in
                   enumerate(memoryview(ids.int_buf()).cast("P").tolist())}  # fmt: skip
@@ -138,9 +171,9 @@ class PhysicsWorld:
             + [row_of[self._drivers[i].id] for i in moving], dtype=np.intp,
         )  # fmt: skip
         self._velocity_rows = np.zeros((len(row_of), 2))
-        self._velocity_buffer = pymunk.batch.Buffer()
+        self._velocity_buffer = _BatchBuffer()
         self._velocity_buffer.set_float_buf(self._velocity_rows)
-        self._positions_buffer = pymunk.batch.Buffer()
+        self._positions_buffer = _BatchBuffer()
 
     def _set_velocities(self) -> None:
         """Hand every row of ``_velocity_rows`` (its memory, no copy) to its body."""

@@ -111,3 +111,33 @@ def test_parked_robot_is_a_fixed_disc():
         world.step(np.array([0.0, np.pi]))
     np.testing.assert_array_equal(world.positions[0], [60.0, 50.0])
     assert world.positions[1, 0] >= 72.0 - 0.5
+
+
+def _resident_kb():
+    import gc
+    import os
+
+    gc.collect()
+    with open("/proc/self/statm") as statm:
+        return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1024
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/proc/self/statm"), reason="Linux only")
+def test_worlds_free_their_memory():
+    # Each world used to keep ~1 KB of pymunk.batch arrays (3 per world, 3 per parking).
+    import gc
+
+    scenario = abc_env.load_scenario("paper_o8")
+
+    def build_and_drop(count):
+        for k in range(count):
+            world = PhysicsWorld(scenario)
+            world.park(k % scenario.n_robots)
+            if k % 20 == 0:
+                gc.collect()
+
+    build_and_drop(200)  # warm-up: allocator pools fill
+    before = _resident_kb()
+    build_and_drop(800)  # leaking, this grew by ~900 KB
+    grown = _resident_kb() - before
+    assert grown < 300, f"{grown:.0f} KB more after 800 worlds"
