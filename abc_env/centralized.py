@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
@@ -115,3 +116,7 @@ class CentralizedEnv(gymnasium.Env):
     def close(self) -> None:
         """Close the render window, if any."""
         self.parallel_env.close()
+
+    def __copy__(self) -> CentralizedEnv:
+        """An independent copy (``copy.deepcopy``; see :meth:`MultiRobotEnv.__copy__`)."""
+        return copy.deepcopy(self)

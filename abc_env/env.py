@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -10,7 +11,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
-from pettingzoo.utils import parallel_to_aec
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from abc_env.observations import ObservationModel
 from abc_env.physics import CONTACT_KINDS, PhysicsWorld
@@ -185,7 +187,6 @@ class MultiRobotEnv(ParallelEnv):
         self._path_lengths = np.zeros(n)
         self._contacts = np.zeros((n, len(CONTACT_KINDS)), dtype=np.int64)
         self._steps = 0
-        self._truncated = False
         self.agents = self.possible_agents[:]
         self._observations = self._observe(self._world.positions, self._velocities)
         infos = self._infos(list(range(n)), np.zeros((len(REWARD_TERMS), n)))
@@ -293,7 +294,7 @@ class MultiRobotEnv(ParallelEnv):
                 world.park(index)
                 self._velocities[index] = 0.0
         self._steps += 1
-        self._truncated = truncated = self._steps >= scenario.max_steps
+        truncated = self._steps >= scenario.max_steps
         terms = reward_terms(
             self.reward_weights, distance_before, distance_after,
             scenario.speeds[live] * world.dt, touching[live], arrived_now,
@@ -377,6 +378,8 @@ class MultiRobotEnv(ParallelEnv):
             gymnasium.logger.warn("render: called with render_mode=None; nothing to draw")
             return None
         self._require_reset("render")
+        if self._renderer is not None and self._renderer.scenario is not self.scenario:
+            self.close()  # reset switched maps: draw the new one at its own size
         if self._renderer is None:
             from abc_env.render.frames import FrameRenderer
 
@@ -392,6 +395,21 @@ class MultiRobotEnv(ParallelEnv):
             self._renderer.close()
             self._renderer = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        """All of the env but its renderer (pygame); a copy draws its frames afresh.
+
+        The physics world pickles by its history (see
+        :meth:`~abc_env.physics.PhysicsWorld.__getstate__`), so an unpickled or copied
+        env continues bit for bit as this one would.
+        """
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+    def __copy__(self) -> MultiRobotEnv:
+        """An independent copy: ``copy.copy`` is ``copy.deepcopy`` (shared worlds would mix)."""
+        return copy.deepcopy(self)
+
 
 def parallel_env(
     scenario: str | Path | Scenario = "paper_o4", n_robots: int | None = None, **kwargs: Any
@@ -404,4 +422,11 @@ def env(
     scenario: str | Path | Scenario = "paper_o4", n_robots: int | None = None, **kwargs: Any
 ):
     """The AEC version of :func:`parallel_env` (``parallel_to_aec``, order-enforcing)."""
-    return parallel_to_aec(parallel_env(scenario, n_robots, **kwargs))
+    return _OrderEnforcedAEC(parallel_to_aec_wrapper(parallel_env(scenario, n_robots, **kwargs)))
+
+
+class _OrderEnforcedAEC(OrderEnforcingWrapper):
+    """What ``pettingzoo.utils.parallel_to_aec`` returns, but ``copy.copy`` is independent."""
+
+    def __copy__(self) -> _OrderEnforcedAEC:
+        return copy.deepcopy(self)

@@ -87,6 +87,10 @@ class PhysicsWorld:
     ) -> None:
         self.scenario = scenario
         self.dt = float(dt)
+        self._settings = (self.dt, float(wall_thickness), int(solver_iterations))
+        # Every step's headings and every parked index since construction, in order:
+        # the world is copied and pickled by building it again and replaying these.
+        self._history: list[np.ndarray | int] = []
         n = scenario.n_robots
         a = scenario.robot_radius
         self.substeps = max(1, math.ceil(float(scenario.speeds.max()) * self.dt / (0.5 * a)))
@@ -209,6 +213,7 @@ class PhysicsWorld:
             step by kind (:data:`CONTACT_KINDS`), and (n,) bool robots that touched
             anything during this step. :attr:`positions` holds the new centres.
         """
+        self._history.append(np.array(headings, dtype=np.float64))
         moving = self._moving
         offset = self._moving_goals - self.positions[moving]
         remaining = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)
@@ -251,6 +256,7 @@ class PhysicsWorld:
         """Park robot ``index`` on its goal as a static disc that others must avoid."""
         if self.arrived[index]:
             return
+        self._history.append(int(index))
         self._space.remove(*self._parts[index])
         goal = self.scenario.goals[index]
         parked = pymunk.Circle(self._space.static_body, self.scenario.robot_radius,
@@ -262,3 +268,32 @@ class PhysicsWorld:
         self.positions[index] = goal
         self.arrived[index] = True
         self._index_rows()
+
+    def __getstate__(self) -> dict[str, object]:
+        """The scenario, the settings and the history of steps and parkings.
+
+        A pymunk Space does pickle, but rebuilt by re-adding its bodies, shapes and
+        cached contacts; with contacts open, the copy's continuation drifts from the
+        original's (by up to 1e-4 world units in 265 steps of 10 pushing discs).
+        Replaying the history in a world built afresh repeats every floating-point
+        operation of the original, so the copy continues bit for bit (cost: one step
+        per step played so far).
+        """
+        return {
+            "scenario": self.scenario,
+            "settings": self._settings,
+            "history": list(self._history),
+            "positions": self.positions.copy(),
+        }
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """Build the world again and replay its history (see :meth:`__getstate__`)."""
+        dt, wall_thickness, solver_iterations = state["settings"]
+        self.__init__(state["scenario"], dt, wall_thickness, solver_iterations)
+        for event in state["history"]:
+            if isinstance(event, int):
+                self.park(event)
+            else:
+                self.step(event)
+        if not np.array_equal(self.positions, state["positions"]):
+            raise RuntimeError("PhysicsWorld: replaying the history did not reproduce the world")

@@ -216,6 +216,19 @@ class Scenario:
             "obstacles": [{"vertices": p.tolist()} for p in self.obstacles],
         }
 
+    def __reduce__(self) -> tuple[type, tuple[object, ...]]:
+        """Pickle by the constructor's arguments: unpickled, it is validated and read-only."""
+        return (Scenario, (
+            self.width, self.height, self.starts, self.goals, self.obstacles,
+            self.robot_radius, self.speed, self.goal_tolerance, self.max_steps, self.name,
+        ))  # fmt: skip
+
+    def __copy__(self) -> Scenario:
+        return self  # immutable
+
+    def __deepcopy__(self, memo: dict[int, object]) -> Scenario:
+        return self  # immutable
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Scenario):
             return NotImplemented
