@@ -7,7 +7,7 @@ read-only. Lengths are in world units (the paper's pixels), times in seconds.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -137,8 +137,8 @@ class Scenario:
         for index, (x, y) in enumerate(points):
             if not (a <= x <= self.width - a and a <= y <= self.height - a):
                 raise ValueError(
-                    f"{name}[{index}]: disc of radius {a} at ({x}, {y}) is not inside the "
-                    f"world [0, {self.width}] x [0, {self.height}]"
+                    f"{name}[{index}]: disc of radius {a} (robot_radius) at ({x}, {y}) is not "
+                    f"inside the world [0, {self.width}] x [0, {self.height}] (width x height)"
                 )
         for k, polygon in enumerate(self.obstacles):
             clearance = geometry.point_polygon_distance(points, polygon)
@@ -147,7 +147,8 @@ class Scenario:
                 index = close[0]
                 raise ValueError(
                     f"{name}[{index}]: {points[index].tolist()} is {clearance[index]:.3f} from "
-                    f"obstacles[{k}], closer than the robot radius {a}"
+                    f"obstacles[{k}] {polygon.tolist()}, closer than the robot radius {a} "
+                    f"(robot_radius)"
                 )
         gaps = np.linalg.norm(points[:, None] - points[None], axis=-1)
         i, j = np.triu_indices(len(points), k=1)
@@ -156,7 +157,8 @@ class Scenario:
             first = close[0]
             raise ValueError(
                 f"{name}[{i[first]}] and {name}[{j[first]}]: {gaps[i[first], j[first]]:.3f} "
-                f"apart, closer than two radii ({2 * a})"
+                f"apart ({points[i[first]].tolist()}, {points[j[first]].tolist()}), closer than "
+                f"two radii ({2 * a}, robot_radius {a})"
             )
 
     @property
@@ -238,54 +240,134 @@ class Scenario:
         return hash(repr(self.to_dict()))
 
 
-def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
+def scenario_from_dict(data: object, source: str = "scenario") -> Scenario:
     """Build a :class:`Scenario` from the scenario-file layout, rejecting unknown keys.
 
     Args:
-        data: the parsed TOML/JSON table.
-        source: where it came from, for error messages.
+        data: the parsed TOML/JSON document.
+        source: where it came from (a file name), for error messages.
+
+    Raises:
+        ValueError: ``"<source>: <field>: <problem>, got <value>"`` for any malformed
+            document, the field named in the file's layout (``robots[2].start``,
+            ``obstacles[0].vertices``, ``speed[3]``).
     """
-    known = {
-        "name", "width", "height", "robot_radius", "speed", "goal_tolerance",
-        "max_steps", "robots", "obstacles",
-    }  # fmt: skip
-    if not isinstance(data, dict):
-        raise ValueError(f"{source}: expected a table at the top level, got {type(data).__name__}")
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ValueError(f"{source}: unknown key {unknown[0]!r} (known: {sorted(known)})")
-    for required in ("width", "height", "robots"):
-        if required not in data:
-            raise ValueError(f"{source}: missing key {required!r}")
-    robots = data["robots"]
-    if not isinstance(robots, Sequence) or isinstance(robots, str) or not robots:
-        raise ValueError(f"{source}: robots: expected a non-empty list of tables")
-    starts, goals = [], []
-    for index, robot in enumerate(robots):
-        if not isinstance(robot, dict):
-            raise ValueError(f"{source}: robots[{index}]: expected a table, got {robot!r}")
-        extra = sorted(set(robot) - {"start", "goal"})
-        if extra:
-            raise ValueError(f"{source}: robots[{index}]: unknown key {extra[0]!r}")
-        for key in ("start", "goal"):
-            if key not in robot:
-                raise ValueError(f"{source}: robots[{index}]: missing key {key!r}")
-        starts.append(robot["start"])
-        goals.append(robot["goal"])
-    obstacles = []
-    for index, obstacle in enumerate(data.get("obstacles", [])):
-        if not isinstance(obstacle, dict):
-            raise ValueError(f"{source}: obstacles[{index}]: expected a table")
-        extra = sorted(set(obstacle) - {"vertices"})
-        if extra:
-            raise ValueError(f"{source}: obstacles[{index}]: unknown key {extra[0]!r}")
-        if "vertices" not in obstacle:
-            raise ValueError(f"{source}: obstacles[{index}]: missing key 'vertices'")
-        obstacles.append(obstacle["vertices"])
-    kwargs = {k: data[k] for k in known - {"robots", "obstacles"} if k in data}
-    if isinstance(kwargs.get("speed"), list):
-        kwargs["speed"] = tuple(kwargs["speed"])
     try:
-        return Scenario(starts=starts, goals=goals, obstacles=tuple(obstacles), **kwargs)
+        arguments = _scenario_arguments(data)
     except ValueError as error:
         raise ValueError(f"{source}: {error}") from None
+    try:
+        return Scenario(**arguments)
+    except ValueError as error:
+        raise ValueError(f"{source}: {_in_file_layout(str(error))}") from None
+
+
+_FILE_FIELD = (
+    (re.compile(r"\bstarts\[(\d+)\]"), r"robots[\1].start"),
+    (re.compile(r"\bgoals\[(\d+)\]"), r"robots[\1].goal"),
+    (re.compile(r"\bobstacles\[(\d+)\](?!\.)"), r"obstacles[\1].vertices"),
+)
+
+
+def _in_file_layout(message: str) -> str:
+    """Name the fields of a :class:`Scenario` error as the file does."""
+    for pattern, replacement in _FILE_FIELD:
+        message = pattern.sub(replacement, message)
+    return message
+
+
+_DOCUMENT = "the document"
+_KEYS = ("name", "width", "height", "robot_radius", "speed", "goal_tolerance", "max_steps",
+         "robots", "obstacles")  # fmt: skip
+
+
+def _scenario_arguments(data: object) -> dict[str, object]:
+    """The keyword arguments of :class:`Scenario` read from a scenario-file document."""
+    table = _table(data, _DOCUMENT, required=("width", "height", "robots"), known=_KEYS)
+    arguments: dict[str, object] = {}
+    for key in ("width", "height", "robot_radius", "goal_tolerance"):
+        if key in table:
+            arguments[key] = _number(table[key], key)
+    if "max_steps" in table:
+        arguments["max_steps"] = _integer(table["max_steps"], "max_steps")
+    if "name" in table:
+        if not isinstance(table["name"], str):
+            raise ValueError(f"name: expected a string, got {table['name']!r}")
+        arguments["name"] = table["name"]
+    robots = [_table(robot, f"robots[{k}]", required=("start", "goal"), known=("start", "goal"))
+              for k, robot in enumerate(_list(table["robots"], "robots", "tables"))]  # fmt: skip
+    if not robots:
+        raise ValueError("robots: expected a non-empty list of tables, got []")
+    arguments["starts"] = [_point(r["start"], f"robots[{k}].start") for k, r in enumerate(robots)]
+    arguments["goals"] = [_point(r["goal"], f"robots[{k}].goal") for k, r in enumerate(robots)]
+    speed = table.get("speed")
+    if isinstance(speed, list):
+        if len(speed) != len(robots):
+            raise ValueError(f"speed: expected a number or {len(robots)} numbers, got {speed!r}")
+        arguments["speed"] = tuple(_number(v, f"speed[{k}]") for k, v in enumerate(speed))
+    elif "speed" in table:
+        arguments["speed"] = _number(speed, "speed")
+    obstacles = _list(table.get("obstacles", []), "obstacles", "tables")
+    arguments["obstacles"] = tuple(
+        _polygon(_table(o, f"obstacles[{k}]", required=("vertices",), known=("vertices",))
+                 ["vertices"], f"obstacles[{k}].vertices")
+        for k, o in enumerate(obstacles)
+    )  # fmt: skip
+    return arguments
+
+
+def _table(value: object, field: str, required: tuple[str, ...], known: tuple[str, ...]) -> dict:
+    """``value`` checked to be a table with the ``required`` keys and no others."""
+    if not isinstance(value, dict):
+        raise ValueError(f"{field}: expected a table, got {value!r}")
+    # The whole document is too long to quote; a robot's or an obstacle's table is not.
+    shown = "" if field == _DOCUMENT else f" in {value!r}"
+    unknown = sorted((str(key), key) for key in value if key not in known)
+    if unknown:
+        key = unknown[0][1]
+        raise ValueError(f"{field}: unknown key {key!r} = {value[key]!r}{shown} "
+                         f"(known: {', '.join(known)})")  # fmt: skip
+    missing = [key for key in required if key not in value]
+    if missing:
+        raise ValueError(f"{field}: missing key {missing[0]!r}{shown}")
+    return value
+
+
+def _list(value: object, field: str, of: str) -> list:
+    if not isinstance(value, list):
+        raise ValueError(f"{field}: expected a list of {of}, got {value!r}")
+    return value
+
+
+def _number(value: object, field: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{field}: expected a number, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{field}: {value!r} is too large for a float") from None
+
+
+def _integer(value: object, field: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"{field}: expected an integer, got {value!r}")
+    return value
+
+
+def _point(value: object, field: str) -> list[float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ValueError(f"{field}: expected [x, y], got {value!r}")
+    for coordinate in value:
+        if isinstance(coordinate, bool) or not isinstance(coordinate, (int, float)):
+            raise ValueError(f"{field}: expected [x, y] numbers, got {value!r}")
+    try:
+        return [float(coordinate) for coordinate in value]
+    except OverflowError:
+        raise ValueError(f"{field}: {value!r} is too large for floats") from None
+
+
+def _polygon(value: object, field: str) -> list[list[float]]:
+    vertices = _list(value, field, "[x, y] vertices")
+    if len(vertices) < 3:
+        raise ValueError(f"{field}: a polygon needs at least 3 vertices, got {value!r}")
+    return [_point(vertex, f"{field}[{k}]") for k, vertex in enumerate(vertices)]

@@ -22,15 +22,22 @@ BUILTIN_SCENARIOS: tuple[str, ...] = (
 """Names of the paper-style maps shipped in ``abc_env/maps`` (640 x 480, 10 robots)."""
 
 
-def _read_table(path: Path, text: str) -> dict:
+def _read_document(path: Path) -> object:
+    """The parsed TOML or JSON document of ``path`` (by its suffix; TOML otherwise)."""
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not UTF-8 text ({error})") from None
+    except OSError as error:
+        raise ValueError(f"{path}: cannot be read ({error})") from None
     if path.suffix.lower() == ".json":
         try:
             return json.loads(text)
-        except json.JSONDecodeError as error:
+        except (json.JSONDecodeError, RecursionError) as error:
             raise ValueError(f"{path}: not valid JSON ({error})") from None
     try:
         return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
+    except (tomllib.TOMLDecodeError, RecursionError) as error:
         raise ValueError(f"{path}: not valid TOML ({error})") from None
 
 
@@ -61,8 +68,9 @@ def load_scenario(
                 f"scenario: {str(path_or_name)!r} is neither a built-in map "
                 f"({', '.join(BUILTIN_SCENARIOS)}) nor an existing file"
             )
-        data = _read_table(path, path.read_text())
-        data.setdefault("name", path.stem) if isinstance(data, dict) else None
+        data = _read_document(path)
+        if isinstance(data, dict):
+            data.setdefault("name", path.stem)
         scenario = scenario_from_dict(data, source=str(path))
     if n_robots is not None:
         scenario = scenario.with_robots(n_robots)
