@@ -188,18 +188,28 @@ def centralized_at(point, made):
     return env
 
 
-@pytest.mark.parametrize("made", [False, True], ids=["CentralizedEnv", "gymnasium.make"])
-@pytest.mark.parametrize("how", list(COPIES))
+CENTRALIZED_COPIES = [
+    (made, how) for made in (False, True) for how in COPIES
+    if not (made and how == "copy")  # gymnasium's wrappers copy.copy shallowly: see below
+]
+
+
+@pytest.mark.parametrize(("made", "how"), CENTRALIZED_COPIES)
 @pytest.mark.parametrize("point", COPY_POINTS)
 def test_centralized_copy_continues_bit_for_bit_and_leaves_the_original(how, point, made):
-    if made and how == "copy":
-        pytest.skip("gymnasium's own wrappers copy.copy shallowly, sharing the env inside")
     seed = 7 if point == "before reset" else None
     reference = centralized_play(centralized_at(point, made), 60, seed)
     original = centralized_at(point, made)
     duplicate = COPIES[how](original)
     assert_same(centralized_play(duplicate, 60, seed), reference, "copy")
     assert_same(centralized_play(original, 60, seed), reference, "original")
+
+
+def test_copy_copy_of_a_gymnasium_made_env_is_gymnasium_shallow_copy():
+    """Documented limit: gymnasium's own wrappers share the env inside on copy.copy."""
+    original = centralized_at(5, made=True)
+    assert copy.copy(original).unwrapped is original.unwrapped
+    assert copy.deepcopy(original).unwrapped is not original.unwrapped
 
 
 def test_a_copied_rendering_env_draws_its_own_frames():
