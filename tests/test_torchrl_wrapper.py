@@ -1,14 +1,12 @@
-"""TorchRL's PettingZooWrapper and RLlib's ParallelPettingZooEnv play our env to its end.
+"""TorchRL's PettingZooWrapper plays our env to its end (TorchRL and BenchMARL build on it).
 
-Both libraries come with the ``marl`` extra, which ``.ci/run`` installs, so these tests run
-in CI; without the extra they are skipped.
+torchrl comes with the ``marl`` extra, which ``.ci/run`` installs, so these tests run in CI.
 """
 
 import runpy
 import sys
 from pathlib import Path
 
-import numpy as np
 import pettingzoo
 import pytest
 
@@ -18,9 +16,7 @@ from abc_env.wrappers import IgnoreArrivedActions
 
 torch = pytest.importorskip("torch")
 pytest.importorskip("torchrl")
-pytest.importorskip("ray.rllib")
 
-from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv  # noqa: E402
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper  # noqa: E402
 
 K = 4  # robot_0 is exactly speed * K from its goal
@@ -77,47 +73,11 @@ def test_torchrl_rollout_of_a_registered_env_stops_at_max_cycles():
     assert rollout["next", "robot", "observation"].shape == (5, 6, 37)
 
 
-def play_rllib(env):
-    obs, _ = env.reset(seed=0)
-    history = []
-    done = set()
-    while True:  # as RLlib's runners do: actions for the agents not done yet
-        obs, rewards, terminations, truncations, infos = env.step(
-            {agent: np.zeros(1, np.float32) for agent in obs if agent not in done})
-        done |= {a for a in terminations if terminations[a] or truncations[a]}
-        history.append((rewards, terminations, truncations, infos))
-        if terminations["__all__"] or truncations["__all__"]:
-            return history
-
-
-@pytest.mark.parametrize("max_steps", [K, K + 2])
-def test_rllib_wrapper_plays_to_the_end(max_steps):
-    env = ParallelPettingZooEnv(abc_env.parallel_env(last_step_arrival(max_steps)))
-    history = play_rllib(env)
-    assert len(history) == max_steps
-    _, terminations, truncations, infos = history[K - 1]
-    assert terminations["robot_0"] and infos["robot_0"]["arrived"]
-    _, terminations, truncations, _ = history[-1]
-    assert truncations["__all__"] and not terminations["__all__"]
-    assert truncations["robot_1"]
-    assert ("robot_0" in truncations) == (max_steps == K)
-
-
-def test_rllib_wrapper_on_a_registered_env_with_max_cycles():
-    env = ParallelPettingZooEnv(pettingzoo.make("parallel", "abc_env/MultiRobot-v1",
-                                                scenario="paper_o2", max_cycles=6))
-    history = play_rllib(env)
-    assert len(history) == 6
-    _, _, truncations, _ = history[-1]
-    assert all(truncations.values())
-    assert len(truncations) == 1 + len(env.par_env.possible_agents)
-
-
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
-@pytest.mark.parametrize("name", ["torchrl_pettingzoo.py", "rllib_pettingzoo.py"])
-def test_examples_play_an_episode(name, monkeypatch, capsys):
+def test_example_plays_an_episode(monkeypatch, capsys):
+    name = "torchrl_pettingzoo.py"
     monkeypatch.setattr(sys, "argv", [name, "--robots", "3", "--max-cycles", "8"])
     runpy.run_path(str(EXAMPLES / name), run_name="__main__")
     out = capsys.readouterr().out
