@@ -24,7 +24,7 @@ from abc_env.agents.search import (
     SearchBox,
     configured,
     initial_population,
-    run_budget,
+    run_limit,
 )
 
 __all__ = ["ABCConfig", "ArtificialBeeColony", "abc_fitness"]
@@ -139,6 +139,7 @@ class ArtificialBeeColony:
         rng: np.random.Generator,
         initial: np.ndarray | None = None,
         budget: int | None = None,
+        iterations: int | None = None,
     ) -> OptimizeResult:
         """Minimize ``objective`` over ``box`` with exactly ``budget`` evaluations.
 
@@ -148,18 +149,24 @@ class ArtificialBeeColony:
             rng: the only source of randomness.
             initial: (m, D) warm-start sources placed first (m <= n_sources), or None.
             budget: evaluations for this run (default: the ``budget`` attribute).
+            iterations: run exactly this many cycles instead, uncapped (the
+                equal-iterations protocol [recon], :data:`agents.search.EQUAL_ITERATIONS`):
+                ``Np + iterations * 2 Np`` evaluations plus one per scout. Not with
+                ``budget``.
 
         Returns:
-            The best vector seen, its cost and the evaluations used (== budget).
+            The best vector seen, its cost and the evaluations used (== budget, or the
+            count above).
         """
         n, dim = self.n_sources, box.dim
         limit = n * dim if self.limit is None else self.limit
-        counter = Budget(objective, run_budget(self.budget, budget, n), track_best=False)
+        evaluations, iterations = run_limit(self.budget, budget, iterations, n)
+        counter = Budget(objective, evaluations, track_best=False)
         colony = _Colony(initial_population(box, n, rng, initial), counter)
         # Every cycle's random numbers at once (an upper bound of cycles), so a cycle
         # costs few numpy calls; scouts draw theirs when they fly. Eq. 9 changes one
         # element x_ij per bee: it works on flat indices i * D + j into the sources.
-        cycles = -(-counter.remaining // (2 * n))
+        cycles = -(-counter.remaining // (2 * n)) if iterations is None else iterations
         partner = rng.integers(n - 1, size=(cycles, 2, n))
         column = rng.integers(dim, size=(cycles, 2, n))
         u = rng.uniform(-1.0, 1.0, size=(cycles, 2, n))

@@ -24,7 +24,7 @@ from abc_env.agents.search import (
     SearchBox,
     configured,
     initial_population,
-    run_budget,
+    run_limit,
 )
 
 __all__ = ["MUTATIONS", "DEConfig", "DifferentialEvolution"]
@@ -193,6 +193,7 @@ class DifferentialEvolution:
         rng: np.random.Generator,
         initial: np.ndarray | None = None,
         budget: int | None = None,
+        iterations: int | None = None,
     ) -> OptimizeResult:
         """Minimize ``objective`` over ``box`` with exactly ``budget`` evaluations.
 
@@ -202,17 +203,21 @@ class DifferentialEvolution:
             rng: the only source of randomness.
             initial: (m, D) warm-start members placed first (m <= population), or None.
             budget: evaluations for this run (default: the ``budget`` attribute).
+            iterations: run exactly this many generations instead, uncapped (the
+                equal-iterations protocol [recon], :data:`agents.search.EQUAL_ITERATIONS`):
+                ``(iterations + 1) * population`` evaluations. Not with ``budget``.
 
         Returns:
             The best vector seen, its cost and the evaluations used.
         """
         mutate, picks, reach = MUTATIONS[self.strategy]
         n, dim = self.population, box.dim
-        counter = Budget(objective, run_budget(self.budget, budget, n), track_best=False)
+        evaluations, iterations = run_limit(self.budget, budget, iterations, n)
+        counter = Budget(objective, evaluations, track_best=False)
         members = initial_population(box, n, rng, initial)
         costs = counter(members)
         # Every generation's random numbers at once, so a generation costs few calls.
-        generations = -(-counter.remaining // n)
+        generations = -(-counter.remaining // n) if iterations is None else iterations
         others = _distinct_others(rng, generations, n, picks)
         cross = rng.random((generations, n, dim)) < self.crossover
         forced = rng.integers(dim, size=(generations, n))  # one gene from the mutant

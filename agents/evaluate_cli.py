@@ -22,6 +22,7 @@ speed 12, k = 10) and writes ``report.md`` beside the figures; see :mod:`abc_env
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.metadata
 import sys
 from collections.abc import Sequence
@@ -37,6 +38,7 @@ from abc_env.agents.registry import (
     default_selection,
     parse_option,
 )
+from abc_env.agents.search import PROTOCOLS
 from abc_env.evaluation import EvaluationResults, RecordLog, evaluate, write_csv
 from abc_env.scenario import Scenario
 from abc_env.scenario_files import BUILTIN_SCENARIOS, load_scenario
@@ -135,6 +137,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="planners' initial populations: warm-started guesses or, as in the paper, "
         "uniform random (default: on, except off for --suite paper)",
     )
+    parser.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        help="what abc/de/pso share per step [recon]: the same objective evaluations "
+        "(equal-evaluations, the default) or the same generations/cycles at the same "
+        "population (equal-iterations; --set iterations=N, default derived: 19); with "
+        "--suite paper, unset means the suite's own choice",
+    )
     parser.add_argument("--workers", type=int, default=1, help="parallel processes (or Ray CPUs)")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     parser.add_argument("--no-figures", action="store_true", help="skip figures and GIFs")
@@ -191,11 +201,15 @@ def _set_options(
 
 
 def _legacy_options(args: argparse.Namespace, suite: bool) -> dict[str, Any]:
-    """``--budget``, ``--goal-metric``, ``--warm-start``: for the planners only."""
+    """``--budget``, ``--goal-metric``, ``--warm-start``, ``--protocol``: planners only.
+
+    None values (flags not given) keep the planner's default.
+    """
     return {
         "budget": args.budget,
         "goal_metric": args.goal_metric,
         "warm_start": _warm_start(args, suite=suite),
+        "protocol": args.protocol,
     }
 
 
@@ -255,8 +269,10 @@ def _tag(args: argparse.Namespace) -> str:
     extra = sorted(item.strip() for item in args.options)
     if args.model is not None:
         extra.append(f"model={args.model}")
+    protocol = "" if args.protocol is None else f";protocol={args.protocol}"
     return (
         f"budget={budget};goal_metric={args.goal_metric or 'euclidean'};warm_start={warm_text}"
+        + protocol
         + "".join(f";{item}" for item in extra)
     )
 
@@ -386,16 +402,18 @@ def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: P
             "--suite paper plays its own agents and scenarios; drop --agents/--scenario/--robots"
         )
     set_options = _set_options(parser, args, ("abc", "de", "pso"))
+    if any("protocol" in options for options in set_options.values()):
+        parser.error("--set protocol: with --suite paper, use --protocol")
+    # The suite plays each of its protocols itself: the factories carry none.
+    shared = {k: v for k, v in _legacy_options(args, suite=True).items() if k != "protocol"}
     policies = {
-        name.upper(): agent_factory(
-            name, **{**_legacy_options(args, suite=True), **set_options[name]}
-        )
+        name.upper(): agent_factory(name, **{**shared, **set_options[name]})
         for name in ("abc", "de", "pso")
     }
     results, report = run_paper_suite(
         policies,
         out,
-        SuiteConfig(runs=args.runs, seed=args.seed),
+        SuiteConfig(runs=args.runs, seed=args.seed, **_suite_protocols(parser, args)),
         workers=args.workers,
         backend=args.backend,
         address=args.address,
@@ -408,6 +426,20 @@ def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: P
     print(headline.rstrip())
     print(f"\n{len(results.records)} episodes; report: {report}")
     return 0
+
+
+def _suite_protocols(parser: argparse.ArgumentParser, args: argparse.Namespace) -> dict:
+    """``--protocol`` for the suite's config: ``{"protocols": (protocol,)}``.
+
+    Empty (the suite's own default, both protocols) when the flag is not given.
+    """
+    from abc_env.agents.paper import SuiteConfig
+
+    if args.protocol is None:
+        return {}
+    if "protocols" not in {f.name for f in dataclasses.fields(SuiteConfig)}:
+        parser.error("--protocol: this suite has no protocols setting")
+    return {"protocols": (args.protocol,)}
 
 
 if __name__ == "__main__":

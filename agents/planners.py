@@ -31,12 +31,20 @@ from abc_env.agents.objective import HeadingObjective
 from abc_env.agents.objective_config import ObjectiveConfig
 from abc_env.agents.prioritized import prioritized_headings
 from abc_env.agents.pso import ParticleSwarm, PSOConfig
-from abc_env.agents.search import POPULATION, configured, headings_box
+from abc_env.agents.search import (
+    EQUAL_EVALUATIONS,
+    EQUAL_ITERATIONS,
+    POPULATION,
+    PROTOCOLS,
+    configured,
+    headings_box,
+)
 from abc_env.scenario import Scenario
 from abc_env.world_view import WorldView
 
 __all__ = [
     "POPULATION",
+    "PROTOCOLS",
     "ABCPlanner",
     "DEPlanner",
     "PSOPlanner",
@@ -50,13 +58,23 @@ _SCAN = 64
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """The warm start shared by the three planners (beyond the paper).
+    """The warm start and the comparison protocol shared by the three planners.
 
     Attributes:
         warm_start: seed the initial population with good guesses (default True;
             False gives the paper's uniform random start), see :class:`SwarmPlanner`.
         scan: headings per robot in the warm-start scan, >= 1; None (default) means 64,
             or ``budget - population`` if that is smaller (ignored without warm start).
+        protocol: what the planners share per step [recon], one of
+            :data:`~agents.search.PROTOCOLS`: ``"equal-evaluations"`` (default) spends
+            exactly the optimizer's ``budget`` evaluations per step;
+            ``"equal-iterations"`` runs ``iterations`` generations/cycles per step and
+            counts the evaluations they take (no cap).
+        iterations: generations (DE, PSO) or cycles (ABC) per step under
+            ``"equal-iterations"``, >= 1; None (default) derives it as the full cycles
+            ABC completes with the optimizer's budget and population,
+            ``max(1, (budget - population) // (2 population))`` (19 at the defaults
+            2,000 and 50) [recon]. Only with ``"equal-iterations"``.
 
     Raises:
         ValueError: naming the field and value.
@@ -64,6 +82,8 @@ class PlannerConfig:
 
     warm_start: bool = True
     scan: int | None = None
+    protocol: str = EQUAL_EVALUATIONS
+    iterations: int | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.warm_start, bool | np.bool_):
@@ -71,6 +91,18 @@ class PlannerConfig:
         object.__setattr__(self, "warm_start", bool(self.warm_start))
         if self.scan is not None:
             object.__setattr__(self, "scan", check_int("scan", self.scan, minimum=1))
+        if self.protocol not in PROTOCOLS:
+            raise ValueError(
+                f"protocol: expected one of {', '.join(PROTOCOLS)}, got {self.protocol!r}"
+            )
+        if self.iterations is not None:
+            iterations = check_int("iterations", self.iterations, minimum=1)
+            if self.protocol != EQUAL_ITERATIONS:
+                raise ValueError(
+                    f"iterations: only with protocol={EQUAL_ITERATIONS!r}, got {iterations} "
+                    f"with protocol={self.protocol!r}"
+                )
+            object.__setattr__(self, "iterations", iterations)
 
 
 def _split(kinds: tuple[type, ...], options: dict[str, Any]) -> list[dict[str, Any]]:
@@ -110,15 +142,22 @@ class SwarmPlanner:
     The ``scan`` rows count as evaluations and come out of the budget, so a step
     always spends exactly ``budget`` evaluations.
 
+    Protocol (``protocol``, :class:`PlannerConfig`) [recon]: under
+    ``"equal-evaluations"`` (default) the optimizer stops when the step's ``budget`` is
+    spent; under ``"equal-iterations"`` it runs :attr:`iterations` generations/cycles
+    and the step counts what they cost, plus the warm-start scan on top (the same for
+    the three planners). The paper runs every algorithm for ``Maxiter`` iterations and
+    states neither that number nor an evaluation budget.
+
     The heading sent is the optimizer's best rounded to float32 (the env's action
     type); the free-space prediction :attr:`last_prediction` uses that rounded value,
     so it matches the env to rounding error (the rounding moves a robot ~1e-6 units;
     the objective's ``margin`` absorbs it in the feasibility tests).
 
     Args:
-        optimizer: an object with ``minimize(objective, box, rng, initial, budget=)``
-            and integer ``budget`` (evaluations per step) and ``size`` (population)
-            attributes.
+        optimizer: an object with ``minimize(objective, box, rng, initial, budget=,
+            iterations=)`` and integer ``budget`` (evaluations per step) and ``size``
+            (population) attributes.
         objective: the objective's options (default ``ObjectiveConfig()``).
         planner: the warm start's options (default ``PlannerConfig()``).
         **options: fields of :class:`ObjectiveConfig` or :class:`PlannerConfig`
@@ -127,6 +166,9 @@ class SwarmPlanner:
     Attributes:
         objective_config: the validated :class:`ObjectiveConfig`.
         planner_config: the validated :class:`PlannerConfig`.
+        protocol: ``planner_config.protocol``.
+        iterations: generations/cycles per step under ``"equal-iterations"`` (given or
+            derived), None under ``"equal-evaluations"``.
         last_evaluations: objective evaluations used by the last :meth:`act`.
         last_cost: the objective value of the optimizer's best headings in the last
             :meth:`act` (before their float32 rounding).
@@ -152,10 +194,16 @@ class SwarmPlanner:
         self.optimizer = optimizer
         self.goal_metric = self.objective_config.goal_metric
         self.warm_start = self.planner_config.warm_start
+        self.protocol = self.planner_config.protocol
         scan = self.planner_config.scan
         room = optimizer.budget - optimizer.size  # the optimizer needs one population
+        self.iterations: int | None = None
+        if self.protocol == EQUAL_ITERATIONS:
+            derived = max(1, room // (2 * optimizer.size))
+            self.iterations = self.planner_config.iterations or derived
+            room = _SCAN  # the scan comes on top of the iterations' evaluations
         self.scan = max(1, min(_SCAN, room)) if scan is None else scan
-        if self.warm_start and self.scan > room:
+        if self.warm_start and self.protocol == EQUAL_EVALUATIONS and self.scan > room:
             raise ValueError(
                 f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
             )
@@ -173,7 +221,11 @@ class SwarmPlanner:
 
     @property
     def budget(self) -> int:
-        """Objective evaluations per step (warm-start scan included)."""
+        """Objective evaluations per step under equal evaluations (scan included).
+
+        Under equal iterations the evaluations a step takes are counted in
+        :attr:`last_evaluations` instead.
+        """
         return int(self.optimizer.budget)
 
     def reset(self, scenario: Scenario, seed: int | None) -> None:
@@ -238,9 +290,14 @@ class SwarmPlanner:
         if self.warm_start:
             initial, used = self._initial(objective)
         box = headings_box(objective.dim)
-        result = self.optimizer.minimize(
-            objective.evaluate, box, self._rng, initial, budget=self.budget - used
-        )
+        if self.iterations is None:
+            result = self.optimizer.minimize(
+                objective.evaluate, box, self._rng, initial, budget=self.budget - used
+            )
+        else:
+            result = self.optimizer.minimize(
+                objective.evaluate, box, self._rng, initial, iterations=self.iterations
+            )
         headings = result.x.astype(np.float32)
         sent = headings.astype(np.float64)[None, :]
         self.last_evaluations = result.evaluations + used

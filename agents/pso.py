@@ -23,7 +23,7 @@ from abc_env.agents.search import (
     SearchBox,
     configured,
     initial_population,
-    run_budget,
+    run_limit,
 )
 
 __all__ = ["PSOConfig", "ParticleSwarm"]
@@ -116,6 +116,7 @@ class ParticleSwarm:
         rng: np.random.Generator,
         initial: np.ndarray | None = None,
         budget: int | None = None,
+        iterations: int | None = None,
     ) -> OptimizeResult:
         """Minimize ``objective`` over ``box`` with exactly ``budget`` evaluations.
 
@@ -125,19 +126,24 @@ class ParticleSwarm:
             rng: the only source of randomness.
             initial: (m, D) warm-start particles placed first (m <= swarm), or None.
             budget: evaluations for this run (default: the ``budget`` attribute).
+            iterations: run exactly this many generations instead, uncapped (the
+                equal-iterations protocol [recon], :data:`agents.search.EQUAL_ITERATIONS`):
+                ``(iterations + 1) * population`` evaluations. Not with ``budget``.
 
         Returns:
             The best vector seen, its cost and the evaluations used.
         """
         n, dim = self.swarm, box.dim
-        counter = Budget(objective, run_budget(self.budget, budget, self.swarm), track_best=False)
+        evaluations, iterations = run_limit(self.budget, budget, iterations, n)
+        counter = Budget(objective, evaluations, track_best=False)
         clamp = self.v_max * box.width
         positions = initial_population(box, n, rng, initial)
         velocities = rng.uniform(-clamp, clamp, size=(n, dim))
         costs = counter(positions)
         best_positions = positions.copy()
         best_costs = costs.copy()
-        iterations = -(-counter.remaining // n)
+        if iterations is None:
+            iterations = -(-counter.remaining // n)
         pulls = rng.random((iterations, 2, n, dim))  # r1, r2 of every iteration at once
         pulls[:, 0] *= self.cognitive
         pulls[:, 1] *= self.social

@@ -8,6 +8,7 @@ rows scored, i.e. objective evaluations.
 from __future__ import annotations
 
 import dataclasses
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -18,7 +19,10 @@ from abc_env.agents.checks import check_int
 
 __all__ = [
     "BUDGET",
+    "EQUAL_EVALUATIONS",
+    "EQUAL_ITERATIONS",
     "POPULATION",
+    "PROTOCOLS",
     "Budget",
     "Objective",
     "OptimizeResult",
@@ -43,6 +47,24 @@ on every map) hold at 50. The same for all three, so comparisons stay fair;
 BUDGET = 2000
 """Default objective evaluations per optimizer run (one planning step) [recon]: Np = 20
 food sources over max_iter = 50 cycles of 2 Np evaluations (docs/model.md, "ABC")."""
+
+EQUAL_EVALUATIONS = "equal-evaluations"
+"""Protocol [recon]: every optimizer spends the same objective evaluations per step
+(:data:`BUDGET`), so ABC (2 Np evaluations a cycle) runs about half the iterations of DE
+and PSO (Np a generation). The default; not the paper's: its pseudo-code runs every
+algorithm for ``Maxiter`` iterations and states no evaluation budget."""
+
+EQUAL_ITERATIONS = "equal-iterations"
+"""Protocol [recon]: every optimizer runs the same number of generations/cycles per step at
+the same population, and spends what that costs (counted, never capped): DE and PSO Np
+evaluations a generation, ABC 2 Np a cycle plus one per scout, each plus the Np of the
+initial population. The paper's reading of ``Maxiter``, whose value it does not give."""
+
+PROTOCOLS: tuple[str, ...] = (EQUAL_EVALUATIONS, EQUAL_ITERATIONS)
+"""The comparison protocols a planner runs under (``PlannerConfig.protocol``)."""
+
+UNLIMITED = sys.maxsize
+"""The evaluation limit of a run counted in iterations: no cap, only a count."""
 
 _Config = TypeVar("_Config")
 
@@ -329,3 +351,29 @@ def run_budget(default: int, override: int | None, minimum: int) -> int:
     if override is None:
         return default
     return check_int("budget", override, minimum=minimum)
+
+
+def run_limit(
+    default: int, budget: int | None, iterations: int | None, minimum: int
+) -> tuple[int, int | None]:
+    """The evaluation limit and iteration count of one optimizer run.
+
+    Under :data:`EQUAL_EVALUATIONS` (``iterations`` None) a run stops when its budget
+    (``budget``, else ``default``) is spent; under :data:`EQUAL_ITERATIONS` it runs
+    ``iterations`` generations/cycles and its evaluations are counted without a cap.
+
+    Returns:
+        ``(limit, iterations)``: :data:`UNLIMITED` and the checked count, or the budget
+        and None.
+
+    Raises:
+        ValueError: for both a ``budget`` and ``iterations``, an ``iterations`` that is
+            not an integer >= 1, or a budget that is not an integer >= ``minimum``.
+    """
+    if iterations is None:
+        return run_budget(default, budget, minimum), None
+    if budget is not None:
+        raise ValueError(
+            f"budget: a run counted in iterations ({iterations}) takes no budget, got {budget}"
+        )
+    return UNLIMITED, check_int("iterations", iterations, minimum=1)
