@@ -9,6 +9,7 @@ section "ABC").
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,7 +28,30 @@ from abc_env.agents.search import (
     run_limit,
 )
 
-__all__ = ["ABCConfig", "ArtificialBeeColony", "abc_fitness"]
+__all__ = [
+    "FITNESS_RULES",
+    "LIMIT",
+    "SCOUT_RULES",
+    "ABCConfig",
+    "ArtificialBeeColony",
+    "abc_fitness",
+    "rank_fitness",
+]
+
+LIMIT = 10
+"""Default trials before a source is abandoned [recon]: the paper gives no ``limit``.
+Karaboga's usual ``Np x D`` (300 with 50 sources and 6 robots) is never reached in the
+~19.5 cycles a step gets at the default budget, so scouts never flew (0.000 per step
+measured). MEASURED_LIMIT_NOTE"""
+
+
+SCOUT_RULES: tuple[str, ...] = ("all", "one")
+"""Scout rules: ``"all"`` replaces every source over ``limit`` each cycle (the paper's
+loop, the default); ``"one"`` only the most-tried one (Karaboga's code) [recon]."""
+
+FITNESS_RULES: tuple[str, ...] = ("paper", "rank")
+"""Onlooker fitness: ``"paper"`` is eq. 8, ``1/(1+f)`` (the default); ``"rank"`` is
+linear ranking, ``(Np - r) / Np`` for the source of rank r (0 = best) [recon]."""
 
 
 @dataclass(frozen=True)
@@ -37,17 +61,23 @@ class ABCConfig:
     Attributes:
         n_sources: Np, number of food sources (= employed bees = onlookers), >= 2
             (default :data:`agents.search.POPULATION`) [recon].
-        limit: trials before a source is abandoned, >= 1; None means ``Np * D`` [recon].
+        limit: trials before a source is abandoned, >= 1 (default :data:`LIMIT`);
+            None means Karaboga's ``Np * D`` [recon].
         budget: objective evaluations per call of :meth:`ArtificialBeeColony.minimize`,
             >= n_sources (default :data:`agents.search.BUDGET`) [recon].
+        scouts: a key of :data:`SCOUT_RULES` (default ``"all"``, the paper's loop).
+        fitness: a key of :data:`FITNESS_RULES` (default ``"paper"``, eq. 8).
 
     Raises:
-        ValueError: naming the field and value, for a non-integer or too small one.
+        ValueError: naming the field and value, for a non-integer or too small one or
+            an unknown rule.
     """
 
     n_sources: int = POPULATION
-    limit: int | None = None
+    limit: int | None = LIMIT
     budget: int = BUDGET
+    scouts: str = "all"
+    fitness: str = "paper"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_sources", check_int("n_sources", self.n_sources, minimum=2))
@@ -56,6 +86,11 @@ class ABCConfig:
         object.__setattr__(
             self, "budget", check_int("budget", self.budget, minimum=self.n_sources)
         )
+        for name, rules in (("scouts", SCOUT_RULES), ("fitness", FITNESS_RULES)):
+            if getattr(self, name) not in rules:
+                raise ValueError(
+                    f"{name}: expected one of {', '.join(rules)}, got {getattr(self, name)!r}"
+                )
 
 
 def abc_fitness(costs: np.ndarray) -> np.ndarray:
@@ -73,6 +108,28 @@ def abc_fitness(costs: np.ndarray) -> np.ndarray:
     return np.where(costs >= 0.0, 1.0 / (1.0 + np.abs(costs)), 1.0 + np.abs(costs))
 
 
+def rank_fitness(costs: np.ndarray) -> np.ndarray:
+    """Linear-ranking fitness [recon]: ``(N - r) / N`` for the cost of rank r (0 = best).
+
+    The best source gets 1, the worst 1/N, whatever the spread of the costs (eq. 8's
+    ``1/(1+f)`` is nearly flat for f ~ 4,000 with a spread of ~100). Ties rank by index.
+
+    Args:
+        costs: (N,) objective values.
+
+    Returns:
+        (N,) positive fitness, larger is better.
+    """
+    costs = np.asarray(costs, dtype=np.float64)
+    n = len(costs)
+    fitness = np.empty(n)
+    fitness[np.argsort(costs, kind="stable")] = np.arange(n, 0, -1) / n
+    return fitness
+
+
+_FITNESS = {"paper": abc_fitness, "rank": rank_fitness}
+
+
 class ArtificialBeeColony:
     """ABC after Karaboga & Basturk (2007) and NaBIC 2011 eq. 8-9.
 
@@ -83,10 +140,19 @@ class ArtificialBeeColony:
        dimension j with a random partner k != i, ``v_ij = x_ij + u (x_ij - x_kj)``,
        ``u ~ U[-1, 1]`` (eq. 9); greedy selection; a failure adds 1 to i's trial count.
     2. Onlookers: each of Np onlookers picks a source by roulette on
-       ``p_i = fit_i / sum fit`` with ``fit = 1/(1+f)`` (f >= 0) or ``1+|f|`` (eq. 8)
-       and makes a neighbour of it by eq. 9.
-    3. Scout: the source with the most trials, if above ``limit``, is replaced by a
-       uniform random one (one scout per cycle, as in Karaboga's code).
+       ``p_i = fit_i / sum fit`` with ``fit = 1/(1+f)`` (f >= 0) or ``1+|f|`` (eq. 8;
+       ``fitness="rank"``: :func:`rank_fitness` [recon]) and makes a neighbour of it by
+       eq. 9.
+    3. Scouts: every source whose trial count exceeds ``limit`` is replaced by a
+       uniform random one (``scouts="all"``, the paper's loop; ``scouts="one"``: only
+       the most-tried one, as in Karaboga's code) [recon: the rule option and the
+       default ``limit``, :data:`LIMIT`]. Each scout costs one evaluation.
+
+    After each run :attr:`last_stats` holds ``scouts_per_step`` (scouts flown),
+    ``selection_pressure`` (the best-to-worst onlooker fitness ratio across the colony,
+    averaged over the run's onlooker phases; near 1 means a nearly uniform roulette;
+    huge while infeasible sources, f ~ 1e9, remain) and ``selection_pressure_final``
+    (that ratio at the run's last onlooker phase).
 
     Synchronous versus Karaboga's sequential order: Karaboga updates the bees one after
     another, so bee i may copy from a partner k that bee k updated earlier in the same
@@ -108,8 +174,9 @@ class ArtificialBeeColony:
         **overrides: fields of :class:`ABCConfig` replacing those of ``config``.
 
     Attributes:
-        config: the validated parameters; ``n_sources``, ``limit`` and ``budget`` read
-            them.
+        config: the validated parameters; ``n_sources``, ``limit``, ``budget``,
+            ``scouts`` and ``fitness`` read them.
+        last_stats: what the last :meth:`minimize` measured (empty before the first).
 
     Raises:
         ValueError: naming the parameter and value, for a non-integer or too small one.
@@ -120,6 +187,9 @@ class ArtificialBeeColony:
         self.n_sources = self.config.n_sources
         self.limit = self.config.limit
         self.budget = self.config.budget
+        self.scouts = self.config.scouts
+        self.fitness = self.config.fitness
+        self.last_stats: dict[str, float] = {}
 
     @property
     def size(self) -> int:
@@ -129,7 +199,7 @@ class ArtificialBeeColony:
     def __repr__(self) -> str:
         return (
             f"ArtificialBeeColony(n_sources={self.n_sources}, limit={self.limit}, "
-            f"budget={self.budget})"
+            f"budget={self.budget}, scouts={self.scouts!r}, fitness={self.fitness!r})"
         )
 
     def minimize(
@@ -162,7 +232,7 @@ class ArtificialBeeColony:
         limit = n * dim if self.limit is None else self.limit
         evaluations, iterations = run_limit(self.budget, budget, iterations, n)
         counter = Budget(objective, evaluations, track_best=False)
-        colony = _Colony(initial_population(box, n, rng, initial), counter)
+        colony = _Colony(initial_population(box, n, rng, initial), counter, _FITNESS[self.fitness])
         # Every cycle's random numbers at once (an upper bound of cycles), so a cycle
         # costs few numpy calls; scouts draw theirs when they fly. Eq. 9 changes one
         # element x_ij per bee: it works on flat indices i * D + j into the sources.
@@ -181,9 +251,10 @@ class ArtificialBeeColony:
                 break
             colony.onlookers(box, spin[cycle], partner[cycle, 1], column[cycle, 1],
                              u[cycle, 1], target[cycle, 1])  # fmt: skip
-            colony.scout(box, rng, limit)
+            colony.scout(box, rng, limit, every=self.scouts == "all")
             if counter.remaining == 0:
                 break
+        self.last_stats = colony.stats()
         return colony.result()
 
     @staticmethod
@@ -216,9 +287,12 @@ class _Colony:
     Args:
         sources: (n, D) initial sources (modified in place as the colony improves).
         counter: the run's evaluation budget (scores the initial sources now).
+        fitness: ``(n,) costs -> (n,)`` onlooker fitness (eq. 8 or ranking).
     """
 
-    def __init__(self, sources: np.ndarray, counter: Budget) -> None:
+    def __init__(
+        self, sources: np.ndarray, counter: Budget, fitness: Callable[[np.ndarray], np.ndarray]
+    ) -> None:
         self.n = n = len(sources)
         self.dim = sources.shape[1]
         self.counter = counter
@@ -230,6 +304,9 @@ class _Colony:
         self.candidate_flat = self.candidates.reshape(-1)
         self.best_of = np.empty(n)
         self.kept: tuple[float, np.ndarray | None] = (np.inf, None)  # best scouted-out source
+        self.fitness = fitness
+        self.scouted = 0
+        self.pressure: list[float] = []  # best-to-worst fitness ratio of each onlooker phase
 
     def employed(
         self,
@@ -284,7 +361,9 @@ class _Colony:
         n, dim = self.n, self.dim
         sources, costs, trials, flat = self.sources, self.costs, self.trials, self.flat
         count = min(n, self.counter.remaining)
-        wheel = np.cumsum(abc_fitness(costs))
+        fitness = self.fitness(costs)
+        self.pressure.append(float(fitness.max() / fitness.min()))
+        wheel = np.cumsum(fitness)
         chosen = np.searchsorted(wheel, spin[:count] * wheel[-1], side="right")
         np.minimum(chosen, n - 1, out=chosen)
         draw, j = draw[:count], j[:count]
@@ -310,15 +389,39 @@ class _Colony:
             costs[chosen[bees]] = candidate_costs[bees]
             np.putmask(trials, won, 0)
 
-    def scout(self, box: SearchBox, rng: np.random.Generator, limit: int) -> None:
-        """Scout: at most one abandoned source per cycle, replaced uniformly at random."""
-        worn = int(self.trials.argmax())
-        if self.trials[worn] > limit and self.counter.remaining > 0:
-            if self.costs[worn] < self.kept[0]:
-                self.kept = (float(self.costs[worn]), self.sources[worn].copy())
-            self.sources[worn] = box.uniform(rng, 1)[0]
-            self.costs[worn] = self.counter(self.sources[worn : worn + 1])[0]
-            self.trials[worn] = 0
+    def scout(self, box: SearchBox, rng: np.random.Generator, limit: int, every: bool) -> None:
+        """Scouts: sources over ``limit`` trials replaced uniformly at random.
+
+        Args:
+            box: the search box.
+            rng: draws the new sources (one row each, most-tried source first).
+            limit: the trial count a source must exceed to be abandoned.
+            every: replace every such source (the paper's loop); else only the
+                most-tried one (Karaboga's code). A budget running out stops the
+                scouts early (most-tried first).
+        """
+        if every:
+            worn = np.flatnonzero(self.trials > limit)
+            worn = worn[np.argsort(-self.trials[worn], kind="stable")]
+        else:
+            most = int(self.trials.argmax())
+            worn = np.array([most] if self.trials[most] > limit else [], dtype=np.int64)
+        for index in worn[: self.counter.remaining].tolist():
+            if self.costs[index] < self.kept[0]:
+                self.kept = (float(self.costs[index]), self.sources[index].copy())
+            self.sources[index] = box.uniform(rng, 1)[0]
+            self.costs[index] = self.counter(self.sources[index : index + 1])[0]
+            self.trials[index] = 0
+            self.scouted += 1
+
+    def stats(self) -> dict[str, float]:
+        """Scouts flown; the best-to-worst fitness ratio, mean and at the last phase."""
+        pressure = self.pressure or [float("nan")]
+        return {
+            "scouts_per_step": float(self.scouted),
+            "selection_pressure": float(np.mean(pressure)),
+            "selection_pressure_final": pressure[-1],
+        }
 
     def result(self) -> OptimizeResult:
         """The best source, or the best one a scout threw away if that was better."""

@@ -45,12 +45,22 @@ from abc_env.world_view import WorldView
 __all__ = [
     "POPULATION",
     "PROTOCOLS",
+    "STEP_STATS",
     "ABCPlanner",
     "DEPlanner",
     "PSOPlanner",
     "PlannerConfig",
     "SwarmPlanner",
 ]
+
+STEP_STATS: tuple[str, ...] = (
+    "scouts_per_step",
+    "selection_pressure",
+    "selection_pressure_final",
+)
+"""What :meth:`SwarmPlanner.step_stats` reports every step, for the three planners alike:
+the optimizer's ``last_stats`` under these names, None where it has no such number (DE
+and PSO have no scouts and compare costs, so no fitness ratio: None)."""
 
 _SCAN = 64
 """Warm-start scan headings per robot when ``scan`` is None (fewer if the budget is short)."""
@@ -170,6 +180,7 @@ class SwarmPlanner:
         iterations: generations/cycles per step under ``"equal-iterations"`` (given or
             derived), None under ``"equal-evaluations"``.
         last_evaluations: objective evaluations used by the last :meth:`act`.
+        last_stats: the last :meth:`act`'s :data:`STEP_STATS` (see :meth:`step_stats`).
         last_cost: the objective value of the optimizer's best headings in the last
             :meth:`act` (before their float32 rounding).
         last_headings: (D,) float32 headings sent by the last :meth:`act`.
@@ -212,6 +223,7 @@ class SwarmPlanner:
         self._scenario: Scenario | None = None
         self._previous: dict[int, float] = {}
         self.last_evaluations = 0
+        self.last_stats: dict[str, float | None] = {}
         self.last_cost = float("nan")
         self.last_headings = np.zeros(0, dtype=np.float32)
         self.last_prediction = np.zeros((0, 2))
@@ -227,6 +239,14 @@ class SwarmPlanner:
         :attr:`last_evaluations` instead.
         """
         return int(self.optimizer.budget)
+
+    def step_stats(self) -> dict[str, float | None]:
+        """The last :meth:`act`'s optimizer numbers, :data:`STEP_STATS`.
+
+        Empty if no robot moved; the evaluator averages them over the steps into the
+        record (``step_stats``).
+        """
+        return dict(self.last_stats)
 
     def reset(self, scenario: Scenario, seed: int | None) -> None:
         """Start an episode: seed the random stream, precompute the geodesic field.
@@ -282,7 +302,7 @@ class SwarmPlanner:
         objective = self.objective(view)
         prediction = np.array(view.positions, dtype=np.float64)
         if objective.dim == 0:
-            self.last_evaluations, self.last_cost = 0, 0.0
+            self.last_evaluations, self.last_cost, self.last_stats = 0, 0.0, {}
             self.last_headings = np.zeros(0, dtype=np.float32)
             self.last_prediction = prediction
             return {}
@@ -301,6 +321,8 @@ class SwarmPlanner:
         headings = result.x.astype(np.float32)
         sent = headings.astype(np.float64)[None, :]
         self.last_evaluations = result.evaluations + used
+        measured = getattr(self.optimizer, "last_stats", {})
+        self.last_stats = {name: measured.get(name) for name in STEP_STATS}
         self.last_cost = result.cost
         self.last_headings = headings
         landed = objective.next_positions(sent)[0]

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from abc_env.agents.abc import ArtificialBeeColony, abc_fitness
+from abc_env.agents.abc import (
+    LIMIT,
+    ABCConfig,
+    ArtificialBeeColony,
+    _Colony,
+    abc_fitness,
+    rank_fitness,
+)
 from abc_env.agents.de import MUTATIONS, DifferentialEvolution
 from abc_env.agents.pso import ParticleSwarm
 from abc_env.agents.search import Budget, SearchBox, headings_box
@@ -153,6 +160,81 @@ def test_abc_scouts_replace_worn_sources():
     rows = np.concatenate(seen)
     changed = np.count_nonzero(rows[:, None, :] != rows[None, :4, :], axis=2).min(axis=1)
     assert np.any(changed == DIM)  # a scout row differs from every start in all dimensions
+
+
+def _worn_colony(fitness=abc_fitness):
+    """A 6-source colony in which sources 1, 3 and 4 exceed limit 5 (trials 6, 9, 7)."""
+    sources = np.random.default_rng(3).uniform(-5.0, 5.0, size=(6, DIM))
+    colony = _Colony(sources.copy(), Budget(sphere, 1000), fitness)
+    colony.trials[:] = [0, 6, 5, 9, 7, 2]
+    return colony, sources
+
+
+def test_abc_scouts_replace_every_exhausted_source():
+    colony, before = _worn_colony()
+    colony.scout(BOX, np.random.default_rng(0), limit=5, every=True)
+    changed = np.flatnonzero(np.any(colony.sources != before, axis=1))
+    assert changed.tolist() == [1, 3, 4]  # every source over the limit, not 2 (at it)
+    assert colony.trials.tolist() == [0, 0, 5, 0, 0, 2]
+    assert colony.counter.used == 6 + 3  # one evaluation per scout
+    np.testing.assert_array_equal(colony.costs, sphere(colony.sources))
+    assert colony.stats()["scouts_per_step"] == 3.0
+
+
+def test_abc_one_scout_rule_replaces_only_the_most_tried_source():
+    colony, before = _worn_colony()
+    colony.scout(BOX, np.random.default_rng(0), limit=5, every=False)
+    changed = np.flatnonzero(np.any(colony.sources != before, axis=1))
+    assert changed.tolist() == [3]
+    assert colony.trials.tolist() == [0, 6, 5, 0, 7, 2]
+
+
+def test_abc_scouts_stop_when_the_budget_runs_out():
+    colony, before = _worn_colony()
+    colony.counter.limit = colony.counter.used + 2
+    colony.scout(BOX, np.random.default_rng(0), limit=5, every=True)
+    changed = np.flatnonzero(np.any(colony.sources != before, axis=1))
+    assert changed.tolist() == [3, 4]  # most-tried first: trials 9 and 7
+    assert colony.counter.remaining == 0
+
+
+def test_abc_keeps_a_better_source_a_scout_threw_away():
+    colony, before = _worn_colony()
+    colony.costs[3] = -1.0  # the best source is exhausted: the result must still be it
+    colony.scout(BOX, np.random.default_rng(0), limit=5, every=True)
+    result = colony.result()
+    np.testing.assert_array_equal(result.x, before[3])
+    assert result.cost == -1.0
+
+
+def test_abc_defaults_and_rules():
+    config = ABCConfig()
+    assert (config.limit, config.scouts, config.fitness) == (LIMIT, "all", "paper")
+    with pytest.raises(ValueError, match="scouts"):
+        ABCConfig(scouts="some")
+    with pytest.raises(ValueError, match="fitness"):
+        ABCConfig(fitness="exp")
+
+
+def test_rank_fitness_ranks_linearly_and_ignores_the_spread():
+    costs = np.array([4000.0, 3900.0, 1e9, 3950.0])
+    np.testing.assert_allclose(rank_fitness(costs), [0.5, 1.0, 0.25, 0.75])
+    paper = abc_fitness(costs[[0, 1, 3]])
+    assert paper.max() / paper.min() < 1.03  # eq. 8 is nearly flat at these costs
+    rank = rank_fitness(costs[[0, 1, 3]])
+    assert rank.max() / rank.min() == pytest.approx(3.0)
+
+
+def test_abc_fitness_option_changes_the_search_and_reports_the_pressure():
+    runs = {}
+    for fitness in ("paper", "rank"):
+        colony = ArtificialBeeColony(n_sources=10, budget=600, fitness=fitness)
+        result = colony.minimize(rastrigin, BOX, np.random.default_rng(4))
+        runs[fitness] = (result.cost, colony.last_stats)
+    assert runs["paper"][0] != runs["rank"][0]
+    # Ranking: the best source is exactly Np times as likely as the worst.
+    assert runs["rank"][1]["selection_pressure"] == pytest.approx(10.0)
+    assert 1.0 < runs["paper"][1]["selection_pressure"] < 10.0
 
 
 def test_abc_changes_one_dimension_per_neighbour():

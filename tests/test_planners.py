@@ -9,7 +9,9 @@ import abc_env
 from abc_env.agents.geodesic import GeodesicField, geodesic_field
 from abc_env.agents.objective import HeadingObjective
 from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
+from abc_env.evaluation import play_episode
 from abc_env.scenario import Scenario
+from abc_env.scenario_files import load_scenario
 
 PLANNERS = [ABCPlanner, DEPlanner, PSOPlanner]
 
@@ -285,3 +287,15 @@ def test_lazy_names_and_policy_protocol():
         policy = getattr(agents, name)()
         assert isinstance(policy, Policy), name
     assert agents.HeadingObjective is HeadingObjective
+
+
+def test_abc_scouts_fly_at_the_defaults_on_paper_o4_six_robots():
+    # The default limit (agents.abc.LIMIT) is reachable within a step's ~19.5 cycles.
+    scenario = load_scenario("paper_o4", n_robots=6).replace(max_steps=4)
+    episode = play_episode(ABCPlanner(warm_start=False), scenario, seed=0)
+    assert episode.step_stats["scouts_per_step"] > 0
+    assert episode.step_stats["selection_pressure"] > 1.0
+    de = play_episode(DEPlanner(warm_start=False), scenario.replace(max_steps=1), seed=0)
+    assert de.step_stats == dict.fromkeys(
+        ("scouts_per_step", "selection_pressure", "selection_pressure_final")
+    )

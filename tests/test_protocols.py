@@ -11,6 +11,7 @@ from abc_env.agents.de import DifferentialEvolution
 from abc_env.agents.planners import PlannerConfig
 from abc_env.agents.pso import ParticleSwarm
 from abc_env.agents.search import SearchBox
+from abc_env.env import parallel_env
 from abc_env.evaluation import evaluate, play_episode
 from abc_env.scenario_files import load_scenario
 
@@ -102,14 +103,27 @@ def test_equal_iterations_de_pso_per_step(name, warm):
     assert _evaluations(planner).tolist() == [50 * 7 + scan] * 4
 
 
+@pytest.mark.parametrize("protocol", ["equal-evaluations", "equal-iterations"])
 @pytest.mark.parametrize("warm", [False, True], ids=["uniform", "warm"])
-def test_equal_iterations_abc_per_step_counts_its_scouts(warm):
-    planner = ABCPlanner(protocol="equal-iterations", iterations=6, warm_start=warm, limit=2)
-    scan = 64 if warm else 0
-    evaluations = _evaluations(planner)
-    floor = 50 + 6 * 100 + scan
-    assert np.all(evaluations >= floor)
-    assert np.any(evaluations > floor)  # limit 2: scouts fly, and each costs one
+def test_abc_per_step_evaluations_count_its_scouts(warm, protocol):
+    iterations = {"iterations": 6} if protocol == "equal-iterations" else {}
+    planner = ABCPlanner(protocol=protocol, warm_start=warm, limit=2, **iterations)
+    env = parallel_env(SCENARIO)
+    observations, _ = env.reset(seed=3)
+    planner.reset(SCENARIO, 3)
+    scouts, evaluations = [], []
+    for _ in range(4):
+        actions = planner.act(observations, env.unwrapped.world_view())
+        scouts.append(planner.step_stats()["scouts_per_step"])
+        evaluations.append(planner.last_evaluations)
+        observations, *_ = env.step(actions)
+    env.close()
+    assert min(scouts) > 0  # limit 2: scouts fly every step
+    if protocol == "equal-iterations":  # each scout costs one more evaluation, uncapped
+        scan = 64 if warm else 0
+        assert evaluations == [50 + 6 * 100 + scan + s for s in scouts]
+    else:  # the budget holds: the scouts' evaluations come out of it
+        assert evaluations == [2000] * 4
 
 
 def test_records_carry_the_evaluations_per_step_under_both_protocols():

@@ -1,8 +1,10 @@
 """Run policies on scenarios for paired seeds, record trajectories, compute the metrics.
 
-Agent-agnostic: a policy is anything that follows :class:`abc_env.policy.Policy`. One
-optional attribute is read if present: ``last_evaluations`` (int), the number of
-objective evaluations the policy spent in its last ``act`` call (swarm planners).
+Agent-agnostic: a policy is anything that follows :class:`abc_env.policy.Policy`. Two
+optional members are read if present after each ``act`` call: ``last_evaluations``
+(int), the objective evaluations the policy spent on that step (swarm planners), and
+``step_stats()`` (-> ``Mapping[str, float | None]``), any per-step numbers the policy
+measures; each is averaged over the steps into the record's ``step_stats``.
 
 Runs are independent tasks ``(policy, scenario, run)`` played with seed ``seed + run``
 (the same seeds for every policy and scenario, so results pair up). Each run gets a

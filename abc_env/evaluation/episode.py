@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -27,6 +27,9 @@ class Episode:
         evaluations: (T,) int64 objective evaluations per step, or None if the policy
             does not report ``last_evaluations``.
         contacts: kind ("robot", "obstacle", "wall") -> (n,) int64 contact counts.
+        step_stats: name -> the mean over steps of what the policy's optional
+            ``step_stats()`` reported (None for a name it only ever reported as None);
+            empty if the policy has no ``step_stats``.
         wall_seconds: wall time of the whole episode, seconds.
         cpu_seconds: CPU time this process spent on the episode, seconds (unlike wall
             time, barely affected by other processes competing for the cores).
@@ -39,6 +42,7 @@ class Episode:
     contacts: dict[str, np.ndarray]
     wall_seconds: float
     cpu_seconds: float = float("nan")
+    step_stats: dict[str, float | None] = field(default_factory=dict)
 
 
 def play_episode(
@@ -54,7 +58,9 @@ def play_episode(
     Args:
         policy: the controller; ``reset(scenario, seed)`` is called first. Its optional
             ``last_evaluations`` attribute (int) is read after every ``act`` call: the
-            objective evaluations it spent on that step.
+            objective evaluations it spent on that step. Its optional ``step_stats()``
+            method (-> ``Mapping[str, float | None]``) is called after every ``act``
+            too; each name's values are averaged over the steps that reported a number.
         scenario: the scenario to play.
         seed: seeds both ``env.reset`` and ``policy.reset``.
         env_fn: ``env_fn(scenario, **env_kwargs)`` -> a PettingZoo ParallelEnv whose
@@ -73,6 +79,8 @@ def play_episode(
         view = env.unwrapped.world_view()
         positions, arrived = [np.array(view.positions)], [np.array(view.arrived)]
         plan, evaluations = [], []
+        stats: dict[str, list[float]] = {}
+        step_stats = getattr(policy, "step_stats", None)
         reports_evaluations = True
         while env.agents and len(plan) < scenario.max_steps:
             # The env also returns final observations of agents that just left.
@@ -83,6 +91,11 @@ def play_episode(
             used = getattr(policy, "last_evaluations", None)
             reports_evaluations &= used is not None
             evaluations.append(int(used) if used is not None else 0)
+            if step_stats is not None:
+                for name, value in step_stats().items():
+                    stats.setdefault(str(name), [])
+                    if value is not None:
+                        stats[str(name)].append(float(value))
             observations, _, _, _, _ = env.step(actions)
             view = env.unwrapped.world_view()
             positions.append(np.array(view.positions))
@@ -98,4 +111,5 @@ def play_episode(
         contacts=contacts,
         wall_seconds=time.perf_counter() - start,
         cpu_seconds=time.process_time() - cpu_start,
+        step_stats={name: float(np.mean(v)) if v else None for name, v in stats.items()},
     )

@@ -83,8 +83,11 @@ def episode_record(
     Returns:
         A dict of plain JSON types: the :data:`SCALAR_FIELDS` plus ``path_lengths``,
         ``ideal_lengths``, ``arrival_steps`` (n,) lists, ``utd`` (T + 1,) list and
-        ``trajectory`` (T + 1, n, 2) nested lists. ``steps`` is None when not every robot
-        arrived; non-finite clearances are None.
+        ``trajectory`` (T + 1, n, 2) nested lists, and ``step_stats``, name -> mean over
+        steps of the policy's optional per-step numbers (e.g. the ABC planner's
+        ``scouts_per_step``; {} for a policy without them, None for a name with no
+        finite number). ``steps`` is None when not every robot arrived; non-finite
+        clearances are None.
     """
     ideal = metrics.ideal_path_lengths(scenario) if ideal is None else np.asarray(ideal)
     lengths = metrics.path_lengths(episode.trajectory)
@@ -124,6 +127,10 @@ def episode_record(
             if episode.evaluations is not None and len(episode.evaluations)
             else None
         ),
+        "step_stats": {
+            name: None if value is None else _finite_or_none(value)
+            for name, value in sorted(episode.step_stats.items())
+        },
         "wall_seconds": float(episode.wall_seconds),
         "cpu_seconds": float(episode.cpu_seconds),
         "path_lengths": lengths.tolist(),
