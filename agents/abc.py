@@ -42,7 +42,11 @@ LIMIT = 10
 """Default trials before a source is abandoned [recon]: the paper gives no ``limit``.
 Karaboga's usual ``Np x D`` (300 with 50 sources and 6 robots) is never reached in the
 ~19.5 cycles a step gets at the default budget, so scouts never flew (0.000 per step
-measured). MEASURED_LIMIT_NOTE"""
+measured). Measured on paper_o4 with 6 robots, uniform start, 2,000 evaluations, 3 seeds x
+12 steps: with the limit out of reach the trial counts at the end of a step have median 1,
+90th percentile 5, 99th 12, max 21 (the most-tried source reaches 11.5 on average); with
+``scouts="all"`` limit 5 flies 27.8 scouts per step (a near-random restart), 10 flies 2.9,
+15 flies 0.6, 20 none. 10, about half the cycles of a step, is the default."""
 
 
 SCOUT_RULES: tuple[str, ...] = ("all", "one")
