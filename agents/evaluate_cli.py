@@ -1,8 +1,11 @@
 """``evaluate-agents``: compare agents on scenarios, or run the paper's experiments.
 
 With no arguments it plays ``abc``, ``de``, ``pso`` and ``greedy`` (and ``rl`` when torch
-and stable-baselines3 are installed) on ``paper_o4`` with 6 robots, k = 10 runs each,
-prints a table, and writes to ``results/``:
+and stable-baselines3 are installed) on ``paper_o4`` with 6 robots, k = 10 runs each
+(seeds 0-9) from uniform random initial populations (the paper's randomness, as the
+suite; ``--warm-start on`` for the planners' warm start) under the equal-evaluations
+protocol (``--protocol``), says so in its first line, prints a table, and writes to
+``results/``:
 
 * ``runs.jsonl``: one JSON record per finished run (metrics and trajectory), appended and
   flushed as each run ends; rerunning the same command skips the runs already there;
@@ -38,7 +41,7 @@ from abc_env.agents.registry import (
     default_selection,
     parse_option,
 )
-from abc_env.agents.search import PROTOCOLS
+from abc_env.agents.search import EQUAL_EVALUATIONS, PROTOCOLS
 from abc_env.evaluation import EvaluationResults, RecordLog, evaluate, write_csv
 from abc_env.scenario import Scenario
 from abc_env.scenario_files import BUILTIN_SCENARIOS, load_scenario
@@ -134,8 +137,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--warm-start",
         choices=("on", "off"),
-        help="planners' initial populations: warm-started guesses or, as in the paper, "
-        "uniform random (default: on, except off for --suite paper)",
+        help="planners' initial populations: warm-started guesses (on, beyond the paper) "
+        "or uniform random (off, the paper's; the default, also for --suite paper)",
     )
     parser.add_argument(
         "--protocol",
@@ -200,7 +203,7 @@ def _set_options(
     return chosen
 
 
-def _legacy_options(args: argparse.Namespace, suite: bool) -> dict[str, Any]:
+def _legacy_options(args: argparse.Namespace) -> dict[str, Any]:
     """``--budget``, ``--goal-metric``, ``--warm-start``, ``--protocol``: planners only.
 
     None values (flags not given) keep the planner's default.
@@ -208,7 +211,7 @@ def _legacy_options(args: argparse.Namespace, suite: bool) -> dict[str, Any]:
     return {
         "budget": args.budget,
         "goal_metric": args.goal_metric,
-        "warm_start": _warm_start(args, suite=suite),
+        "warm_start": _warm_start(args),
         "protocol": args.protocol,
     }
 
@@ -221,7 +224,7 @@ def _agents(
     for name in names:
         options = dict(set_options[name])
         offered = agent_options(name.lower())
-        for key, value in _legacy_options(args, suite=False).items():
+        for key, value in _legacy_options(args).items():
             if key in offered and key not in options:
                 options[key] = value
         try:
@@ -250,10 +253,12 @@ def _scenarios(parser: argparse.ArgumentParser, args: argparse.Namespace) -> lis
     return scenarios
 
 
-def _warm_start(args: argparse.Namespace, suite: bool) -> bool | None:
-    """``--warm-start``; unset, the paper suite starts uniformly at random as the paper."""
-    if args.warm_start is None:
-        return False if suite else None
+def _warm_start(args: argparse.Namespace) -> bool:
+    """``--warm-start``; unset, planners start uniformly at random, as in the paper.
+
+    The comparison's ten seeds then give ten different runs (with the warm start the
+    planners' runs differ little: its guesses dominate the colony).
+    """
     return args.warm_start == "on"
 
 
@@ -264,8 +269,7 @@ def _tag(args: argparse.Namespace) -> str:
     its runs again instead of reusing the records of another configuration.
     """
     budget = "default" if args.budget is None else args.budget
-    warm = _warm_start(args, suite=args.suite == "paper")
-    warm_text = "default" if warm is None else ("on" if warm else "off")
+    warm_text = "on" if _warm_start(args) else "off"
     extra = sorted(item.strip() for item in args.options)
     if args.model is not None:
         extra.append(f"model={args.model}")
@@ -274,6 +278,22 @@ def _tag(args: argparse.Namespace) -> str:
         f"budget={budget};goal_metric={args.goal_metric or 'euclidean'};warm_start={warm_text}"
         + protocol
         + "".join(f";{item}" for item in extra)
+    )
+
+
+def _headline(
+    factories: dict[str, AgentFactory], scenarios: Sequence[Scenario], args: argparse.Namespace
+) -> str:
+    """The first output line: what is compared, on what, with which randomness."""
+    maps = ", ".join(f"{s.name} ({s.n_robots} robots)" for s in scenarios)
+    if _warm_start(args):
+        start = "warm-started initial populations (beyond the paper); --warm-start off to change"
+    else:
+        start = "uniform random initial populations (the paper's); --warm-start on to change"
+    protocol = args.protocol or EQUAL_EVALUATIONS
+    start = start.replace("; --warm", f", protocol {protocol}; --warm")
+    return (
+        f"evaluate-agents: {', '.join(factories)} on {maps}, k = {args.runs} seeds, {start}"
     )
 
 
@@ -364,6 +384,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     names, notes = _selected(args)
     factories = _agents(parser, args, names)
     scenarios = _scenarios(parser, args)
+    print(_headline(factories, scenarios, args), flush=True)
     with RecordLog(out / "runs.jsonl") as log:
         results = evaluate(
             factories,
@@ -405,7 +426,7 @@ def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: P
     if any("protocol" in options for options in set_options.values()):
         parser.error("--set protocol: with --suite paper, use --protocol")
     # The suite plays each of its protocols itself: the factories carry none.
-    shared = {k: v for k, v in _legacy_options(args, suite=True).items() if k != "protocol"}
+    shared = {k: v for k, v in _legacy_options(args).items() if k != "protocol"}
     policies = {
         name.upper(): agent_factory(name, **{**shared, **set_options[name]})
         for name in ("abc", "de", "pso")

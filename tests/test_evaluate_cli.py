@@ -197,6 +197,25 @@ def test_warm_start_option_reaches_the_planners():
     with pytest.raises(ValueError, match="warm_start: expected True or False"):
         agent_factory("abc", warm_start="no")
     parser = build_parser()
-    assert _warm_start(parser.parse_args([]), suite=False) is None
-    assert _warm_start(parser.parse_args(["--suite", "paper"]), suite=True) is False  # paper
-    assert _warm_start(parser.parse_args(["--warm-start", "on"]), suite=True) is True
+    assert _warm_start(parser.parse_args([])) is False  # the paper's uniform random start
+    assert _warm_start(parser.parse_args(["--suite", "paper"])) is False
+    assert _warm_start(parser.parse_args(["--warm-start", "on"])) is True
+
+
+def test_first_line_says_the_randomness_and_protocol(tiny, tmp_path, capsys):
+    argv = ["--agents", "abc,de", "--scenario", str(tiny), "--runs", "1", "--budget", "200",
+            "--out", str(tmp_path), "--quiet", "--no-figures"]  # fmt: skip
+    assert main(argv) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == (
+        "evaluate-agents: abc, de on tiny (2 robots), k = 1 seeds, uniform random initial "
+        "populations (the paper's), protocol equal-evaluations; --warm-start on to change"
+    )
+    records = read_jsonl(tmp_path / "runs.jsonl")
+    assert all("warm_start=off" in r["tag"] for r in records)
+    assert main([*argv, "--warm-start", "on", "--protocol", "equal-iterations"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "warm-started initial populations (beyond the paper), protocol equal-iterations" in first
+    records = [r for r in read_jsonl(tmp_path / "runs.jsonl") if "protocol=" in r["tag"]]
+    # --budget 200 with 50 members: 1 iteration; DE (1 + 1) x 50 + 64 scan rows
+    assert {r["policy"]: r["evaluations_per_step"] for r in records}["de"] == 164.0
