@@ -154,9 +154,11 @@ class ArtificialBeeColony:
 
     After each run :attr:`last_stats` holds ``scouts_per_step`` (scouts flown),
     ``selection_pressure`` (the best-to-worst onlooker fitness ratio across the colony,
-    averaged over the run's onlooker phases; near 1 means a nearly uniform roulette;
-    huge while infeasible sources, f ~ 1e9, remain) and ``selection_pressure_final``
-    (that ratio at the run's last onlooker phase).
+    the median over the run's onlooker phases; near 1 means a nearly uniform roulette;
+    huge while an infeasible source, f ~ 1e9, remains, as after a scout) and
+    ``selection_pressure_median`` (best-to-median, blind to a few such outliers; 1.044
+    on paper_o4 with 6 robots and the warm start, ~4e4 from a uniform start, where most
+    sources stay infeasible; seeds 0-2, docs/model.md, "ABC").
 
     Synchronous versus Karaboga's sequential order: Karaboga updates the bees one after
     another, so bee i may copy from a partner k that bee k updated earlier in the same
@@ -310,7 +312,7 @@ class _Colony:
         self.kept: tuple[float, np.ndarray | None] = (np.inf, None)  # best scouted-out source
         self.fitness = fitness
         self.scouted = 0
-        self.pressure: list[float] = []  # best-to-worst fitness ratio of each onlooker phase
+        self.pressure: list[tuple[float, float]] = []  # best/worst, best/median per phase
 
     def employed(
         self,
@@ -366,7 +368,8 @@ class _Colony:
         sources, costs, trials, flat = self.sources, self.costs, self.trials, self.flat
         count = min(n, self.counter.remaining)
         fitness = self.fitness(costs)
-        self.pressure.append(float(fitness.max() / fitness.min()))
+        best = fitness.max()
+        self.pressure.append((float(best / fitness.min()), float(best / np.median(fitness))))
         wheel = np.cumsum(fitness)
         chosen = np.searchsorted(wheel, spin[:count] * wheel[-1], side="right")
         np.minimum(chosen, n - 1, out=chosen)
@@ -419,12 +422,12 @@ class _Colony:
             self.scouted += 1
 
     def stats(self) -> dict[str, float]:
-        """Scouts flown; the best-to-worst fitness ratio, mean and at the last phase."""
-        pressure = self.pressure or [float("nan")]
+        """Scouts flown; the best-to-worst and best-to-median fitness ratios (medians)."""
+        worst, median = np.median(self.pressure, axis=0) if self.pressure else (np.nan, np.nan)
         return {
             "scouts_per_step": float(self.scouted),
-            "selection_pressure": float(np.mean(pressure)),
-            "selection_pressure_final": pressure[-1],
+            "selection_pressure": float(worst),
+            "selection_pressure_median": float(median),
         }
 
     def result(self) -> OptimizeResult:

@@ -2,8 +2,9 @@
 
 R. Storn, K. Price, "Differential evolution - a simple and efficient heuristic for global
 optimization over continuous spaces", J. Global Optimization 11 (1997) 341-359; the DE
-baseline of Bhattacharjee et al., NaBIC 2011 (F = 0.5, CR = 0.9; docs/model.md, section
-"DE and PSO").
+baseline of Bhattacharjee et al., NaBIC 2011. The paper states none of DE's parameters:
+rand/1/bin, F = 0.5, CR = 0.9, the population and the budget are the textbook settings
+[recon] (docs/model.md, section "DE and PSO").
 """
 
 from __future__ import annotations
@@ -111,12 +112,15 @@ class DEConfig:
 
     Attributes:
         population: members, > the strategy's k (>= 4 for rand/1, 3 for the best-based
-            strategies); default :data:`agents.search.POPULATION`, as ABC's Np.
-        factor: F, differential weight in (0, 2] (default 0.5, as the paper's DE).
-        crossover: CR, crossover probability in [0, 1] (default 0.9, as the paper's DE).
+            strategies); default :data:`agents.search.POPULATION`, as ABC's Np [recon].
+        factor: F, differential weight in (0, 2] (default 0.5, the textbook value)
+            [recon].
+        crossover: CR, crossover probability in [0, 1] (default 0.9, the textbook
+            value) [recon].
         budget: objective evaluations per :meth:`DifferentialEvolution.minimize`,
-            >= population (default :data:`agents.search.BUDGET`, as ABC).
-        strategy: a key of :data:`MUTATIONS`.
+            >= population (default :data:`agents.search.BUDGET`, as ABC: the
+            equal-evaluations rule) [recon].
+        strategy: a key of :data:`MUTATIONS` (default rand/1/bin) [recon].
 
     Raises:
         ValueError: naming the field and value.

@@ -56,7 +56,7 @@ __all__ = [
 STEP_STATS: tuple[str, ...] = (
     "scouts_per_step",
     "selection_pressure",
-    "selection_pressure_final",
+    "selection_pressure_median",
 )
 """What :meth:`SwarmPlanner.step_stats` reports every step, for the three planners alike:
 the optimizer's ``last_stats`` under these names, None where it has no such number (DE
@@ -341,9 +341,11 @@ class ABCPlanner(SwarmPlanner):
 
     Args:
         abc: the colony's parameters (default ``ABCConfig()``: Np =
-            :data:`~agents.search.POPULATION` = 50, limit Np * D, budget 2,000 per step).
+            :data:`~agents.search.POPULATION` = 50, limit :data:`~agents.abc.LIMIT` = 10,
+            every exhausted source scouted, eq. 8 fitness, budget 2,000 per step; all
+            [recon] but the scout loop and the fitness).
         **options: fields of :class:`~agents.abc.ABCConfig` (``n_sources``, ``limit``,
-            ``budget``) and the options of :class:`SwarmPlanner`.
+            ``budget``, ``scouts``, ``fitness``) and the options of :class:`SwarmPlanner`.
     """
 
     config_types = (ABCConfig, *SwarmPlanner.config_types)
@@ -358,7 +360,7 @@ class DEPlanner(SwarmPlanner):
 
     Args:
         de: the parameters (default ``DEConfig()``: 50 members, F = 0.5, CR = 0.9,
-            rand/1/bin, budget 2,000 per step).
+            rand/1/bin, budget 2,000 per step; all [recon]: the paper states none).
         **options: fields of :class:`~agents.de.DEConfig` (``population``, ``factor``,
             ``crossover``, ``budget``, ``strategy``) and the options of
             :class:`SwarmPlanner`.
@@ -376,7 +378,8 @@ class PSOPlanner(SwarmPlanner):
 
     Args:
         pso: the parameters (default ``PSOConfig()``: 50 particles, w = 0.729,
-            c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step).
+            c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step; all [recon]: the paper
+            states none).
         **options: fields of :class:`~agents.pso.PSOConfig` (``swarm``, ``inertia``,
             ``cognitive``, ``social``, ``v_max``, ``budget``) and the options of
             :class:`SwarmPlanner`.

@@ -2,8 +2,9 @@
 
 J. Kennedy, R. Eberhart, "Particle swarm optimization", Proc. ICNN 1995; the
 constriction-equivalent constants w = 0.729, c1 = c2 = 1.494 of M. Clerc, J. Kennedy,
-IEEE TEVC 6 (2002); the PSO baseline of Bhattacharjee et al., NaBIC 2011 (docs/model.md,
-section "DE and PSO").
+IEEE TEVC 6 (2002); the PSO baseline of Bhattacharjee et al., NaBIC 2011. The paper
+states none of PSO's parameters: these, the swarm size and the budget are [recon]
+(docs/model.md, section "DE and PSO").
 """
 
 from __future__ import annotations
@@ -34,13 +35,16 @@ class PSOConfig:
     """The parameters of :class:`ParticleSwarm`, validated on construction.
 
     Attributes:
-        swarm: particles, >= 2 (default :data:`agents.search.POPULATION`, as ABC's Np).
-        inertia: w in [0, 1) (default 0.729, Clerc & Kennedy).
-        cognitive: c1 >= 0 (default 1.494).
-        social: c2 >= 0 (default 1.494).
-        v_max: velocity clamp as a fraction of the box width, in (0, 1] (default 0.2).
+        swarm: particles, >= 2 (default :data:`agents.search.POPULATION`, as ABC's Np)
+            [recon].
+        inertia: w in [0, 1) (default 0.729, Clerc & Kennedy) [recon].
+        cognitive: c1 >= 0 (default 1.494) [recon].
+        social: c2 >= 0 (default 1.494) [recon].
+        v_max: velocity clamp as a fraction of the box width, in (0, 1] (default 0.2)
+            [recon].
         budget: objective evaluations per :meth:`ParticleSwarm.minimize`, >= swarm
-            (default :data:`agents.search.BUDGET`, as ABC).
+            (default :data:`agents.search.BUDGET`, as ABC: the equal-evaluations rule)
+            [recon].
 
     Raises:
         ValueError: naming the field and value.

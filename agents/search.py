@@ -46,7 +46,10 @@ on every map) hold at 50. The same for all three, so comparisons stay fair;
 
 BUDGET = 2000
 """Default objective evaluations per optimizer run (one planning step) [recon]: Np = 20
-food sources over max_iter = 50 cycles of 2 Np evaluations (docs/model.md, "ABC")."""
+food sources over max_iter = 50 cycles of 2 Np evaluations (docs/model.md, "ABC"). The
+same for ABC, DE and PSO under :data:`EQUAL_EVALUATIONS` (the equal-budget rule [recon]:
+the paper's pseudo-code runs every algorithm for ``Maxiter`` iterations and states no
+evaluation budget)."""
 
 EQUAL_EVALUATIONS = "equal-evaluations"
 """Protocol [recon]: every optimizer spends the same objective evaluations per step

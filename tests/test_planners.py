@@ -297,5 +297,5 @@ def test_abc_scouts_fly_at_the_defaults_on_paper_o4_six_robots():
     assert episode.step_stats["selection_pressure"] > 1.0
     de = play_episode(DEPlanner(warm_start=False), scenario.replace(max_steps=1), seed=0)
     assert de.step_stats == dict.fromkeys(
-        ("scouts_per_step", "selection_pressure", "selection_pressure_final")
+        ("scouts_per_step", "selection_pressure", "selection_pressure_median")
     )
