@@ -2,8 +2,9 @@
 
 R. Storn, K. Price, "Differential evolution - a simple and efficient heuristic for global
 optimization over continuous spaces", J. Global Optimization 11 (1997) 341-359; the DE
-baseline of Bhattacharjee et al., NaBIC 2011 (F = 0.5, CR = 0.9; docs/model.md, section
-"DE and PSO").
+baseline of Bhattacharjee et al., NaBIC 2011. The paper states none of DE's parameters:
+rand/1/bin, F = 0.5, CR = 0.9, the population and the budget are the textbook settings
+[recon] (docs/model.md, section "DE and PSO").
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from abc_env.agents.search import (
     SearchBox,
     configured,
     initial_population,
-    run_budget,
+    run_limit,
 )
 
 __all__ = ["MUTATIONS", "DEConfig", "DifferentialEvolution"]
@@ -111,12 +112,15 @@ class DEConfig:
 
     Attributes:
         population: members, > the strategy's k (>= 4 for rand/1, 3 for the best-based
-            strategies); default :data:`agents.search.POPULATION`, as ABC's Np.
-        factor: F, differential weight in (0, 2] (default 0.5, as the paper's DE).
-        crossover: CR, crossover probability in [0, 1] (default 0.9, as the paper's DE).
+            strategies); default :data:`agents.search.POPULATION`, as ABC's Np [recon].
+        factor: F, differential weight in (0, 2] (default 0.5, the textbook value)
+            [recon].
+        crossover: CR, crossover probability in [0, 1] (default 0.9, the textbook
+            value) [recon].
         budget: objective evaluations per :meth:`DifferentialEvolution.minimize`,
-            >= population (default :data:`agents.search.BUDGET`, as ABC).
-        strategy: a key of :data:`MUTATIONS`.
+            >= population (default :data:`agents.search.BUDGET`, as ABC: the
+            equal-evaluations rule) [recon].
+        strategy: a key of :data:`MUTATIONS` (default rand/1/bin) [recon].
 
     Raises:
         ValueError: naming the field and value.
@@ -193,6 +197,7 @@ class DifferentialEvolution:
         rng: np.random.Generator,
         initial: np.ndarray | None = None,
         budget: int | None = None,
+        iterations: int | None = None,
     ) -> OptimizeResult:
         """Minimize ``objective`` over ``box`` with exactly ``budget`` evaluations.
 
@@ -202,17 +207,21 @@ class DifferentialEvolution:
             rng: the only source of randomness.
             initial: (m, D) warm-start members placed first (m <= population), or None.
             budget: evaluations for this run (default: the ``budget`` attribute).
+            iterations: run exactly this many generations instead, uncapped (the
+                equal-iterations protocol [recon], :data:`agents.search.EQUAL_ITERATIONS`):
+                ``(iterations + 1) * population`` evaluations. Not with ``budget``.
 
         Returns:
             The best vector seen, its cost and the evaluations used.
         """
         mutate, picks, reach = MUTATIONS[self.strategy]
         n, dim = self.population, box.dim
-        counter = Budget(objective, run_budget(self.budget, budget, n), track_best=False)
+        evaluations, iterations = run_limit(self.budget, budget, iterations, n)
+        counter = Budget(objective, evaluations, track_best=False)
         members = initial_population(box, n, rng, initial)
         costs = counter(members)
         # Every generation's random numbers at once, so a generation costs few calls.
-        generations = -(-counter.remaining // n)
+        generations = -(-counter.remaining // n) if iterations is None else iterations
         others = _distinct_others(rng, generations, n, picks)
         cross = rng.random((generations, n, dim)) < self.crossover
         forced = rng.integers(dim, size=(generations, n))  # one gene from the mutant

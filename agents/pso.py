@@ -2,8 +2,9 @@
 
 J. Kennedy, R. Eberhart, "Particle swarm optimization", Proc. ICNN 1995; the
 constriction-equivalent constants w = 0.729, c1 = c2 = 1.494 of M. Clerc, J. Kennedy,
-IEEE TEVC 6 (2002); the PSO baseline of Bhattacharjee et al., NaBIC 2011 (docs/model.md,
-section "DE and PSO").
+IEEE TEVC 6 (2002); the PSO baseline of Bhattacharjee et al., NaBIC 2011. The paper
+states none of PSO's parameters: these, the swarm size and the budget are [recon]
+(docs/model.md, section "DE and PSO").
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from abc_env.agents.search import (
     SearchBox,
     configured,
     initial_population,
-    run_budget,
+    run_limit,
 )
 
 __all__ = ["PSOConfig", "ParticleSwarm"]
@@ -34,13 +35,16 @@ class PSOConfig:
     """The parameters of :class:`ParticleSwarm`, validated on construction.
 
     Attributes:
-        swarm: particles, >= 2 (default :data:`agents.search.POPULATION`, as ABC's Np).
-        inertia: w in [0, 1) (default 0.729, Clerc & Kennedy).
-        cognitive: c1 >= 0 (default 1.494).
-        social: c2 >= 0 (default 1.494).
-        v_max: velocity clamp as a fraction of the box width, in (0, 1] (default 0.2).
+        swarm: particles, >= 2 (default :data:`agents.search.POPULATION`, as ABC's Np)
+            [recon].
+        inertia: w in [0, 1) (default 0.729, Clerc & Kennedy) [recon].
+        cognitive: c1 >= 0 (default 1.494) [recon].
+        social: c2 >= 0 (default 1.494) [recon].
+        v_max: velocity clamp as a fraction of the box width, in (0, 1] (default 0.2)
+            [recon].
         budget: objective evaluations per :meth:`ParticleSwarm.minimize`, >= swarm
-            (default :data:`agents.search.BUDGET`, as ABC).
+            (default :data:`agents.search.BUDGET`, as ABC: the equal-evaluations rule)
+            [recon].
 
     Raises:
         ValueError: naming the field and value.
@@ -116,6 +120,7 @@ class ParticleSwarm:
         rng: np.random.Generator,
         initial: np.ndarray | None = None,
         budget: int | None = None,
+        iterations: int | None = None,
     ) -> OptimizeResult:
         """Minimize ``objective`` over ``box`` with exactly ``budget`` evaluations.
 
@@ -125,19 +130,24 @@ class ParticleSwarm:
             rng: the only source of randomness.
             initial: (m, D) warm-start particles placed first (m <= swarm), or None.
             budget: evaluations for this run (default: the ``budget`` attribute).
+            iterations: run exactly this many generations instead, uncapped (the
+                equal-iterations protocol [recon], :data:`agents.search.EQUAL_ITERATIONS`):
+                ``(iterations + 1) * population`` evaluations. Not with ``budget``.
 
         Returns:
             The best vector seen, its cost and the evaluations used.
         """
         n, dim = self.swarm, box.dim
-        counter = Budget(objective, run_budget(self.budget, budget, self.swarm), track_best=False)
+        evaluations, iterations = run_limit(self.budget, budget, iterations, n)
+        counter = Budget(objective, evaluations, track_best=False)
         clamp = self.v_max * box.width
         positions = initial_population(box, n, rng, initial)
         velocities = rng.uniform(-clamp, clamp, size=(n, dim))
         costs = counter(positions)
         best_positions = positions.copy()
         best_costs = costs.copy()
-        iterations = -(-counter.remaining // n)
+        if iterations is None:
+            iterations = -(-counter.remaining // n)
         pulls = rng.random((iterations, 2, n, dim))  # r1, r2 of every iteration at once
         pulls[:, 0] *= self.cognitive
         pulls[:, 1] *= self.social
