@@ -35,9 +35,28 @@ from scipy.sparse.csgraph import dijkstra
 
 from abc_env import geometry
 from abc_env.agents.checks import check_real
+from abc_env.agents.field_kernel import compiled_fields
 from abc_env.scenario import Scenario
 
-__all__ = ["NEIGHBOURHOODS", "GeodesicField", "geodesic_field"]
+__all__ = ["NEIGHBOURHOODS", "SOLVERS", "GeodesicField", "geodesic_field"]
+
+SOLVERS: tuple[str, ...] = ("auto", "compiled", "scipy")
+"""Shortest-path solvers of :class:`GeodesicField` (same fields to rounding)."""
+
+
+def _solver(solver: str) -> str:
+    """The solver ``solver`` names, ``"auto"`` resolved.
+
+    Raises:
+        ValueError: for a name not in :data:`SOLVERS`, or ``"compiled"`` without numba.
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver: expected one of {SOLVERS}, got {solver!r}")
+    if solver == "compiled" and compiled_fields is None:
+        raise ValueError("solver: 'compiled' needs numba (pip install -e '.[fast]')")
+    if solver == "auto":
+        return "scipy" if compiled_fields is None else "compiled"
+    return solver
 
 _HALF_16 = [(1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2)]
 _HALF_32 = [*_HALF_16, (3, 1), (1, 3), (3, -1), (1, -3), (3, 2), (2, 3), (3, -2), (2, -3)]
@@ -56,10 +75,13 @@ class GeodesicField:
         spacing: grid step, world units, > 0 (default 2).
         neighbours: links per node, a key of :data:`NEIGHBOURHOODS` (default 32).
         blocked_factor: cost multiplier of links into or inside blocked nodes, >= 1.
+        solver: one of :data:`SOLVERS`: ``"compiled"`` (numba, :mod:`agents.field_kernel`),
+            ``"scipy"``, or ``"auto"`` (default: compiled when numba is available).
 
     Attributes:
         residual_grids: (n, ny, nx) float64, ``F_i(node) - ||node - g_i||`` per goal.
         xs: (nx,) node x coordinates; ys: (ny,) node y coordinates, world units.
+        solver: the solver that built the fields, ``"compiled"`` or ``"scipy"``.
     """
 
     def __init__(
@@ -68,6 +90,7 @@ class GeodesicField:
         spacing: float = 2.0,
         neighbours: int = 32,
         blocked_factor: float = 4.0,
+        solver: str = "auto",
     ) -> None:
         if not isinstance(scenario, Scenario):
             raise ValueError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
@@ -88,10 +111,25 @@ class GeodesicField:
         gx, gy = np.meshgrid(self.xs, self.ys)  # (ny, nx)
         nodes = np.stack([gx.ravel(), gy.ravel()], axis=1)
         self.blocked = self._blocked(scenario, nodes).reshape(ny, nx)
-        distances = self._distances(nodes)
-        self.residual_grids = (
-            distances - np.linalg.norm(nodes[None] - self.goals[:, None], axis=-1)
-        ).reshape(-1, ny, nx)
+        self.solver = _solver(solver)
+        sources, source_distances, source_starts = self._sources(nodes)
+        xmin, ymin = self.xs[0], self.ys[0]
+        far = 10.0 * (self.xs[-1] - xmin + self.ys[-1] - ymin)  # walled-off nodes: finite
+        if self.solver == "compiled":
+            half = NEIGHBOURHOODS[self.neighbours]
+            offsets = np.concatenate([half, -half])
+            weights = np.array([h * float(np.hypot(di, dj)) for di, dj in offsets])
+            self.residual_grids = compiled_fields(
+                self.blocked, offsets[:, 0].copy(), offsets[:, 1].copy(), weights,
+                self.blocked_factor, h, sources, source_distances, source_starts,
+                self.goals, self.xs, self.ys, far,
+            )  # fmt: skip
+        else:
+            distances = self._distances(sources, source_distances, source_starts)
+            distances[~np.isfinite(distances)] = far
+            self.residual_grids = (
+                distances - np.linalg.norm(nodes[None] - self.goals[:, None], axis=-1)
+            ).reshape(-1, ny, nx)
         self._flat = np.ascontiguousarray(self.residual_grids.ravel())
 
     @staticmethod
@@ -106,8 +144,46 @@ class GeodesicField:
             blocked[near] |= geometry.point_polygon_distance(nodes[near], polygon) < a
         return blocked
 
-    def _distances(self, nodes: np.ndarray) -> np.ndarray:
-        """(n, N) path length from every node to every goal (finite everywhere)."""
+    def _sources(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each goal's first nodes and their exact distances, concatenated goal by goal.
+
+        Goal k's super-source links to the free nodes within two spacings of it (or, if
+        none, to the 4 nearest nodes), by their exact distance.
+
+        Returns:
+            ``(nodes, distances, starts)``: (S,) int64 flat node indices, (S,) float64
+            distances (>= 1e-12: csgraph drops zero weights), (n + 1,) int64 where each
+            goal's run starts (and the end).
+        """
+        free = ~self.blocked.ravel()
+        ny, nx = self.shape
+        h = self.spacing
+        chosen, lengths, starts = [], [], [0]
+        for goal in self.goals:
+            # the nodes within two spacings lie in a 7 x 7 window of the grid
+            i0 = int(np.clip(np.floor((goal[1] - self.ys[0]) / h) - 2, 0, max(ny - 6, 0)))
+            j0 = int(np.clip(np.floor((goal[0] - self.xs[0]) / h) - 2, 0, max(nx - 6, 0)))
+            rows, cols = np.meshgrid(np.arange(i0, min(i0 + 6, ny)), np.arange(j0, min(j0 + 6, nx)),
+                                     indexing="ij")  # fmt: skip
+            window = (rows * nx + cols).ravel()
+            distance = np.linalg.norm(nodes[window] - goal, axis=1)
+            inside = (distance <= 2.0 * h) & free[window]
+            if inside.any():
+                near, near_distance = window[inside], distance[inside]
+            else:
+                distance = np.linalg.norm(nodes - goal, axis=1)
+                near = np.argsort(distance)[:4]
+                near_distance = distance[near]
+            chosen.append(near)
+            lengths.append(np.maximum(near_distance, 1e-12))
+            starts.append(starts[-1] + near.size)
+        return (np.concatenate(chosen).astype(np.int64), np.concatenate(lengths),
+                np.array(starts, dtype=np.int64))  # fmt: skip
+
+    def _distances(
+        self, sources: np.ndarray, source_distances: np.ndarray, source_starts: np.ndarray
+    ) -> np.ndarray:
+        """(n, N) path length from every node to every goal by scipy (inf: unreachable)."""
         ny, nx = self.shape
         count = ny * nx
         blocked = self.blocked.ravel()
@@ -126,27 +202,15 @@ class GeodesicField:
             heads.append(v)
             weights.append(length * factor)
         n = len(self.goals)
-        for k, goal in enumerate(self.goals):
-            # Super-source k links to the free nodes within two spacings of its goal
-            # (or, if none, to the nearest nodes), by their exact distance.
-            distance = np.linalg.norm(nodes - goal, axis=1)
-            near = np.flatnonzero((distance <= 2.0 * self.spacing) & ~blocked)
-            if near.size == 0:
-                near = np.argsort(distance)[:4]
-            tails.append(np.full(near.size, count + k))
-            heads.append(near)
-            weights.append(np.maximum(distance[near], 1e-12))  # csgraph drops zero weights
+        goal_of = np.repeat(np.arange(n), np.diff(source_starts))
+        tails.append(count + goal_of)
+        heads.append(sources)
+        weights.append(source_distances)
         graph = csr_matrix(
             (np.concatenate(weights), (np.concatenate(tails), np.concatenate(heads))),
             shape=(count + n, count + n),
         )
-        result = dijkstra(graph, directed=True, indices=np.arange(count, count + n))[:, :count]
-        unreachable = ~np.isfinite(result)
-        if unreachable.any():  # a goal walled off from part of the map: stay finite
-            xmin, ymin = self.xs[0], self.ys[0]
-            far = 10.0 * (self.xs[-1] - xmin + self.ys[-1] - ymin)
-            result[unreachable] = far
-        return result
+        return dijkstra(graph, directed=True, indices=np.arange(count, count + n))[:, :count]
 
     def distance(self, points: np.ndarray, robot: int) -> np.ndarray:
         """(m,) interpolated path length from (m, 2) ``points`` to robot ``robot``'s goal."""

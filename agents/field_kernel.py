@@ -1,0 +1,159 @@
+"""A compiled shortest-path solver for the geodesic distance fields (numba, optional).
+
+:class:`agents.geodesic.GeodesicField` solves one single-source shortest-path problem
+per goal on the same implicit grid graph (every node linked to its 16 or 32 neighbour
+offsets, link weight ``spacing * |offset|`` times ``blocked_factor`` into a blocked
+node, no link from a blocked node to a free one). Without numba that is one
+``scipy.sparse.csgraph.dijkstra`` call on an explicit sparse matrix; with numba it is
+:data:`compiled_fields`, a label-setting Dijkstra with a bucket queue (Dinitz's rule):
+with buckets as wide as the smallest link weight (``spacing``), every node in the
+lowest non-empty bucket already has its final distance, so a bucket is settled in any
+order with O(1) queue operations instead of a heap's O(log N). Both compute each
+node's distance as ``min over links (final distance of the tail + weight)``, so they
+agree to floating-point rounding (a test compares them). The compiled solver reads the
+grid implicitly (no sparse matrix), writes the residual ``F - ||node - goal||``
+directly and runs goals in parallel threads (numba's ``prange``).
+
+Install with ``pip install -e ".[fast]"``; ``ABC_ENV_NO_NUMBA=1`` selects scipy.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+__all__ = ["compiled_fields"]
+
+
+def _load():
+    if os.environ.get("ABC_ENV_NO_NUMBA"):
+        return None
+    try:
+        import numba
+    except ImportError:
+        return None
+
+    @numba.njit(cache=True, fastmath=False)
+    def settle(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
+               distance):  # fmt: skip
+        # One goal: bucket-queue Dijkstra over the implicit grid graph. ``distance`` is
+        # (ny * nx,), filled with inf on entry and with path lengths on return.
+        ny, nx = blocked.shape
+        count = ny * nx
+        links = len(weights)
+        inverse = 1.0 / width
+        top = 0.0
+        for k in range(links):
+            top = max(top, weights[k] * blocked_factor)
+        ring = int(top * inverse) + 3  # buckets ahead any relaxation can reach
+        reach = 0
+        step = np.empty(links, dtype=np.int64)  # flat index offset of each link
+        into_free = np.empty(links)
+        into_blocked = np.empty(links)
+        for k in range(links):
+            reach = max(reach, abs(di[k]), abs(dj[k]))
+            step[k] = di[k] * nx + dj[k]
+            into_free[k] = weights[k] * 1.0
+            into_blocked[k] = weights[k] * blocked_factor
+        flat_blocked = blocked.ravel()
+        head = np.full(ring, -1, dtype=np.int32)
+        after = np.empty(count, dtype=np.int32)  # doubly linked bucket lists
+        before = np.empty(count, dtype=np.int32)
+        slot = np.full(count, -1, dtype=np.int32)  # bucket of a queued node; -1, -2 settled
+        for s in range(len(sources)):
+            node = sources[s]
+            if source_distances[s] < distance[node]:
+                distance[node] = source_distances[s]
+        first = 2**62
+        queued = 0
+        for s in range(len(sources)):
+            node = sources[s]
+            if slot[node] >= 0:
+                continue
+            bucket = int(distance[node] * inverse)
+            first = min(first, bucket)
+            b = bucket % ring
+            before[node] = -1
+            after[node] = head[b]
+            if head[b] >= 0:
+                before[head[b]] = node
+            head[b] = node
+            slot[node] = b
+            queued += 1
+        current = first
+        while queued > 0:
+            b = current % ring
+            while head[b] >= 0:
+                u = head[b]
+                head[b] = after[u]
+                if after[u] >= 0:
+                    before[after[u]] = -1
+                slot[u] = -2
+                queued -= 1
+                iu, ju = u // nx, u % nx
+                from_blocked = flat_blocked[u]
+                du = distance[u]
+                inner = reach <= iu < ny - reach and reach <= ju < nx - reach
+                for k in range(links):
+                    if not inner:
+                        iv, jv = iu + di[k], ju + dj[k]
+                        if iv < 0 or iv >= ny or jv < 0 or jv >= nx:
+                            continue
+                    v = u + step[k]
+                    state = slot[v]
+                    if state == -2:
+                        continue
+                    if flat_blocked[v]:
+                        candidate = du + into_blocked[k]
+                    elif from_blocked:
+                        continue
+                    else:
+                        candidate = du + into_free[k]
+                    if candidate < distance[v]:
+                        if state >= 0:  # unlink v from its bucket
+                            if before[v] >= 0:
+                                after[before[v]] = after[v]
+                            else:
+                                head[state] = after[v]
+                            if after[v] >= 0:
+                                before[after[v]] = before[v]
+                        else:
+                            queued += 1
+                        distance[v] = candidate
+                        # w >= width puts v in a later bucket; the max() guards rounding
+                        nb = max(int(candidate * inverse), current + 1) % ring
+                        before[v] = -1
+                        after[v] = head[nb]
+                        if head[nb] >= 0:
+                            before[head[nb]] = v
+                        head[nb] = v
+                        slot[v] = nb
+            current += 1
+
+    @numba.njit(cache=True, fastmath=False, parallel=True)
+    def fields(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
+               source_starts, goals, xs, ys, far):  # fmt: skip
+        # (n, ny, nx) residuals F - ||node - goal||, one settle() per goal in parallel.
+        ny, nx = blocked.shape
+        n = len(goals)
+        out = np.empty((n, ny, nx))
+        for g in numba.prange(n):
+            distance = np.full(ny * nx, np.inf)
+            lo, hi = source_starts[g], source_starts[g + 1]
+            settle(blocked, di, dj, weights, blocked_factor, width, sources[lo:hi],
+                   source_distances[lo:hi], distance)  # fmt: skip
+            for i in range(ny):
+                for j in range(nx):
+                    d = distance[i * nx + j]
+                    if not d < np.inf:
+                        d = far
+                    dx, dy = xs[j] - goals[g, 0], ys[i] - goals[g, 1]
+                    out[g, i, j] = d - np.sqrt(dx * dx + dy * dy)
+        return out
+
+    return fields
+
+
+compiled_fields = _load()
+"""The compiled field solver, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
