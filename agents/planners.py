@@ -26,6 +26,7 @@ import numpy as np
 from abc_env.agents.abc import ABCConfig, ArtificialBeeColony
 from abc_env.agents.checks import check_int
 from abc_env.agents.de import DEConfig, DifferentialEvolution
+from abc_env.agents.decomposition import decomposed_headings
 from abc_env.agents.geodesic import geodesic_field
 from abc_env.agents.objective import HeadingObjective
 from abc_env.agents.objective_config import ObjectiveConfig
@@ -62,6 +63,9 @@ STEP_STATS: tuple[str, ...] = (
 the optimizer's ``last_stats`` under these names, None where it has no such number (DE
 and PSO have no scouts and compare costs, so no fitness ratio: None)."""
 
+DECOMPOSE: tuple[str, ...] = ("auto", "on", "off")
+"""Values of :attr:`PlannerConfig.decompose`."""
+
 _SCAN = 64
 """Warm-start scan headings per robot when ``scan`` is None (fewer if the budget is short)."""
 
@@ -85,6 +89,10 @@ class PlannerConfig:
             ABC completes with the optimizer's budget and population,
             ``max(1, (budget - population) // (2 population))`` (19 at the defaults
             2,000 and 50) [recon]. Only with ``"equal-iterations"``.
+        decompose: split each step into the groups of robots that can interact
+            (:mod:`agents.decomposition`, beyond the paper [recon]), one of
+            :data:`DECOMPOSE`: ``"auto"`` (default: with ``goal_metric="geodesic"``
+            only, so the paper's planner is unchanged), ``"on"`` or ``"off"``.
 
     Raises:
         ValueError: naming the field and value.
@@ -94,8 +102,11 @@ class PlannerConfig:
     scan: int | None = None
     protocol: str = EQUAL_EVALUATIONS
     iterations: int | None = None
+    decompose: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.decompose not in DECOMPOSE:
+            raise ValueError(f"decompose: expected one of {DECOMPOSE}, got {self.decompose!r}")
         if not isinstance(self.warm_start, bool | np.bool_):
             raise ValueError(f"warm_start: expected True or False, got {self.warm_start!r}")
         object.__setattr__(self, "warm_start", bool(self.warm_start))
@@ -206,6 +217,9 @@ class SwarmPlanner:
         self.goal_metric = self.objective_config.goal_metric
         self.warm_start = self.planner_config.warm_start
         self.protocol = self.planner_config.protocol
+        decompose = self.planner_config.decompose
+        geodesic = self.goal_metric == "geodesic"
+        self.decompose = decompose == "on" or (decompose == "auto" and geodesic)
         scan = self.planner_config.scan
         room = optimizer.budget - optimizer.size  # the optimizer needs one population
         self.iterations: int | None = None
@@ -285,6 +299,34 @@ class SwarmPlanner:
         )
         return np.stack([direct, alone, ordered, previous]), self.scan
 
+    def _previous_headings(self, objective: HeadingObjective) -> np.ndarray:
+        """(D,) last step's headings (the goal direction for robots without one)."""
+        to_goal = objective.goals - objective.starts
+        direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+        return np.array(
+            [self._previous.get(int(i), d) for i, d in zip(objective.moving, direct, strict=True)]
+        )
+
+    def _optimized(self, objective: HeadingObjective) -> np.ndarray:
+        """(D,) float32 headings: one optimizer run over every moving robot."""
+        initial, used = (None, 0)
+        if self.warm_start:
+            initial, used = self._initial(objective)
+        box = headings_box(objective.dim)
+        if self.iterations is None:
+            result = self.optimizer.minimize(
+                objective.evaluate, box, self._rng, initial, budget=self.budget - used
+            )
+        else:
+            result = self.optimizer.minimize(
+                objective.evaluate, box, self._rng, initial, iterations=self.iterations
+            )
+        self.last_evaluations = result.evaluations + used
+        measured = getattr(self.optimizer, "last_stats", {})
+        self.last_stats = {name: measured.get(name) for name in STEP_STATS}
+        self.last_cost = result.cost
+        return result.x.astype(np.float32)
+
     def act(self, observations: dict[str, np.ndarray], view: WorldView) -> dict[str, np.ndarray]:
         """Return ``{agent: array([theta], float32)}`` for every robot still moving.
 
@@ -306,24 +348,17 @@ class SwarmPlanner:
             self.last_headings = np.zeros(0, dtype=np.float32)
             self.last_prediction = prediction
             return {}
-        initial, used = (None, 0)
-        if self.warm_start:
-            initial, used = self._initial(objective)
-        box = headings_box(objective.dim)
-        if self.iterations is None:
-            result = self.optimizer.minimize(
-                objective.evaluate, box, self._rng, initial, budget=self.budget - used
-            )
+        if self.decompose:
+            field = None
+            if self.goal_metric == "geodesic":
+                field = geodesic_field(view.scenario, self.objective_config.field_spacing)
+            step = decomposed_headings(self, objective, field, self._previous_headings(objective))
+            headings = step.headings.astype(np.float32)
+            self.last_evaluations, self.last_cost = step.evaluations, step.cost
+            self.last_stats = dict.fromkeys(STEP_STATS)
         else:
-            result = self.optimizer.minimize(
-                objective.evaluate, box, self._rng, initial, iterations=self.iterations
-            )
-        headings = result.x.astype(np.float32)
+            headings = self._optimized(objective)
         sent = headings.astype(np.float64)[None, :]
-        self.last_evaluations = result.evaluations + used
-        measured = getattr(self.optimizer, "last_stats", {})
-        self.last_stats = {name: measured.get(name) for name in STEP_STATS}
-        self.last_cost = result.cost
         self.last_headings = headings
         landed = objective.next_positions(sent)[0]
         arrive = np.linalg.norm(landed - objective.goals, axis=1) <= view.scenario.goal_tolerance

@@ -1,0 +1,195 @@
+"""One planning step split into the groups of robots that can interact (beyond the paper).
+
+Robots i and j can come within ``2a + margin`` of each other during a step only if
+``||p_i - p_j|| <= s_i + s_j + 2a + margin`` (s: their step lengths): the objective's own
+pair culling (:class:`agents.objective.HeadingObjective`). The connected components of
+that interaction graph split the objective exactly: no teammate term or swept-disc
+constraint links two components (parked robots and obstacles are static in every
+component's objective), so each component's headings are optimized on their own
+[recon, beyond the paper; docs/model.md, "Reconstruction choices"]:
+
+* a robot with no neighbour takes its best heading on its own: a scan of ``scan``
+  headings from the goal direction, refined by a second scan of ``scan // 4`` headings
+  within one scan step of the best (its cost is :meth:`HeadingObjective.robot_costs`);
+* a group of two or more runs the planner's optimizer on its own small objective with
+  the planner's warm start (:func:`agents.prioritized.prioritized_headings` among the
+  rows) and ``min(budget, max(floor, robot_budget * m))`` evaluations for m robots;
+* each group draws from its own random stream, seeded by one draw of the planner's
+  stream per step and the group's first robot, so a group's headings do not depend on
+  the robots outside it.
+
+Used by :class:`agents.planners.SwarmPlanner` when ``decompose`` is on (``"auto"``: with
+the geodesic goal metric); the paper's planner (``goal_metric="euclidean"``) never
+decomposes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from abc_env.agents.objective import HeadingObjective
+from abc_env.agents.prioritized import prioritized_headings
+from abc_env.agents.search import headings_box
+from abc_env.world_view import WorldView
+
+__all__ = ["ROBOT_BUDGET", "DecomposedStep", "decomposed_headings", "interaction_groups"]
+
+ROBOT_BUDGET = 200
+"""Evaluations per robot of a group, capped at the planner's budget [recon]: the share
+a robot gets at the paper's scale (budget 2,000 over 10 robots)."""
+
+_SLACK = 1e-9  # as the objective's culling: keep anything within reach plus this
+
+
+def interaction_groups(
+    starts: np.ndarray, step_lengths: np.ndarray, reach: float
+) -> list[np.ndarray]:
+    """The connected components of the interaction graph of the moving robots.
+
+    Args:
+        starts: (D, 2) positions, world units.
+        step_lengths: (D,) this step's move lengths, world units.
+        reach: ``2a + margin``, world units.
+
+    Returns:
+        The groups, each an ascending (m,) int64 array of column indices, ordered by
+        their first member; together they partition ``range(D)``.
+    """
+    d = len(starts)
+    first, second = np.triu_indices(d, k=1)
+    gap = np.linalg.norm(starts[first] - starts[second], axis=1)
+    near = gap <= step_lengths[first] + step_lengths[second] + reach + _SLACK
+    graph = coo_matrix((np.ones(int(near.sum())), (first[near], second[near])), shape=(d, d))
+    _, labels = connected_components(graph, directed=False)
+    order = np.argsort(labels, kind="stable")
+    bounds = np.flatnonzero(np.diff(labels[order])) + 1
+    groups = np.split(order, bounds)
+    return sorted(groups, key=lambda group: int(group[0]))
+
+
+class _FieldSubset:
+    """A geodesic field read through the robot indices of a sub-view."""
+
+    def __init__(self, field: Any, robots: np.ndarray) -> None:
+        self._field, self._robots = field, robots
+
+    def for_robots(self, robots: np.ndarray, goals: np.ndarray, origins: np.ndarray) -> Any:
+        return self._field.for_robots(self._robots[robots], goals, origins)
+
+
+def _sub_objective(
+    objective: HeadingObjective, columns: np.ndarray, field: Any
+) -> HeadingObjective:
+    """The objective of the moving robots ``columns`` alone (parked robots kept)."""
+    view = objective.view
+    robots = objective.moving[columns]
+    parked = np.flatnonzero(view.arrived)
+    keep = np.concatenate([robots, parked])
+    sub = WorldView(
+        positions=view.positions[keep], goals=view.goals[keep],
+        arrived=np.concatenate([np.zeros(len(robots), bool), np.ones(len(parked), bool)]),
+        radius=view.radius, speeds=view.speeds[keep], obstacles=view.obstacles,
+        bounds=view.bounds, step=view.step, agents=tuple(view.agents[i] for i in keep),
+        scenario=view.scenario, dt=view.dt,
+    )  # fmt: skip
+    subset = None if field is None else _FieldSubset(field, keep)
+    return HeadingObjective(sub, objective.config, geodesic=subset)
+
+
+@dataclass
+class DecomposedStep:
+    """The result of :func:`decomposed_headings`.
+
+    Attributes:
+        headings: (D,) float64 headings of the moving robots, radians.
+        evaluations: candidate rows scored over all groups (a group's row has m columns).
+        cost: the full objective of ``headings``.
+        groups: the interaction groups (column indices), as :func:`interaction_groups`.
+    """
+
+    headings: np.ndarray
+    evaluations: int
+    cost: float
+    groups: list[np.ndarray]
+
+
+def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tuple[np.ndarray, int]:
+    """(m,) each robot's best heading on its own: a scan, then a finer scan near the best."""
+    to_goal = objective.goals - objective.starts
+    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    offsets = 2.0 * np.pi * np.arange(scan) / scan
+    headings = np.concatenate([direct[None, :] + offsets[:, None], previous[None, :]])
+    costs = objective.robot_costs(headings)
+    best = headings[np.argmin(costs, axis=0), np.arange(objective.dim)]
+    fine = max(scan // 4, 1)
+    near = (np.arange(1, fine + 1) - (fine + 1) / 2.0) * (4.0 * np.pi / scan / (fine + 1))
+    refined = np.concatenate([best[None, :], best[None, :] + near[:, None]])
+    costs = objective.robot_costs(refined)
+    return refined[np.argmin(costs, axis=0), np.arange(objective.dim)], len(headings) + fine
+
+
+def _warm_rows(objective: HeadingObjective, scan: int, previous: np.ndarray) -> np.ndarray:
+    """(4, m) the planner's warm-start rows: direct, alone, prioritized, previous."""
+    to_goal = objective.goals - objective.starts
+    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    offsets = 2.0 * np.pi * np.arange(scan) / scan
+    headings = direct[None, :] + offsets[:, None]
+    own, static = objective.robot_costs_and_violation(headings)
+    alone = headings[np.argmin(own, axis=0), np.arange(objective.dim)]
+    ordered = prioritized_headings(objective, headings, own, static)
+    return np.stack([direct, alone, ordered, previous])
+
+
+def decomposed_headings(
+    planner: Any,
+    objective: HeadingObjective,
+    field: Any,
+    previous: np.ndarray,
+    robot_budget: int = ROBOT_BUDGET,
+) -> DecomposedStep:
+    """Optimize each interaction group of ``objective``'s robots on its own.
+
+    Args:
+        planner: the :class:`agents.planners.SwarmPlanner` (its ``optimizer``, ``scan``,
+            ``budget``, ``iterations`` and random stream ``_rng`` are used).
+        objective: this step's full objective.
+        field: the geodesic field of the scenario, or None (Euclidean goal term).
+        previous: (D,) last step's headings (goal direction for robots without one).
+        robot_budget: evaluations per robot of a group, >= 1 [recon].
+
+    Returns:
+        The headings, the evaluations spent and the groups.
+    """
+    reach = 2.0 * objective.radius + objective.margin
+    groups = interaction_groups(objective.starts, objective.step_lengths, reach)
+    step_seed = int(planner._rng.integers(2**63))
+    headings = np.empty(objective.dim)
+    singles = np.concatenate([g for g in groups if len(g) == 1] or [np.zeros(0, np.int64)])
+    evaluations = 0
+    scan = planner.scan
+    if singles.size:
+        sub = _sub_objective(objective, singles, field)
+        headings[singles], used = _alone(sub, scan, previous[singles])
+        evaluations += used
+    optimizer = planner.optimizer
+    floor = optimizer.size + scan + 2 * optimizer.size  # a population, the scan, one cycle
+    for group in (g for g in groups if len(g) > 1):
+        sub = _sub_objective(objective, group, field)
+        rng = np.random.default_rng([step_seed, int(objective.moving[group[0]])])
+        initial = _warm_rows(sub, scan, previous[group])
+        box = headings_box(len(group))
+        if planner.iterations is None:
+            budget = min(planner.budget, max(floor, robot_budget * len(group)))
+            result = optimizer.minimize(sub.evaluate, box, rng, initial, budget=budget - scan)
+        else:
+            result = optimizer.minimize(sub.evaluate, box, rng, initial,
+                                        iterations=planner.iterations)  # fmt: skip
+        headings[group] = result.x
+        evaluations += result.evaluations + scan
+    cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])
+    return DecomposedStep(headings=headings, evaluations=evaluations, cost=cost, groups=groups)

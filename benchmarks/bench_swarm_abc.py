@@ -1,0 +1,91 @@
+"""ABC with the geodesic goal term at swarm scale: field build, step cost, home, contacts.
+
+Run: ``python benchmarks/bench_swarm_abc.py`` (defaults: 20 maps, seeds 0-19, from
+``random_scenario(100, 12, seed, width=1280, height=960, max_steps=400)``); ``--seeds``,
+``--robots``, ``--width``, ``--height`` and planner options (``--decompose``,
+``--budget``) change it. Lines printed:
+
+* ``field``: the geodesic field build of the first map (100 goals), seconds and ms per
+  field, and the solver (compiled or scipy);
+* one line per map: share of robots home, contacts (robot, obstacle, wall), steps,
+  the planner's mean and maximum ms per step;
+* ``total``: maps with every robot home and no contact, mean and worst ms per step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import abc_env
+from abc_env.agents.geodesic import GeodesicField
+from abc_env.agents.planners import ABCPlanner
+from abc_env.random_scenarios import random_scenario
+
+
+def episode(planner: ABCPlanner, scenario: abc_env.Scenario, seed: int) -> dict:
+    """Play one episode; return home share, contacts, steps and planner step times."""
+    env = abc_env.parallel_env(scenario=scenario)
+    observations, _ = env.reset(seed=seed)
+    world = env.unwrapped
+    planner.reset(world.scenario, seed)
+    times = []
+    steps = 0
+    while env.agents:
+        view = world.world_view()
+        start = time.perf_counter()
+        actions = planner.act(observations, view)
+        times.append(time.perf_counter() - start)
+        observations, *_ = env.step(actions)
+        steps += 1
+    contacts = {kind: int(count.sum()) for kind, count in world.contacts.items()}
+    return {"home": float(np.mean(world.world_view().arrived)), "contacts": contacts,
+            "steps": steps, "ms": 1000.0 * np.array(times)}  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the field build time and one line per map (see the module docstring)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(20)))
+    parser.add_argument("--robots", type=int, default=100)
+    parser.add_argument("--obstacles", type=int, default=12)
+    parser.add_argument("--width", type=float, default=1280.0)
+    parser.add_argument("--height", type=float, default=960.0)
+    parser.add_argument("--max-steps", type=int, default=400)
+    parser.add_argument("--decompose", default="auto")
+    parser.add_argument("--budget", type=int, default=None)
+    args = parser.parse_args(argv)
+    scenarios = [
+        random_scenario(args.robots, args.obstacles, seed, width=args.width,
+                        height=args.height, max_steps=args.max_steps)
+        for seed in args.seeds
+    ]  # fmt: skip
+    start = time.perf_counter()
+    field = GeodesicField(scenarios[0])
+    build = time.perf_counter() - start
+    print(f"field: {args.robots} goals on {args.width:g} x {args.height:g}: {build:.2f} s, "
+          f"{1000 * build / args.robots:.1f} ms per field ({field.solver})")  # fmt: skip
+    options = {"goal_metric": "geodesic", "decompose": args.decompose}
+    if args.budget is not None:
+        options["budget"] = args.budget
+    clean, means, worst = 0, [], 0.0
+    for seed, scenario in zip(args.seeds, scenarios, strict=True):
+        result = episode(ABCPlanner(**options), scenario, seed)
+        touches = sum(result["contacts"].values())
+        clean += result["home"] == 1.0 and touches == 0
+        means.append(result["ms"].mean())
+        worst = max(worst, result["ms"].max())
+        c = result["contacts"]
+        print(f"seed {seed}: home {100 * result['home']:.0f}%, contacts {touches} "
+              f"(robot {c['robot']}, obstacle {c['obstacle']}, wall {c['wall']}), "
+              f"steps {result['steps']}, ms/step mean {result['ms'].mean():.1f} "
+              f"max {result['ms'].max():.1f}", flush=True)  # fmt: skip
+    print(f"total: {clean}/{len(args.seeds)} maps all home with 0 contacts; ms/step mean "
+          f"{np.mean(means):.1f} (per-map means {min(means):.1f}-{max(means):.1f}), "
+          f"max {worst:.1f}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
