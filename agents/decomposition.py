@@ -16,7 +16,9 @@ component's objective), so each component's headings are optimized on their own
   rows) and ``min(budget, max(floor, robot_budget * m))`` evaluations for m robots;
 * each group draws from its own random stream, seeded by one draw of the planner's
   stream per step and the group's first robot, so a group's headings do not depend on
-  the robots outside it.
+  the robots outside it;
+* a robot whose step reaches its goal lands on it if that keeps its group feasible
+  (:func:`_arrive`).
 
 Used by :class:`agents.planners.SwarmPlanner` when ``decompose`` is on (``"auto"``: with
 the geodesic goal metric); the paper's planner (``goal_metric="euclidean"``) never
@@ -145,6 +147,26 @@ def _warm_rows(objective: HeadingObjective, scan: int, previous: np.ndarray) -> 
     return np.stack([direct, alone, ordered, previous])
 
 
+def _arrive(objective: HeadingObjective, headings: np.ndarray) -> np.ndarray:
+    """``headings`` with every robot that can land on its goal this step sent there.
+
+    [recon] The obstacle term can make hovering a few units off the goal cheaper than
+    landing beside a parked neighbour (a local minimum that leaves a robot short for
+    the rest of the episode); a robot whose step reaches its goal takes the goal
+    direction whenever that keeps its group's headings feasible.
+    """
+    to_goal = objective.goals - objective.starts
+    remaining = np.hypot(to_goal[:, 0], to_goal[:, 1])
+    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    headings = headings.copy()
+    for k in np.flatnonzero(objective.step_lengths >= remaining).tolist():
+        trial = headings.copy()
+        trial[k] = direct[k]
+        if objective.terms(trial[None, :].astype(np.float32).astype(np.float64)).violation[0] <= 0:
+            headings = trial
+    return headings
+
+
 def decomposed_headings(
     planner: Any,
     objective: HeadingObjective,
@@ -174,7 +196,8 @@ def decomposed_headings(
     scan = planner.scan
     if singles.size:
         sub = _sub_objective(objective, singles, field)
-        headings[singles], used = _alone(sub, scan, previous[singles])
+        alone, used = _alone(sub, scan, previous[singles])
+        headings[singles] = _arrive(sub, alone)
         evaluations += used
     optimizer = planner.optimizer
     floor = optimizer.size + scan + 2 * optimizer.size  # a population, the scan, one cycle
@@ -189,7 +212,7 @@ def decomposed_headings(
         else:
             result = optimizer.minimize(sub.evaluate, box, rng, initial,
                                         iterations=planner.iterations)  # fmt: skip
-        headings[group] = result.x
+        headings[group] = _arrive(sub, result.x)
         evaluations += result.evaluations + scan
     cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])
     return DecomposedStep(headings=headings, evaluations=evaluations, cost=cost, groups=groups)
