@@ -10,6 +10,7 @@ import dataclasses
 import re
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -127,7 +128,7 @@ class Scenario:
                 raise ValueError(f"speed[{index}]: must be finite and > 0, got {value!r}")
         speeds.setflags(write=False)
         if speeds.ndim == 1 and np.ndim(raw) == 0:
-            object.__setattr__(self, "speed", float(raw))
+            object.__setattr__(self, "speed", float(speeds[0]))  # the scalar, as a float
         else:
             object.__setattr__(self, "speed", tuple(float(s) for s in speeds))
         return speeds
@@ -191,18 +192,21 @@ class Scenario:
             raise ValueError(
                 f"n_robots: {self.name} has {self.n_robots} robots, asked for {n_robots}"
             )
-        speed = self.speed if np.ndim(self.speed) == 0 else self.speed[:n_robots]
+        speed = self.speed[:n_robots] if isinstance(self.speed, tuple) else self.speed
         return self.replace(
             starts=self.starts[:n_robots], goals=self.goals[:n_robots], speed=speed
         )
 
-    def replace(self, **changes: object) -> Scenario:
-        """Return a copy with some fields changed, validated again."""
+    def replace(self, **changes: Any) -> Scenario:
+        """Return a copy with some fields changed, validated again.
+
+        Any values the constructor accepts (e.g. lists for ``starts``) are accepted here.
+        """
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, object]:
         """Plain data in the scenario-file layout (see :func:`abc_env.load_scenario`)."""
-        speeds: object = self.speed if np.ndim(self.speed) == 0 else list(self.speed)
+        speeds: object = list(self.speed) if isinstance(self.speed, tuple) else self.speed
         return {
             "name": self.name,
             "width": self.width,
@@ -281,10 +285,13 @@ _KEYS = ("name", "width", "height", "robot_radius", "speed", "goal_tolerance", "
          "robots", "obstacles")  # fmt: skip
 
 
-def _scenario_arguments(data: object) -> dict[str, object]:
-    """The keyword arguments of :class:`Scenario` read from a scenario-file document."""
+def _scenario_arguments(data: object) -> dict[str, Any]:
+    """The keyword arguments of :class:`Scenario` read from a scenario-file document.
+
+    Values are checked in type here and in range by the :class:`Scenario` constructor.
+    """
     table = _table(data, _DOCUMENT, required=("width", "height", "robots"), known=_KEYS)
-    arguments: dict[str, object] = {}
+    arguments: dict[str, Any] = {}
     for key in ("width", "height", "robot_radius", "goal_tolerance"):
         if key in table:
             arguments[key] = _number(table[key], key)

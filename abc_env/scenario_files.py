@@ -61,7 +61,7 @@ def load_scenario(
         scenario = path_or_name
     elif str(path_or_name) in BUILTIN_SCENARIOS:
         name = str(path_or_name)
-        text = resources.files("abc_env").joinpath("maps", f"{name}.toml").read_text()
+        text = resources.files("abc_env").joinpath("maps").joinpath(f"{name}.toml").read_text()
         scenario = scenario_from_dict(tomllib.loads(text), source=name)
     else:
         path = Path(path_or_name)
