@@ -36,6 +36,13 @@ __all__ = ["ShortestPaths"]
 
 _TAU = 2.0 * np.pi
 
+_CircleNode = tuple[str, int, int]
+"""A tangent point's graph node: ``("c", circle index, its index among the circle's)``."""
+_PointNode = tuple[str, int]
+"""A query point's graph node: ``("p", point index)``."""
+_CircleEntries = list[list[tuple[float, _CircleNode]]]
+"""Per corner circle, (angle from the arc's start in radians, node) of its tangent points."""
+
 
 def _ccw(polygon: np.ndarray) -> np.ndarray:
     """Return ``polygon`` ((k, 2)) with counter-clockwise vertex order."""
@@ -131,7 +138,7 @@ class ShortestPaths:
         """(S,) bool: whether each segment p->q ((S, 2) each) keeps the disc clear."""
         ok = np.ones(len(p), dtype=bool)
         if self.bounds is not None:
-            ok &= self._points_in_box(p) & self._points_in_box(q)
+            ok &= self._points_in_box(p, self.bounds) & self._points_in_box(q, self.bounds)
         if len(self._edges) and len(p):
             a, b = self._edges[:, 0], self._edges[:, 1]
             for chunk in np.array_split(np.arange(len(p)), max(1, len(p) // 2000)):
@@ -141,8 +148,11 @@ class ShortestPaths:
                 ok[chunk] &= distance >= self.radius - self.tolerance
         return ok
 
-    def _points_in_box(self, points: np.ndarray) -> np.ndarray:
-        xmin, ymin, xmax, ymax = self.bounds
+    def _points_in_box(
+        self, points: np.ndarray, bounds: tuple[float, float, float, float]
+    ) -> np.ndarray:
+        """(...,) bool: whether each point ((..., 2)) keeps the disc inside ``bounds``."""
+        xmin, ymin, xmax, ymax = bounds
         lo = np.array([xmin, ymin]) + self.radius - self.tolerance
         hi = np.array([xmax, ymax]) - self.radius + self.tolerance
         return np.all((points >= lo) & (points <= hi), axis=-1)
@@ -161,7 +171,7 @@ class ShortestPaths:
         points = self._centers[circle] + self.radius * np.stack(
             [np.cos(angles), np.sin(angles)], axis=1
         )
-        if self.bounds is not None and not self._points_in_box(points).all():
+        if self.bounds is not None and not self._points_in_box(points, self.bounds).all():
             return False
         for polygon in self.obstacles:
             clearance = geometry.point_polygon_distance(points, polygon)
@@ -194,14 +204,15 @@ class ShortestPaths:
         unit = delta / safe[:, None]
         perp = np.stack([-unit[:, 1], unit[:, 0]], axis=1)
         h = np.sqrt(np.clip(1.0 - k**2, 0.0, None))
-        ti, tj, pair = [], [], []
+        ti_parts, tj_parts, pair_parts = [], [], []
         for sign in (1.0, -1.0):
             normal = k[:, None] * unit + sign * h[:, None] * perp
-            ti.append(ci - ri[:, None] * normal)
-            tj.append(cj - rj[:, None] * normal)
+            ti_parts.append(ci - ri[:, None] * normal)
+            tj_parts.append(cj - rj[:, None] * normal)
             keep = has if sign > 0 else has & ~((ri == 0) & (rj == 0))
-            pair.append(np.where(keep, np.arange(len(ci)), -1))
-        ti, tj, pair = np.concatenate(ti), np.concatenate(tj), np.concatenate(pair)
+            pair_parts.append(np.where(keep, np.arange(len(ci)), -1))
+        ti, tj = np.concatenate(ti_parts), np.concatenate(tj_parts)
+        pair = np.concatenate(pair_parts)
         keep = pair >= 0
         return ti[keep], tj[keep], pair[keep]
 
@@ -211,10 +222,10 @@ class ShortestPaths:
         angle = np.arctan2(vector[:, 1], vector[:, 0]) - self._arc_start[circle]
         return np.mod(angle + 1e-9, _TAU) - 1e-9
 
-    def _build_circle_graph(self) -> tuple[nx.Graph, list[list[tuple[float, int]]]]:
+    def _build_circle_graph(self) -> tuple[nx.Graph, _CircleEntries]:
         graph = nx.Graph()
         m = len(self._centers)
-        nodes: list[list[tuple[float, int]]] = [[] for _ in range(m)]
+        nodes: _CircleEntries = [[] for _ in range(m)]
         if m == 0:
             return graph, nodes
         i, j = np.triu_indices(m, k=1)
@@ -234,7 +245,7 @@ class ShortestPaths:
     def _add_segments(
         self,
         graph: nx.Graph,
-        nodes: list[list[tuple[float, tuple]]],
+        nodes: _CircleEntries,
         ti: np.ndarray,
         tj: np.ndarray,
         owner_i: np.ndarray,
@@ -256,7 +267,7 @@ class ShortestPaths:
                 values[on] = self._relative_angle(owner[on], t[on])
             rel.append(values)
         for index in np.flatnonzero(free):
-            ends = []
+            ends: list[_CircleNode | _PointNode] = []
             for side, (owner, t) in enumerate(((owner_i, ti), (owner_j, tj))):
                 circle = int(owner[index])
                 if circle >= 0:
@@ -264,12 +275,14 @@ class ShortestPaths:
                     angle = float(rel[side][index])
                     nodes[circle].append((angle, node))
                     graph.add_node(node, xy=t[index], circle=circle, rel=angle)
+                    ends.append(node)
+                elif point_ids is None:
+                    raise ValueError("_add_segments: a query-point end (owner -1) needs point_ids")
                 else:
-                    node = ("p", int(point_ids[side][index]))
-                ends.append(node)
+                    ends.append(("p", int(point_ids[side][index])))
             graph.add_edge(ends[0], ends[1], weight=float(length[index]))
 
-    def _add_arcs(self, graph: nx.Graph, nodes: list[list[tuple[float, int]]]) -> None:
+    def _add_arcs(self, graph: nx.Graph, nodes: _CircleEntries) -> None:
         for circle, entries in enumerate(nodes):
             entries = sorted(
                 (rel, node)
