@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import shapely
@@ -25,6 +26,9 @@ from abc_env.files import atomic_path
 from abc_env.render.frames import robot_colours
 from abc_env.scenario import Scenario
 
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
+
 __all__ = [
     "autd_figure",
     "episode_gif",
@@ -35,7 +39,7 @@ __all__ = [
     "trajectory_figure",
 ]
 
-_STYLE = {
+_STYLE: dict[RcKeyType, Any] = {
     "font.size": 9,
     "axes.titlesize": 9,
     "axes.labelsize": 9,
@@ -242,7 +246,7 @@ def autd_figure(
 
 @_styled
 def metric_figure(
-    x: Sequence[float],
+    x: Sequence[float] | np.ndarray,
     series: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
     *,
     xlabel: str,
@@ -390,11 +394,14 @@ def episode_gif(
     n = trajectory.shape[1]
     trails = [ax.plot([], [], "-", color=robot_color(i), linewidth=0.9)[0] for i in range(n)]
     discs = [
-        ax.add_patch(
-            Circle(trajectory[0, i], scenario.robot_radius, color=robot_color(i), zorder=5)
-        )
+        Circle(trajectory[0, i], scenario.robot_radius, color=robot_color(i), zorder=5)
         for i in range(n)
     ]
+    for disc in discs:
+        ax.add_patch(disc)
+    canvas = figure.canvas
+    if not isinstance(canvas, FigureCanvasAgg):  # new_figure attaches one
+        raise TypeError(f"episode_gif: needs an Agg canvas, got {type(canvas).__name__}")
     heading = ax.set_title(title)
     frames = []
     for step in range(len(trajectory)):
@@ -402,8 +409,8 @@ def episode_gif(
             trails[i].set_data(trajectory[: step + 1, i, 0], trajectory[: step + 1, i, 1])
             discs[i].center = trajectory[step, i]
         heading.set_text(f"{title}  step {step}" if title else f"step {step}")
-        figure.canvas.draw()
-        rgba = np.asarray(figure.canvas.buffer_rgba())
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
         frames.append(Image.fromarray(rgba[..., :3].copy()).quantize(colors=64))
     path = Path(path)
     duration = round(1000 / fps)

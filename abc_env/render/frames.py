@@ -95,6 +95,8 @@ class FrameRenderer:
             centre = self._to_pixels(view.positions[i])[0]
             pygame.draw.circle(surface, colour, centre, radius, width=2 if view.arrived[i] else 0)
         if self.human:
+            if self._window is None or self._clock is None:
+                raise RuntimeError("draw: the window was closed (close() was called)")
             self._window.blit(surface, (0, 0))
             pygame.event.pump()
             pygame.display.flip()
