@@ -72,7 +72,8 @@ def play_episode(
         policy.reset(scenario, seed)
         view = env.unwrapped.world_view()
         positions, arrived = [np.array(view.positions)], [np.array(view.arrived)]
-        plan, evaluations = [], []
+        plan: list[float] = []  # seconds per act call
+        evaluations: list[int] = []
         reports_evaluations = True
         while env.agents and len(plan) < scenario.max_steps:
             # The env also returns final observations of agents that just left.

@@ -101,10 +101,12 @@ class ProcessRunner:
             pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _failure(failed: list[Future], futures: dict[Future, RunTask], delivered: int) -> Exception:
+def _failure(
+    failed: list[Future], futures: dict[Future, RunTask], delivered: int
+) -> BaseException:
     """The exception to raise for failed futures (the first one's, or :class:`WorkerDied`)."""
     error = failed[0].exception()
-    if not isinstance(error, BrokenProcessPool):
+    if error is not None and not isinstance(error, BrokenProcessPool):
         return error
     lost = sorted((futures[f] for f in failed), key=lambda t: t.key())
     died = WorkerDied(

@@ -95,6 +95,7 @@ def resolve_scenarios(scenarios: ScenariosLike) -> dict[str, Scenario]:
         ValueError: for no scenario, an unloadable one, or two different scenarios
             under one label.
     """
+    items: list[tuple[str | None, str | Path | Scenario]]
     if isinstance(scenarios, Mapping):
         items = list(scenarios.items())
     elif isinstance(scenarios, (str, Path, Scenario)):

@@ -124,7 +124,7 @@ class SuitePlan:
     def _with_runs(self) -> SuitePlan:
         """This plan with its scenarios and (algorithm, label) pairs filled in."""
         c = self.config
-        settings = {}  # label -> (map, robots, speed)
+        settings: dict[str, tuple[str, int, float]] = {}  # label -> (map, robots, speed)
         pairs: list[tuple[str, str]] = []
 
         def add(algorithm: str, label: str, map_name: str, n_robots: int, speed: float) -> None:

@@ -194,13 +194,13 @@ def _rankings(summary: Summary, plan: SuitePlan) -> list[str]:
         means = {
             a: float(np.mean(summary.values(a, plan.compare_labels, metric))) for a in ALGORITHMS
         }
-        ranking = sorted(ALGORITHMS, key=means.get)
+        ranking = sorted(ALGORITHMS, key=means.__getitem__)
         lines.append(
             f"| {figure} | {metric.upper()} ranking (mean over robot counts) | "
             f"{PAPER_TRENDS[figure + ' ranking']} | {' < '.join(ranking)} |"
         )
     area = {a: float(summary.results.autd(a, plan.compare_final).sum()) for a in ALGORITHMS}
-    ranking = sorted(ALGORITHMS, key=area.get)
+    ranking = sorted(ALGORITHMS, key=area.__getitem__)
     lines.append(
         f"| 9 | AUTD area (Σ_t AUTD, {plan.config.final_robots} robots) | {PAPER_TRENDS['9']} | "
         + " < ".join(f"{a} {area[a]:.0f}" for a in ranking)
@@ -211,7 +211,9 @@ def _rankings(summary: Summary, plan: SuitePlan) -> list[str]:
 
 def every_setting(summary: Summary) -> list[str]:
     """One row per (algorithm, setting) with every aggregate."""
-    header = ("algorithm", "setting", "obstacles", "robots", "speed", "success", "steps")
+    header: tuple[str, ...] = (
+        "algorithm", "setting", "obstacles", "robots", "speed", "success", "steps"
+    )
     header += ("ATPT", "ATPD", "ideal", "contacts r/o/w", "ms/step", "evals/step")
     lines = ["## Every setting\n", _md_row(*header), "|---" * len(header) + "|"]
     for row in summary.rows:
