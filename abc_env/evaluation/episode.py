@@ -78,7 +78,8 @@ def play_episode(
         policy.reset(scenario, seed)
         view = env.unwrapped.world_view()
         positions, arrived = [np.array(view.positions)], [np.array(view.arrived)]
-        plan, evaluations = [], []
+        plan: list[float] = []  # seconds per act call
+        evaluations: list[int] = []
         stats: dict[str, list[float]] = {}
         step_stats = getattr(policy, "step_stats", None)
         reports_evaluations = True
