@@ -24,7 +24,13 @@ class CentralizedEnv(gymnasium.Env):
 
     **Action space.** ``Box(-pi, pi, (n,), float32)``: every robot's heading in
     radians, index-aligned with ``robot_0 .. robot_{n-1}``; entries of robots that
-    already arrived are ignored. Values outside wrap.
+    already arrived are ignored. Values outside wrap. With ``action_mode="velocity"``
+    (see :class:`~abc_env.env.MultiRobotEnv`): ``Box((2n,), float32)``, flat and
+    interleaved ``[theta_0, f_0, theta_1, f_1, ...]`` (low ``[-pi, 0] * n``, high
+    ``[pi, 1] * n``): every robot's heading and speed fraction in [0, 1]; flat so that
+    libraries expecting a 1-D Box take it; an (n, 2) array is accepted too. Every entry
+    is checked, arrived robots' too: a NaN heading or a fraction outside [0, 1] raises
+    ``ValueError`` naming its index.
 
     **Observation space.** ``Box((n * obs_dim,), float32)``: the per-robot observations
     of :class:`~abc_env.env.MultiRobotEnv` concatenated in agent order (arrived robots
@@ -64,7 +70,12 @@ class CentralizedEnv(gymnasium.Env):
         self.observation_space = spaces.Box(
             np.tile(single.low, n), np.tile(single.high, n), dtype=np.float32
         )
-        self.action_space = spaces.Box(-np.pi, np.pi, shape=(n,), dtype=np.float32)
+        self.action_mode = self.parallel_env.action_mode
+        single_action = self.parallel_env.action_space("robot_0")
+        self.action_space = spaces.Box(
+            np.tile(single_action.low, n), np.tile(single_action.high, n), dtype=np.float32
+        )
+        self._action_width = single_action.shape[0]
 
     def _info(self, rewards: np.ndarray) -> dict[str, Any]:
         env = self.parallel_env
@@ -84,19 +95,16 @@ class CentralizedEnv(gymnasium.Env):
         return self.parallel_env.observations.ravel(), self._info(np.zeros(self.n_robots))
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Set every live robot's heading from ``action`` ((n,) radians) and step."""
+        """Set every live robot's action from ``action`` and step.
+
+        Args:
+            action: (n,) headings, radians; in ``"velocity"`` mode (2n,) interleaved
+                headings and speed fractions, or the same as (n, 2).
+        """
         env = self.parallel_env
-        values = np.asarray(action, dtype=np.float64)
-        if values.shape != (self.n_robots,):
-            raise ValueError(
-                f"action: expected shape ({self.n_robots},), one heading per robot, "
-                f"got shape {values.shape}"
-            )
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            raise ValueError(f"action[{bad[0]}]: heading must be finite, got {values[bad[0]]!r}")
+        values = self._checked(action)
         index = {agent: env.agent_index(agent) for agent in env.agents}
-        headings = {agent: values[i : i + 1] for agent, i in index.items()}
+        headings = {agent: values[i] for agent, i in index.items()}
         _, rewards, _, _, _ = env.step(headings)
         per_robot = np.zeros(self.n_robots)
         for agent, reward in rewards.items():
@@ -108,6 +116,32 @@ class CentralizedEnv(gymnasium.Env):
             env.observations.ravel(), float(per_robot.sum()), terminated, truncated,
             self._info(per_robot),
         )  # fmt: skip
+
+    def _checked(self, action: np.ndarray) -> np.ndarray:
+        """(n, width) float64 per-robot actions; ValueError naming a bad entry."""
+        n, width = self.n_robots, self._action_width
+        values = np.asarray(action, dtype=np.float64)
+        if width == 2 and values.shape == (n, 2):
+            values = values.reshape(2 * n)
+        if values.shape != (n * width,):
+            what = "one heading per robot" if width == 1 else "a heading and a fraction per robot"
+            raise ValueError(
+                f"action: expected shape ({n * width},), {what}, got shape {values.shape}"
+            )
+        headings = values[::width]
+        bad = np.flatnonzero(~np.isfinite(headings))
+        if bad.size:
+            entry = int(bad[0]) * width
+            raise ValueError(f"action[{entry}]: heading must be finite, got {values[entry]!r}")
+        if width == 2:
+            fractions = values[1::2]
+            bad = np.flatnonzero(~((fractions >= 0.0) & (fractions <= 1.0)))
+            if bad.size:
+                entry = 2 * int(bad[0]) + 1
+                raise ValueError(
+                    f"action[{entry}]: speed fraction must be in [0, 1], got {values[entry]!r}"
+                )
+        return values.reshape(n, width)
 
     def render(self) -> np.ndarray | None:
         """See :meth:`MultiRobotEnv.render`."""

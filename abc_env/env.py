@@ -15,6 +15,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
+from abc_env.actions import agent_action_space, check_action_mode, parse_actions
 from abc_env.infos import agent_infos, check_info_layout
 from abc_env.observations import ObservationModel
 from abc_env.physics import CONTACT_KINDS, PhysicsWorld
@@ -50,6 +51,10 @@ class MultiRobotEnv(ParallelEnv):
 
     **Action space.** ``Box(-pi, pi, (1,), float32)`` per agent: the absolute heading
     in radians (0 = +x, counter-clockwise). Values outside (-pi, pi] wrap.
+    ``action_mode="velocity"`` (beyond the paper; for agents that choose speeds, e.g.
+    ORCA): ``Box([-pi, 0], [pi, 1], (2,), float32)``, the heading and a speed fraction
+    f in [0, 1]; the robot moves ``min(f v_i dt, distance to goal)`` along the heading
+    (:mod:`abc_env.actions`).
 
     **Observation space.** ``Box((5 + R + 4K,), float32)`` per agent
     (R = ``lidar_rays``, default 16; K = ``k_nearest``, default 4; lengths divided
@@ -99,14 +104,17 @@ class MultiRobotEnv(ParallelEnv):
         max_cycles: if given, replaces the scenario's ``max_steps`` (PettingZoo's name;
             ``pettingzoo.make(..., max_cycles=k)`` passes it).
         info_layout: ``"flat"`` (default) or ``"nested"`` (v0's infos); see Infos.
+        action_mode: ``"heading"`` (default, the paper's) or ``"velocity"``; see Action
+            space.
 
     **Bad input.** ``step`` before ``reset``, a missing or unknown agent, an agent that
-    already arrived, an action of the wrong shape, NaN or inf raise ``ValueError``
-    naming the agent, and leave the state unchanged.
+    already arrived, an action of the wrong shape, NaN or inf, a speed fraction outside
+    [0, 1] raise ``ValueError`` naming the agent, and leave the state unchanged.
 
     **Version history.**
         v1: flat numeric infos with fixed keys (TorchRL/BenchMARL can spec them); every
-        agent of the last step reads ``truncations[a] = True``; ``max_cycles``.
+        agent of the last step reads ``truncations[a] = True``; ``max_cycles``. Added
+        later in v1 (the default spaces unchanged): ``action_mode="velocity"``.
         v0: first release (nested infos; ``abc_env/MultiRobot-v0`` still builds them).
     """
 
@@ -130,6 +138,7 @@ class MultiRobotEnv(ParallelEnv):
         render_scale: float = 1.0,
         max_cycles: int | None = None,
         info_layout: str = "flat",
+        action_mode: str = "heading",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -140,6 +149,7 @@ class MultiRobotEnv(ParallelEnv):
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
         self._observation_config = (lidar_rays, lidar_range, k_nearest)
         self.info_layout = check_info_layout(info_layout)
+        self.action_mode = check_action_mode(action_mode)
         if max_cycles is not None and (
             isinstance(max_cycles, bool) or not isinstance(max_cycles, (int, np.integer))
             or max_cycles < 1
@@ -160,7 +170,7 @@ class MultiRobotEnv(ParallelEnv):
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._observe = ObservationModel(scenario, *self._observation_config)
-        self._action_space = spaces.Box(-np.pi, np.pi, shape=(1,), dtype=np.float32)
+        self._action_space = agent_action_space(self.action_mode)
         self.observation_spaces = dict.fromkeys(self.possible_agents, self._observe.space)
         self.action_spaces = dict.fromkeys(self.possible_agents, self._action_space)
         self.state_space = spaces.Box(-2.0, 2.0, shape=(7 * n,), dtype=np.float32)
@@ -231,51 +241,16 @@ class MultiRobotEnv(ParallelEnv):
             self._contacts[indices], world.arrived[indices], terms,
         )  # fmt: skip
 
-    def _headings(self, actions: Mapping[str, Any]) -> np.ndarray:
-        """Validate ``actions`` and return (n,) headings wrapped to [-pi, pi)."""
+    def _parse_actions(self, actions: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray | None]:
+        """Validate ``actions``: (n,) headings in [-pi, pi), (n,) fractions or None."""
         if self._world is None:
             raise ValueError("step: called before reset(); call env.reset() first")
         if not self.agents:
             raise ValueError("step: the episode is over; call env.reset() to start another")
-        if not isinstance(actions, Mapping):
-            raise ValueError(
-                f"actions: expected a dict {{agent: heading}}, got {type(actions).__name__}"
-            )
-        headings = np.zeros(self.scenario.n_robots)
-        arrived = self._world.arrived
-        for agent, action in actions.items():
-            index = self._index.get(agent)
-            if index is None:
-                raise ValueError(
-                    f"actions: unknown agent {agent!r}; agents are "
-                    f"{self.possible_agents[0]} .. {self.possible_agents[-1]}"
-                )
-            if arrived[index]:
-                raise ValueError(f"actions[{agent!r}]: this agent already arrived at its goal")
-            if type(action) is np.ndarray and action.shape == (1,):  # the usual case, fast
-                headings[index] = action[0]
-                continue
-            try:
-                value = np.asarray(action, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(
-                    f"actions[{agent!r}]: expected a heading of shape (1,), got {action!r}"
-                ) from None
-            if value.shape not in ((1,), ()):
-                raise ValueError(
-                    f"actions[{agent!r}]: expected shape (1,), got shape {value.shape}"
-                )
-            headings[index] = value.reshape(())
-        if len(actions) != len(self.agents):
-            missing = [agent for agent in self.agents if agent not in actions]
-            raise ValueError(f"actions: no action for live agent(s) {missing}")
-        if not np.isfinite(headings).all():
-            index = int(np.flatnonzero(~np.isfinite(headings))[0])
-            agent = self.possible_agents[index]
-            raise ValueError(
-                f"actions[{agent!r}]: heading must be finite, got {float(headings[index])!r}"
-            )
-        return np.mod(headings + np.pi, 2.0 * np.pi) - np.pi
+        return parse_actions(
+            actions, self.action_mode, self._index, self.possible_agents, self.agents,
+            self._world.arrived,
+        )  # fmt: skip
 
     def step(self, actions: Mapping[str, Any]) -> tuple[
         dict[str, np.ndarray], dict[str, float], dict[str, bool], dict[str, bool],
@@ -284,19 +259,20 @@ class MultiRobotEnv(ParallelEnv):
         """Move every live robot one step of dt = 1 s along its heading.
 
         Args:
-            actions: ``{agent: array([theta], float32)}`` for exactly the live agents.
+            actions: ``{agent: array([theta], float32)}`` (``array([theta, f])`` in
+                ``"velocity"`` mode) for exactly the live agents.
 
         Returns:
             ``(observations, rewards, terminations, truncations, infos)`` keyed by the
             agents that were live before the step.
         """
-        headings = self._headings(actions)
+        headings, fractions = self._parse_actions(actions)
         world = self._require_reset("step")
         scenario = self.scenario
         live_list = [self._index[agent] for agent in self.agents]
         live = np.array(live_list)
         before = world.positions.copy()
-        new_contacts, touching = world.step(headings)
+        new_contacts, touching = world.step(headings, fractions)
         moved = world.positions - before
         self._velocities = moved / world.dt
         self._path_lengths += np.sqrt(moved[:, 0] ** 2 + moved[:, 1] ** 2)

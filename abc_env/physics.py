@@ -6,7 +6,8 @@ advances the world by ``dt`` seconds in substeps short enough that no robot move
 than half its radius in one, so a disc cannot tunnel through a wall 2 units thick.
 
 Robots are velocity-controlled: at each substep a moving robot's velocity is set to
-carry it ``min(speed dt, distance to goal)`` along its heading over the whole step; the
+carry it ``min(speed dt, distance to goal)`` along its heading over the whole step (or
+``min(fraction speed dt, distance to goal)`` with per-robot speed fractions); the
 solver only changes that when the disc touches something. In free space the robot
 therefore ends exactly where the planners' kinematics (docs/model.md, "Kinematics") say.
 """
@@ -88,9 +89,10 @@ class PhysicsWorld:
         self.scenario = scenario
         self.dt = float(dt)
         self._settings = (self.dt, float(wall_thickness), int(solver_iterations))
-        # Every step's headings and every parked index since construction, in order:
-        # the world is copied and pickled by building it again and replaying these.
-        self._history: list[np.ndarray | int] = []
+        # Every step's headings (with its fractions, if any) and every parked index since
+        # construction, in order: the world is copied and pickled by building it again
+        # and replaying these.
+        self._history: list[np.ndarray | tuple[np.ndarray, np.ndarray] | int] = []
         n = scenario.n_robots
         a = scenario.robot_radius
         self.substeps = max(1, math.ceil(float(scenario.speeds.max()) * self.dt / (0.5 * a)))
@@ -202,22 +204,33 @@ class PhysicsWorld:
         if second.collision_type == _ROBOT:
             self._open_contacts[self._robot_of[second]] -= 1
 
-    def step(self, headings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def step(
+        self, headings: np.ndarray, fractions: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Advance one step of ``dt`` seconds with every moving robot on its heading.
 
         Args:
             headings: (n,) float64 headings in radians (entries of arrived robots ignored).
+            fractions: (n,) float64 speed fractions in [0, 1] (the env's ``"velocity"``
+                action mode): robot i moves ``min(f_i v_i dt, distance to goal)``. None
+                (the paper's heading mode) is full speed.
 
         Returns:
             ``(new_contacts, touching)``: (n, 3) int64 contacts that began during this
             step by kind (:data:`CONTACT_KINDS`), and (n,) bool robots that touched
             anything during this step. :attr:`positions` holds the new centres.
         """
-        self._history.append(np.array(headings, dtype=np.float64))
         moving = self._moving
+        full_steps = self._moving_full_steps
+        if fractions is None:
+            self._history.append(np.array(headings, dtype=np.float64))
+        else:
+            fractions = np.array(fractions, dtype=np.float64)
+            self._history.append((np.array(headings, dtype=np.float64), fractions))
+            full_steps = full_steps * fractions[moving]
         offset = self._moving_goals - self.positions[moving]
         remaining = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)
-        speeds = np.minimum(self._moving_full_steps, remaining) / self.dt
+        speeds = np.minimum(full_steps, remaining) / self.dt
         theta = headings[moving]
         velocity = np.empty((len(moving), 2))
         velocity[:, 0] = speeds * np.cos(theta)
@@ -293,6 +306,8 @@ class PhysicsWorld:
         for event in state["history"]:
             if isinstance(event, int):
                 self.park(event)
+            elif isinstance(event, tuple):
+                self.step(*event)
             else:
                 self.step(event)
         if not np.array_equal(self.positions, state["positions"]):

@@ -41,6 +41,20 @@ class Episode:
     cpu_seconds: float = float("nan")
 
 
+def _env_kwargs(policy: Policy, env_kwargs: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``env_kwargs`` with the policy's ``action_mode`` (if it is not the default)."""
+    kwargs = dict(env_kwargs or {})
+    mode = getattr(policy, "action_mode", "heading")
+    if kwargs.get("action_mode", mode) != mode:
+        raise ValueError(
+            f"env_kwargs['action_mode']: {kwargs['action_mode']!r}, but the policy "
+            f"{type(policy).__name__} acts in {mode!r} mode"
+        )
+    if mode != "heading":
+        kwargs["action_mode"] = mode
+    return kwargs
+
+
 def play_episode(
     policy: Policy,
     scenario: Scenario,
@@ -54,7 +68,11 @@ def play_episode(
     Args:
         policy: the controller; ``reset(scenario, seed)`` is called first. Its optional
             ``last_evaluations`` attribute (int) is read after every ``act`` call: the
-            objective evaluations it spent on that step.
+            objective evaluations it spent on that step. Its optional ``action_mode``
+            attribute (default ``"heading"``; ``"velocity"`` for policies that send
+            ``[heading, speed fraction]``) is passed to ``env_fn`` as ``action_mode``
+            (only when it is not ``"heading"``, so env builders without that argument
+            keep working for heading policies).
         scenario: the scenario to play.
         seed: seeds both ``env.reset`` and ``policy.reset``.
         env_fn: ``env_fn(scenario, **env_kwargs)`` -> a PettingZoo ParallelEnv whose
@@ -64,9 +82,12 @@ def play_episode(
 
     Returns:
         The recorded :class:`Episode`.
+
+    Raises:
+        ValueError: if ``env_kwargs["action_mode"]`` differs from the policy's.
     """
     start, cpu_start = time.perf_counter(), time.process_time()
-    env = (env_fn or parallel_env)(scenario, **dict(env_kwargs or {}))
+    env = (env_fn or parallel_env)(scenario, **_env_kwargs(policy, env_kwargs))
     try:
         observations, _ = env.reset(seed=seed)
         policy.reset(scenario, seed)
