@@ -91,6 +91,14 @@ AGENTS: dict[str, AgentSpec] = {
         requires=_RL_NEEDS,
         default=False,
     ),
+    "orca": AgentSpec(
+        "abc_env.agents.orca:ORCAPolicy", "ORCA (RVO2), velocity action mode",
+        requires=("pyrvo",), default=False,
+    ),
+    "orca-heading": AgentSpec(
+        "abc_env.agents.orca:ORCAHeadingPolicy", "ORCA's directions at full speed (heading mode)",
+        requires=("pyrvo",), default=False,
+    ),
 }
 """Every built-in agent by name."""
 
