@@ -1,0 +1,231 @@
+"""Swarm scale: costs and outcomes at 10, 30, 100 and 300 robots.
+
+Run: ``python benchmarks/bench_scale.py`` (``--quick``: one episode per size;
+``--sizes 10 30``; ``--figure PATH``). It calls the public APIs only, so it measures
+whatever planners, fields and agents are installed.
+
+Maps: ``abc_env.random_scenario(n, 12, seed, width, height, max_steps=400)`` with the
+world growing with n as ``640 (n / 10) ** 0.3`` by 3/4 of that (10 robots on 640 x 480,
+100 on 1280 x 960 as in issue 13's table, 300 on 1776 x 1332): robots get denser as n
+grows. Every time is the minimum over repeats (the machine may be shared). Lines printed
+per n:
+
+* ``env``: ms per ``env.step`` (heading mode, every robot heading at its goal);
+* ``objective``: us per candidate of ``HeadingObjective.evaluate`` at P = 50, mid-episode;
+* ``planner``: ms per step of ABC, DE and PSO at their defaults and of ABC geodesic (its
+  field taken from the cache), on the same mid-episode view;
+* ``field``: seconds to build the geodesic distance fields of the n goals
+  (``geodesic_field``, first call on the map);
+* ``outcome``: per agent (abc geodesic, orca, greedy, rl): share of robots home, contacts
+  per episode and steps, means over the episodes, and seconds per episode.
+
+Geodesic work (field, ABC geodesic, ORCA's geodesic preference) runs up to
+``--geodesic-max`` robots (default 100): above, ORCA uses its straight preference
+(``orca(euclidean)``) and ABC geodesic is skipped, said so in the lines. Agents that
+cannot be built here (``rl`` without torch or its model, ``orca`` without pyrvo) are
+left out with a note. The figure (``--figure``, default ``results/bench_scale.png``)
+draws every cost against n on log-log axes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+import abc_env
+from abc_env.agents.geodesic import geodesic_field
+from abc_env.agents.objective import HeadingObjective
+from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
+from abc_env.agents.registry import agent_factory, available_agents
+from abc_env.evaluation import play_episode
+
+SIZES = (10, 30, 100, 300)
+OBSTACLES = 12
+MAX_STEPS = 400
+WARMUP_STEPS = 10
+EPISODES = {10: 3, 30: 3, 100: 2, 300: 1}
+QUICK_EPISODES = dict.fromkeys(SIZES, 1)
+
+
+def world(n: int) -> tuple[float, float]:
+    """World width and height for n robots (640 x 480 at 10, 1280 x 960 at 100)."""
+    width = 16.0 * round(40.0 * (n / 10.0) ** 0.3)
+    return width, 0.75 * width
+
+
+def scenario(n: int, seed: int) -> abc_env.Scenario:
+    width, height = world(n)
+    return abc_env.random_scenario(n, OBSTACLES, seed, width=width, height=height,
+                                   max_steps=MAX_STEPS)  # fmt: skip
+
+
+def best_time(function: Callable[[], object], number: int, repeats: int) -> float:
+    """Seconds per call of ``function``: the minimum over ``repeats`` of ``number`` calls."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(number):
+            function()
+        best = min(best, (time.perf_counter() - start) / number)
+    return best
+
+
+def to_goal(view: abc_env.WorldView) -> dict[str, np.ndarray]:
+    """Every moving robot heading straight at its goal."""
+    offset = view.goals - view.positions
+    theta = np.arctan2(offset[:, 1], offset[:, 0]).astype(np.float32)
+    return {view.agents[i]: theta[i : i + 1] for i in view.moving.tolist()}
+
+
+def time_env_and_view(map_: abc_env.Scenario, repeats: int) -> tuple[float, abc_env.WorldView]:
+    """(seconds per env step, the mid-episode view after ``WARMUP_STEPS`` steps)."""
+    env = abc_env.parallel_env(map_)
+    env.reset(seed=0)
+    samples = []
+    for _ in range(WARMUP_STEPS + repeats):
+        actions = to_goal(env.world_view())
+        start = time.perf_counter()
+        env.step(actions)
+        samples.append(time.perf_counter() - start)
+    return min(samples), env.world_view()
+
+
+def time_planners(
+    map_: abc_env.Scenario, view: abc_env.WorldView, geodesic: bool, repeats: int
+) -> dict[str, float]:
+    """Seconds per ``act`` of each planner on ``view`` (the minimum over ``repeats``)."""
+    planners = {"abc": ABCPlanner(), "de": DEPlanner(), "pso": PSOPlanner()}
+    if geodesic:
+        planners["abc geodesic"] = ABCPlanner(goal_metric="geodesic")
+    seconds = {}
+    for name, planner in planners.items():
+        planner.reset(map_, 0)
+        seconds[name] = best_time(lambda p=planner: p.act({}, view), 1, repeats)
+    return seconds
+
+
+def outcome_agents(n: int, geodesic: bool) -> tuple[dict[str, Callable[[], object]], list[str]]:
+    """Label -> agent factory of the outcome lines, and notes on agents left out."""
+    available = set(available_agents())
+    agents: dict[str, Callable[[], object]] = {}
+    notes = []
+    if geodesic:
+        agents["abc geodesic"] = agent_factory("abc", goal_metric="geodesic")
+    else:
+        notes.append(f"abc geodesic skipped at {n} robots (above --geodesic-max)")
+    if "orca" in available:
+        label = "orca" if geodesic else "orca(euclidean)"
+        options = {} if geodesic else {"preferred_velocity": "euclidean"}
+        agents[label] = agent_factory("orca", **options)
+    else:
+        notes.append("orca left out (pip install 'abc_env[orca]')")
+    agents["greedy"] = agent_factory("greedy")
+    if "rl" in available:
+        agents["rl"] = agent_factory("rl")
+    else:
+        notes.append("rl left out (needs the rl extra and the shipped model)")
+    return agents, notes
+
+
+def outcomes(n: int, episodes: int, geodesic: bool) -> dict[str, dict[str, float]]:
+    """Per agent: mean share home, contacts per episode, steps and seconds per episode."""
+    agents, notes = outcome_agents(n, geodesic)
+    for note in notes:
+        print(f"n={n:4d} note      {note}", flush=True)
+    rows = {}
+    for label, factory in agents.items():
+        home, contacts, steps, seconds = [], [], [], []
+        for seed in range(episodes):
+            episode = play_episode(factory(), scenario(n, seed), seed)
+            home.append(float(episode.arrived[-1].mean()))
+            contacts.append(sum(int(v.sum()) for v in episode.contacts.values()))
+            steps.append(len(episode.plan_seconds))
+            seconds.append(episode.wall_seconds)
+        rows[label] = {
+            "home": float(np.mean(home)), "contacts": float(np.mean(contacts)),
+            "steps": float(np.mean(steps)), "seconds": float(np.mean(seconds)),
+        }  # fmt: skip
+        row = rows[label]
+        print(
+            f"n={n:4d} outcome   {label:16s} home {100 * row['home']:5.1f}%  contacts "
+            f"{row['contacts']:6.1f}/episode (per episode: {contacts})  steps "
+            f"{row['steps']:5.1f}  {row['seconds']:6.2f} s/episode  ({episodes} episodes)",
+            flush=True,
+        )
+    return rows
+
+
+def measure(n: int, episodes: int, geodesic: bool, repeats: int) -> dict[str, float]:
+    """Every cost at n robots, printed as it is measured; returns them by name."""
+    map_ = scenario(n, 0)
+    width, height = world(n)
+    costs: dict[str, float] = {}
+    env_seconds, view = time_env_and_view(map_, repeats)
+    costs["env ms/step"] = 1e3 * env_seconds
+    print(f"n={n:4d} env       {width:.0f} x {height:.0f}: {1e3 * env_seconds:8.2f} ms/step",
+          flush=True)  # fmt: skip
+    objective = HeadingObjective(view)
+    thetas = np.random.default_rng(0).uniform(-np.pi, np.pi, size=(50, objective.dim))
+    per_call = best_time(lambda: objective.evaluate(thetas), 20, repeats)
+    costs["objective us/candidate"] = 1e6 * per_call / 50
+    print(f"n={n:4d} objective {objective.dim} moving robots: "
+          f"{1e6 * per_call / 50:8.2f} us/candidate at P = 50", flush=True)  # fmt: skip
+    if geodesic:
+        start = time.perf_counter()
+        geodesic_field(map_)
+        costs["field s"] = time.perf_counter() - start
+        print(f"n={n:4d} field     {costs['field s']:8.2f} s for {n} goals", flush=True)
+    else:
+        print(f"n={n:4d} field     skipped (above --geodesic-max)", flush=True)
+    for name, seconds in time_planners(map_, view, geodesic, repeats).items():
+        costs[f"{name} ms/step"] = 1e3 * seconds
+        print(f"n={n:4d} planner   {name:16s} {1e3 * seconds:8.2f} ms/step", flush=True)
+    for label, row in outcomes(n, episodes, geodesic).items():
+        costs[f"{label} s/episode"] = row["seconds"]
+    return costs
+
+
+def main(argv: list[str] | None = None) -> dict[int, dict[str, float]]:
+    """Run the benchmark, print its lines, write the figure; return the costs per n."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="one episode per size")
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    parser.add_argument("--geodesic-max", type=int, default=100,
+                        help="largest n for the geodesic field, ABC geodesic, ORCA geodesic")
+    parser.add_argument("--repeats", type=int, default=3, help="samples per timing")
+    parser.add_argument("--figure", type=Path, default=Path("results/bench_scale.png"))
+    args = parser.parse_args(argv)
+    episodes = QUICK_EPISODES if args.quick else EPISODES
+    results = {}
+    for n in args.sizes:
+        results[n] = measure(n, episodes.get(n, 1), n <= args.geodesic_max, args.repeats)
+    write_figure(results, args.figure)
+    return results
+
+
+def write_figure(results: dict[int, dict[str, float]], path: Path) -> None:
+    """Every cost against n, log-log, as a PNG at ``path`` (needs the viz extra)."""
+    try:
+        from abc_env.render.curves import loglog_figure
+        from abc_env.render.figures import save_figure
+    except ImportError as error:
+        print(f"figure skipped ({error})")
+        return
+    sizes = sorted(results)
+    names = sorted({name for costs in results.values() for name in costs},
+                   key=lambda k: (k.split()[-1], k))  # fmt: skip
+    series = {name: [results[n].get(name, math.nan) for n in sizes] for name in names}
+    figure = loglog_figure(sizes, series, xlabel="robots n", ylabel="cost (unit in label)",
+                           title="Cost against swarm size")  # fmt: skip
+    path.parent.mkdir(parents=True, exist_ok=True)
+    written = save_figure(figure, path.with_suffix(""), formats=("png",))
+    print(f"figure    {written[0]}")
+
+
+if __name__ == "__main__":
+    main()
