@@ -44,7 +44,7 @@ def loglog_figure(
     import matplotlib as mpl
 
     x = np.asarray(x, dtype=np.float64)
-    figure = new_figure(4.6, 3.2)
+    figure = new_figure(6.4, 3.2)
     with mpl.rc_context({"font.size": 9, "legend.fontsize": 7}):
         ax = figure.subplots()
         for number, (label, values) in enumerate(series.items()):
@@ -65,5 +65,5 @@ def loglog_figure(
         ax.grid(alpha=0.3, linewidth=0.5, which="both")
         if title:
             ax.set_title(title)
-        ax.legend(frameon=False)
+        ax.legend(frameon=False, loc="center left", bbox_to_anchor=(1.0, 0.5))
     return figure
