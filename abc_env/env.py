@@ -65,6 +65,8 @@ class MultiRobotEnv(ParallelEnv):
                         wall or robot at world angle 2 pi k / R, / L, in [0, 1]
     5+R .. 4+R+4K       K nearest robots: (dx, dy) / L, (dvx, dvy) / max speed,
                         nearest first, zero-padded
+    5+R+4K .. 4+R+6K    ``observation="neighbour_goals"`` only (length 5+R+6K): the
+                        same K robots' unit vectors to their goals, world frame
     ==================  =======================================================
 
     **Rewards** (per agent and step; each weighted term is in ``infos[a]["reward_<term>"]``;
@@ -99,6 +101,7 @@ class MultiRobotEnv(ParallelEnv):
         max_cycles: if given, replaces the scenario's ``max_steps`` (PettingZoo's name;
             ``pettingzoo.make(..., max_cycles=k)`` passes it).
         info_layout: ``"flat"`` (default) or ``"nested"`` (v0's infos); see Infos.
+        observation: ``"base"`` (default) or ``"neighbour_goals"``; see Observation space.
 
     **Bad input.** ``step`` before ``reset``, a missing or unknown agent, an agent that
     already arrived, an action of the wrong shape, NaN or inf raise ``ValueError``
@@ -108,6 +111,8 @@ class MultiRobotEnv(ParallelEnv):
         v1: flat numeric infos with fixed keys (TorchRL/BenchMARL can spec them); every
         agent of the last step reads ``truncations[a] = True``; ``max_cycles``.
         v0: first release (nested infos; ``abc_env/MultiRobot-v0`` still builds them).
+        ``observation="neighbour_goals"`` (``abc_env/MultiRobotNeighbourGoals-v1``) is an
+        option; the default observation is unchanged since v0.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 - PettingZoo's convention
@@ -130,6 +135,7 @@ class MultiRobotEnv(ParallelEnv):
         render_scale: float = 1.0,
         max_cycles: int | None = None,
         info_layout: str = "flat",
+        observation: str = "base",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -138,7 +144,8 @@ class MultiRobotEnv(ParallelEnv):
         self.render_mode = render_mode
         self.render_scale = float(render_scale)
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
-        self._observation_config = (lidar_rays, lidar_range, k_nearest)
+        self._observation_config = {"lidar_rays": lidar_rays, "lidar_range": lidar_range,
+                                    "k_nearest": k_nearest, "observation": observation}
         self.info_layout = check_info_layout(info_layout)
         if max_cycles is not None and (
             isinstance(max_cycles, bool) or not isinstance(max_cycles, (int, np.integer))
@@ -159,7 +166,7 @@ class MultiRobotEnv(ParallelEnv):
         n = scenario.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
-        self._observe = ObservationModel(scenario, *self._observation_config)
+        self._observe = ObservationModel(scenario, **self._observation_config)
         self._action_space = spaces.Box(-np.pi, np.pi, shape=(1,), dtype=np.float32)
         self.observation_spaces = dict.fromkeys(self.possible_agents, self._observe.space)
         self.action_spaces = dict.fromkeys(self.possible_agents, self._action_space)

@@ -1,10 +1,11 @@
 """Compiled observation kernels (numba), used by the observations when numba is installed.
 
 The same arithmetic as the numpy code of :class:`abc_env.observations.ObservationModel`
-(the lidar and the nearest-robot block), written as loops over robots, rays and edges
-and compiled by numba: the numpy version spends most of its time in the fixed cost of
-~50 small array calls, the loops in none. Both give the same readings (a test compares
-them). Install with ``pip install -e ".[fast]"``; set ``ABC_ENV_NO_NUMBA=1`` to use numpy.
+(the lidar; the nearest-robot block and those robots' indices), written as loops over
+robots, rays and edges and compiled by numba: the numpy version spends most of its time
+in the fixed cost of ~50 small array calls, the loops in none. Both give the same
+readings (a test compares them). Install with ``pip install -e ".[fast]"``; set
+``ABC_ENV_NO_NUMBA=1`` to use numpy.
 """
 
 from __future__ import annotations
@@ -70,9 +71,11 @@ def _load():
     @numba.njit(cache=True, fastmath=False)
     def neighbours(positions, velocities, k, length_scale, speed_scale):
         # The k nearest other robots of each robot, nearest first, ties to the lower
-        # index (as a stable argsort); rows (dx, dy) / length, (dvx, dvy) / speed.
+        # index (as a stable argsort); rows (dx, dy) / length, (dvx, dvy) / speed,
+        # and their indices ((n, k), -1 where fewer than k others exist).
         n = len(positions)
         out = np.zeros((n, 4 * k))
+        nearest = np.full((n, k), -1, dtype=np.int64)
         best = np.empty(k, dtype=np.int64)
         best_gap = np.empty(k)
         for i in range(n):
@@ -93,11 +96,12 @@ def _load():
                     count += 1
             for m in range(count):
                 j = best[m]
+                nearest[i, m] = j
                 out[i, 4 * m] = (positions[j, 0] - positions[i, 0]) / length_scale
                 out[i, 4 * m + 1] = (positions[j, 1] - positions[i, 1]) / length_scale
                 out[i, 4 * m + 2] = (velocities[j, 0] - velocities[i, 0]) / speed_scale
                 out[i, 4 * m + 3] = (velocities[j, 1] - velocities[i, 1]) / speed_scale
-        return out
+        return out, nearest
 
     return lidar, neighbours
 

@@ -1,4 +1,4 @@
-"""Per-robot observations: goal, own velocity, lidar, nearest teammates.
+"""Per-robot observations: goal, own velocity, lidar, nearest teammates (and their goals).
 
 :class:`ObservationModel` precomputes everything that depends only on the scenario
 (ray directions, the obstacle and wall segments, ray/segment denominators) and then
@@ -14,7 +14,11 @@ from abc_env import geometry
 from abc_env.kernels import compiled_lidar, compiled_neighbours
 from abc_env.scenario import Scenario
 
-__all__ = ["ObservationModel"]
+__all__ = ["OBSERVATION_LAYOUTS", "ObservationModel"]
+
+OBSERVATION_LAYOUTS = ("base", "neighbour_goals")
+"""The observation layouts: ``"base"`` (the default, the first release's) and
+``"neighbour_goals"`` (``"base"`` followed by the K nearest robots' goal directions)."""
 
 
 def _offsets(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -56,7 +60,15 @@ class ObservationModel:
                               first; parked ones included): relative position
                               (dx, dy) / lidar_range and relative velocity
                               (dvx, dvy) / max speed; zeros where fewer exist
+    5+R+4K .. 5+R+6K-1        only with ``observation="neighbour_goals"``: for
+                              the same K robots in the same order, the unit
+                              vector (gx, gy) from that robot to its own goal,
+                              world frame like (dx, dy) ((0, 0) for a robot on
+                              its goal, e.g. parked); zeros where fewer exist
     ========================  ==================================================
+
+    The ``"neighbour_goals"`` observation begins with the whole ``"base"`` one, so a
+    policy trained on ``"base"`` can read the first ``5 + R + 4K`` entries.
 
     Args:
         scenario: the scenario (its obstacles and world box are precomputed).
@@ -65,11 +77,12 @@ class ObservationModel:
         k_nearest: number K of nearest robots observed, >= 0.
         compiled: use the numba lidar kernel (:mod:`abc_env.kernels`; the default
             when numba is installed) instead of numpy; both compute the same values.
+        observation: the layout, one of :data:`OBSERVATION_LAYOUTS`.
     """
 
     def __init__(
         self, scenario: Scenario, lidar_rays: int = 16, lidar_range: float = 120.0,
-        k_nearest: int = 4, compiled: bool | None = None,
+        k_nearest: int = 4, compiled: bool | None = None, observation: str = "base",
     ) -> None:  # fmt: skip
         if isinstance(lidar_rays, bool) or not isinstance(lidar_rays, int) or lidar_rays < 1:
             raise ValueError(f"lidar_rays: expected an integer >= 1, got {lidar_rays!r}")
@@ -77,6 +90,10 @@ class ObservationModel:
             raise ValueError(f"lidar_range: expected a finite number > 0, got {lidar_range!r}")
         if isinstance(k_nearest, bool) or not isinstance(k_nearest, int) or k_nearest < 0:
             raise ValueError(f"k_nearest: expected an integer >= 0, got {k_nearest!r}")
+        if observation not in OBSERVATION_LAYOUTS:
+            raise ValueError(
+                f"observation: expected one of {OBSERVATION_LAYOUTS}, got {observation!r}"
+            )
         if compiled and compiled_lidar is None:
             raise ValueError("compiled: the numba kernel is unavailable (pip install numba)")
         self.compiled = compiled_lidar is not None if compiled is None else bool(compiled)
@@ -84,6 +101,8 @@ class ObservationModel:
         self.lidar_rays = lidar_rays
         self.lidar_range = float(lidar_range)
         self.k_nearest = k_nearest
+        self.observation = observation
+        self.neighbour_goals = observation == "neighbour_goals"
         self.speed_scale = float(scenario.speeds.max())
         angles = 2.0 * np.pi * np.arange(lidar_rays) / lidar_rays
         self.ray_directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (R, 2)
@@ -120,7 +139,8 @@ class ObservationModel:
         self._inverse_direction = np.where(flat, np.inf, 1.0 / np.where(flat, 1.0, d))  # (R, 2)
         box = np.array([scenario.width, scenario.height])
         self._far_wall = np.where(d > 0, box, np.where(flat, box + 1.0, 0.0))  # (R, 2)
-        self.dim = 5 + lidar_rays + 4 * k_nearest
+        self.base_dim = 5 + lidar_rays + 4 * k_nearest
+        self.dim = self.base_dim + (2 * k_nearest if self.neighbour_goals else 0)
         # Finite bounds that no observation can leave: lengths within the world's
         # diagonal; a pushed robot moves at most its pusher's step plus the overlap
         # the solver undoes, well under twice the top speed.
@@ -131,7 +151,9 @@ class ObservationModel:
         low[3:5], high[3:5] = -2.0, 2.0
         low[5 : 5 + lidar_rays], high[5 : 5 + lidar_rays] = 0.0, 1.0
         neighbours_low = np.tile([-reach, -reach, -4.0, -4.0], k_nearest)
-        low[5 + lidar_rays :], high[5 + lidar_rays :] = neighbours_low, -neighbours_low
+        low[5 + lidar_rays : self.base_dim] = neighbours_low
+        high[5 + lidar_rays : self.base_dim] = -neighbours_low
+        low[self.base_dim :], high[self.base_dim :] = -1.0, 1.0  # goal unit vectors
         self.space = spaces.Box(low, high, dtype=np.float32)
 
     def lidar(self, positions: np.ndarray) -> np.ndarray:
@@ -211,7 +233,8 @@ class ObservationModel:
         to_goal = self.scenario.goals - positions
         distance = np.sqrt(to_goal[:, 0] ** 2 + to_goal[:, 1] ** 2)
         safe = np.where(distance > 0.0, distance, 1.0)
-        out[:, 0:2] = np.where(distance[:, None] > 0.0, to_goal / safe[:, None], 0.0)
+        goal_directions = np.where(distance[:, None] > 0.0, to_goal / safe[:, None], 0.0)
+        out[:, 0:2] = goal_directions
         out[:, 2] = distance / self.lidar_range
         out[:, 3:5] = velocities / self.speed_scale
         r = self.lidar_rays
@@ -219,19 +242,22 @@ class ObservationModel:
         if self.compiled:
             out[:, 5 : 5 + r] = self._lidar(positions, None, None, None) / self.lidar_range
             if k > 0:
-                out[:, 5 + r : 5 + r + 4 * k] = compiled_neighbours(
+                out[:, 5 + r : 5 + r + 4 * k], nearest = compiled_neighbours(
                     positions, velocities, k, self.lidar_range, self.speed_scale
                 )
-            return out.astype(np.float32)
-        offset_x, offset_y, gap = _offsets(positions)
-        out[:, 5 : 5 + r] = self._lidar(positions, offset_x, offset_y, gap) / self.lidar_range
-        if k > 0:
-            gap = gap.copy()
-            np.fill_diagonal(gap, np.inf)
-            nearest = np.argsort(gap, axis=1, kind="stable")[:, :k]  # (n, k)
-            rows = np.arange(n)[:, None]
-            block = out[:, 5 + r : 5 + r + 4 * k].reshape(n, k, 4)  # a view
-            block[..., 0] = offset_x[rows, nearest] / self.lidar_range
-            block[..., 1] = offset_y[rows, nearest] / self.lidar_range
-            block[..., 2:] = (velocities[nearest] - velocities[:, None, :]) / self.speed_scale
+        else:
+            offset_x, offset_y, gap = _offsets(positions)
+            out[:, 5 : 5 + r] = self._lidar(positions, offset_x, offset_y, gap) / self.lidar_range
+            if k > 0:
+                gap = gap.copy()
+                np.fill_diagonal(gap, np.inf)
+                nearest = np.argsort(gap, axis=1, kind="stable")[:, :k]  # (n, k)
+                rows = np.arange(n)[:, None]
+                block = out[:, 5 + r : 5 + r + 4 * k].reshape(n, k, 4)  # a view
+                block[..., 0] = offset_x[rows, nearest] / self.lidar_range
+                block[..., 1] = offset_y[rows, nearest] / self.lidar_range
+                block[..., 2:] = (velocities[nearest] - velocities[:, None, :]) / self.speed_scale
+        if self.neighbour_goals and k > 0:  # k < n, so every index is a robot's
+            start = self.base_dim
+            out[:, start : start + 2 * k] = goal_directions[nearest].reshape(n, 2 * k)
         return out.astype(np.float32)

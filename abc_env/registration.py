@@ -1,11 +1,17 @@
 """Registers the envs with Gymnasium and PettingZoo (on ``import abc_env``).
 
-==================================  ==========================================================
-id                                  what
-==================================  ==========================================================
-``abc_env/MultiRobot-v1``           flat numeric infos (the default; see ``MultiRobotEnv``)
-``abc_env/MultiRobot-v0``           the first release's nested infos (``info_layout="nested"``)
-==================================  ==========================================================
+=========================================  ===================================================
+id                                         what
+=========================================  ===================================================
+``abc_env/MultiRobot-v1``                  flat numeric infos (the default; ``MultiRobotEnv``)
+``abc_env/MultiRobot-v0``                  the first release's nested infos
+                                           (``info_layout="nested"``)
+``abc_env/MultiRobotNeighbourGoals-v1``    v1 with ``observation="neighbour_goals"``: the
+                                           K nearest robots' goal directions observed too
+=========================================  ===================================================
+
+The default observation has not changed since v0, so the neighbours' goals are an option
+with an id of its own rather than a new version of ``MultiRobot``.
 
 Each id is registered three times: Gymnasium (``gymnasium.make(id, ...)``: the centralized
 single-agent :class:`~abc_env.centralized.CentralizedEnv`), and PettingZoo's parallel and
@@ -27,13 +33,17 @@ ENV_ID = "abc_env/MultiRobot-v1"
 ENV_ID_V0 = "abc_env/MultiRobot-v0"
 """The first release's id (nested infos)."""
 
+ENV_ID_NEIGHBOUR_GOALS = "abc_env/MultiRobotNeighbourGoals-v1"
+"""v1 whose observation adds the nearest robots' goal directions."""
+
 ENV_KWARGS: dict[str, dict[str, Any]] = {
     ENV_ID: {"info_layout": "flat"},
     ENV_ID_V0: {"info_layout": "nested"},
+    ENV_ID_NEIGHBOUR_GOALS: {"info_layout": "flat", "observation": "neighbour_goals"},
 }
 """The keyword arguments each id fixes."""
 
-__all__ = ["ENV_ID", "ENV_ID_V0", "ENV_KWARGS", "register_envs"]
+__all__ = ["ENV_ID", "ENV_ID_NEIGHBOUR_GOALS", "ENV_ID_V0", "ENV_KWARGS", "register_envs"]
 
 _ENTRY_POINTS = {"parallel": "abc_env.env:parallel_env", "aec": "abc_env.env:env"}
 

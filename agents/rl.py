@@ -1,4 +1,4 @@
-"""RLPolicy: a PPO policy shared by every robot, trained by ``train-rl``.
+"""RLPolicy: one policy (PPO or SAC) shared by every robot, trained by ``train-rl``.
 
 Each live robot is one row of a batch: its own observation from the env is rotated into
 its goal frame (:class:`EgocentricFeatures`), normalized with the statistics saved at
@@ -79,6 +79,7 @@ class EgocentricFeatures:
                         the goal bearing, linearly interpolated between the two
                         nearest world-frame rays
     3+R .. 2+R+4K       K nearest robots, (dx, dy, dvx, dvy) rotated likewise
+    3+R+4K .. 2+R+6K    with ``neighbour_goals``: their goal directions, rotated
     ==================  ======================================================
 
     The goal direction itself is (1, 0) in this frame and is dropped.
@@ -86,20 +87,22 @@ class EgocentricFeatures:
     Attributes:
         lidar_rays: R, the env's ``lidar_rays``.
         k_nearest: K, the env's ``k_nearest``.
+        neighbour_goals: the env observes ``observation="neighbour_goals"`` (2K more).
     """
 
     lidar_rays: int = 16
     k_nearest: int = 4
+    neighbour_goals: bool = False
 
     @property
     def raw_dim(self) -> int:
         """Length of the env's observation."""
-        return 5 + self.lidar_rays + 4 * self.k_nearest
+        return 5 + self.lidar_rays + (6 if self.neighbour_goals else 4) * self.k_nearest
 
     @property
     def dim(self) -> int:
         """Length of the feature vector."""
-        return 3 + self.lidar_rays + 4 * self.k_nearest
+        return 3 + self.lidar_rays + (6 if self.neighbour_goals else 4) * self.k_nearest
 
     def __call__(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Features and goal bearings of a batch of raw observations.
@@ -136,10 +139,13 @@ class EgocentricFeatures:
         rows = np.arange(len(obs))[:, None]
         out[:, 3 : 3 + r] = (1.0 - weight) * lidar[rows, low] + weight * lidar[rows, high]
         if k:
-            block = obs[:, 5 + r :].reshape(len(obs), k, 4)
+            block = obs[:, 5 + r : 5 + r + 4 * k].reshape(len(obs), k, 4)
             dx, dy = rotate(block[:, :, 0], block[:, :, 1])
             dvx, dvy = rotate(block[:, :, 2], block[:, :, 3])
-            out[:, 3 + r :] = np.stack([dx, dy, dvx, dvy], axis=2).reshape(len(obs), 4 * k)
+            out[:, 3 + r : 3 + r + 4 * k] = np.stack([dx, dy, dvx, dvy], axis=2).reshape(-1, 4 * k)
+        if k and self.neighbour_goals:
+            gx, gy = rotate(obs[:, 5 + r + 4 * k :: 2], obs[:, 6 + r + 4 * k :: 2])
+            out[:, 3 + r + 4 * k :] = np.stack([gx, gy], axis=2).reshape(len(obs), 2 * k)
         return out.astype(np.float32), bearings
 
 
@@ -262,6 +268,8 @@ class RLPolicy:
         self.shield_margin = float(shield_margin)
         self._turns = geometry.turn_offsets(shield_turns)
         self._actor = NumpyActor.from_policy(_load_torch_policy(self.model_path, device))
+        if not deterministic and not np.isfinite(self._actor.log_std).all():
+            raise ValueError(f"RLPolicy: {self.model_path} (SAC) acts deterministically only")
         self._rng = np.random.default_rng()
 
     def reset(self, scenario: Scenario, seed: int | None) -> None:
@@ -376,14 +384,22 @@ class NumpyActor:
 
     @classmethod
     def from_policy(cls, policy: Any) -> NumpyActor:
-        """Copy the actor of an SB3 ``ActorCriticPolicy`` (MLP with a flat input).
+        """Copy the actor of an SB3 PPO ``ActorCriticPolicy`` or SAC policy (flat-input MLP).
+
+        SAC's mean action is ``tanh(mu(latent))``; its log std depends on the state, so
+        :attr:`log_std` is NaN for it (such a model acts deterministically only).
 
         Raises:
             ValueError: for a layer other than Linear, Tanh, ReLU (or a non-flat input).
         """
-        if type(policy.pi_features_extractor).__name__ != "FlattenExtractor":
+        actor = getattr(policy, "actor", None)  # SAC
+        extractor = policy.pi_features_extractor if actor is None else actor.features_extractor
+        if type(extractor).__name__ != "FlattenExtractor":
             raise ValueError("NumpyActor: needs the MlpPolicy's FlattenExtractor")
-        modules = [*policy.mlp_extractor.policy_net, policy.action_net]
+        if actor is None:
+            modules = [*policy.mlp_extractor.policy_net, policy.action_net]
+        else:
+            modules = [*actor.latent_pi, actor.mu]
         layers: list[tuple[np.ndarray, np.ndarray, str]] = []
         for module in modules:
             kind = type(module).__name__
@@ -395,12 +411,15 @@ class NumpyActor:
                 layers[-1] = (layers[-1][0], layers[-1][1], kind)
             else:
                 raise ValueError(f"NumpyActor: unsupported layer {module}")
+        if actor is not None:
+            layers[-1] = (layers[-1][0], layers[-1][1], "Tanh")
+            return cls(tuple(layers), np.full(len(layers[-1][1]), np.nan, dtype=np.float32))
         log_std = policy.log_std.detach().cpu().numpy().astype(np.float32)
         return cls(tuple(layers), log_std)
 
 
 def _load_torch_policy(model_path: Path, device: str) -> Any:
-    """Load the actor-critic network of a PPO ``.zip`` (no algorithm, no env, no optimizer).
+    """Load the policy network of a PPO or SAC ``.zip`` (no algorithm, env or optimizer).
 
     Building the whole PPO object would also allocate its rollout buffer and take
     ~100 times longer; the network is all inference needs.

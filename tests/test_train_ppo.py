@@ -7,6 +7,7 @@ import pytest
 
 import abc_env
 from abc_env.agents.rl import RLPolicy
+from abc_env.train import config as config_module
 from abc_env.train import ppo
 from abc_env.train.ppo import TrainConfig, main, parse_args
 
@@ -29,7 +30,7 @@ def test_parse_args_defaults_and_flags():
 
 
 def test_every_config_field_is_documented(capsys):
-    docs = ppo._field_docs(TrainConfig)
+    docs = config_module._field_docs(TrainConfig)
     assert set(docs) == {f.name for f in fields(TrainConfig)}
     assert all(len(doc) > 10 for doc in docs.values())
     with pytest.raises(SystemExit):
@@ -61,7 +62,7 @@ def test_curriculum_fields_are_flags_declared_once():
     assert config.curriculum.robots_max == 6 and config.curriculum.warmup == 0.5
     assert config.curriculum.seed_offset == 2_000_000
     assert not {"robots_max", "warmup", "max_steps"} & {f.name for f in fields(TrainConfig)}
-    flat = ppo._jsonable(config)
+    flat = config_module.jsonable(config)
     assert flat["robots_max"] == 6 and "curriculum" not in flat
     with pytest.raises(ValueError, match="robots"):
         parse_args(["--robots-min", "5", "--robots-max", "3"])
@@ -75,14 +76,15 @@ def read_episodes(path):
 @pytest.mark.slow
 def test_train_rl_smoke_writes_outputs_and_resumes(tmp_path):
     out = tmp_path / "run"
-    paths = main([*TINY_RUN, "--total-timesteps", "2000", "--out-dir", str(out)])
+    (paths,) = main([*TINY_RUN, "--total-timesteps", "2000", "--out-dir", str(out)])
     for key in ("model", "sidecar", "vecnormalize", "episodes", "curve", "checkpoint"):
         assert paths[key].is_file(), key
     assert paths["curve"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "tb").is_dir()  # tensorboard is installed in the dev environment
     sidecar = json.loads(paths["sidecar"].read_text())
     assert sidecar["timesteps"] >= 2000
-    assert sidecar["env_kwargs"] == {"lidar_rays": 16, "k_nearest": 4}
+    assert sidecar["env_kwargs"] == {"lidar_rays": 16, "k_nearest": 4, "observation": "base"}
+    assert sidecar["algorithm"] == "PPO"
     assert len(sidecar["normalization"]["mean"]) == 3 + 16 + 16
     assert np.ptp(sidecar["normalization"]["mean"]) > 0  # statistics were learned
     episodes = read_episodes(paths["episodes"])
@@ -97,7 +99,7 @@ def test_train_rl_smoke_writes_outputs_and_resumes(tmp_path):
     actions = policy.act(observations, env.unwrapped.world_view())
     assert set(actions) == set(env.agents)
 
-    resumed = main([*TINY_RUN, "--total-timesteps", "4000", "--out-dir", str(out), "--resume"])
+    (resumed,) = main([*TINY_RUN, "--total-timesteps", "4000", "--out-dir", str(out), "--resume"])
     sidecar2 = json.loads(resumed["sidecar"].read_text())
     assert sidecar2["timesteps"] >= 4000
     assert sidecar["history"] == []
@@ -123,12 +125,12 @@ def test_an_interrupted_run_keeps_a_checkpoint_to_resume_from(tmp_path, monkeypa
         return original(self)
 
     monkeypatch.setattr(ppo._TrainingMonitor, "_on_step", interrupt)
-    paths = main([*TINY_RUN, "--total-timesteps", "100000", "--out-dir", str(out)])
+    (paths,) = main([*TINY_RUN, "--total-timesteps", "100000", "--out-dir", str(out)])
     manifest = json.loads(paths["checkpoint"].read_text())
     assert 1000 <= manifest["timesteps"] < 100000
     assert not list(out.glob(".*.tmp"))
     monkeypatch.setattr(ppo._TrainingMonitor, "_on_step", original)
-    resumed = main([*TINY_RUN, "--total-timesteps", str(manifest["timesteps"] + 500),
+    (resumed,) = main([*TINY_RUN, "--total-timesteps", str(manifest["timesteps"] + 500),
                     "--out-dir", str(out), "--resume"])  # fmt: skip
     assert json.loads(resumed["sidecar"].read_text())["timesteps"] > manifest["timesteps"]
 

@@ -1,4 +1,4 @@
-"""Keep the idle slots of :class:`train.vec_env.SlotVecEnv` out of PPO's learning.
+"""Keep the idle slots of :class:`train.vec_env.SlotVecEnv` out of PPO's and SAC's learning.
 
 SB3's on-policy loop stores every slot at every step. Three small pieces drop the idle
 ones (``infos[i]["slot_acted"] == False``) without touching SB3's loop:
@@ -11,20 +11,31 @@ ones (``infos[i]["slot_acted"] == False``) without touching SB3's loop:
   and its return statistics with acted slots only.
 
 Without the callback the buffer masks nothing and PPO behaves as usual.
+
+Off-policy (SAC), :class:`MaskedReplayBuffer` does the same for the replay buffer: SB3
+hands it every slot of a VecEnv step at once together with the step's infos, and it stores
+only the transitions of slots that acted, one per row, so sampled minibatches hold real
+transitions only (an idle slot's "transition" is a repeated last observation with reward 0
+and ``done=True``; trained on, it would teach the critic that a parked robot is worth 0
+from any state). :class:`MaskedVecNormalize` serves both algorithms.
 """
 
 from __future__ import annotations
 
 from collections.abc import Generator
+from typing import Any
 
 import numpy as np
-from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.buffers import ReplayBuffer, RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.type_aliases import RolloutBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
-__all__ = ["MaskedRolloutBuffer", "MaskedVecNormalize", "SlotMaskCallback", "install_masking"]
+__all__ = [
+    "MaskedReplayBuffer", "MaskedRolloutBuffer", "MaskedVecNormalize", "SlotMaskCallback",
+    "install_masking",
+]  # fmt: skip
 
 
 def _flags(infos: list[dict], key: str) -> np.ndarray:
@@ -68,6 +79,41 @@ class MaskedRolloutBuffer(RolloutBuffer):
             batch_size = len(indices)
         for start in range(0, len(indices), batch_size):
             yield self._get_samples(indices[start : start + batch_size])
+
+
+class MaskedReplayBuffer(ReplayBuffer):
+    """A ReplayBuffer that stores only the transitions of slots that acted.
+
+    SAC builds it with ``n_envs`` = the VecEnv's slots; it keeps one transition per row
+    (internally ``n_envs = 1``, so ``buffer_size`` counts transitions) and drops every
+    slot whose ``infos[i]["slot_acted"]`` is False. Time-limit truncations are kept as
+    SB3 keeps them (``handle_timeout_termination``: no bootstrap cut at ``max_steps``).
+
+    Attributes:
+        slots: the VecEnv's number of slots.
+        dropped: idle-slot transitions not stored, since construction.
+    """
+
+    def __init__(
+        self, buffer_size: int, observation_space: Any, action_space: Any,
+        device: Any = "auto", n_envs: int = 1, optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+    ) -> None:  # fmt: skip
+        if optimize_memory_usage:
+            raise ValueError("MaskedReplayBuffer: optimize_memory_usage is not supported")
+        super().__init__(buffer_size, observation_space, action_space, device, n_envs=1,
+                         handle_timeout_termination=handle_timeout_termination)  # fmt: skip
+        self.slots = n_envs
+        self.dropped = 0
+
+    def add(self, obs: np.ndarray, next_obs: np.ndarray, action: np.ndarray,
+            reward: np.ndarray, done: np.ndarray, infos: list[dict[str, Any]]) -> None:  # fmt: skip
+        """Store the acted slots' transitions of one VecEnv step ((slots, ...) arrays)."""
+        acted = np.flatnonzero(_flags(infos, "slot_acted"))
+        self.dropped += len(infos) - len(acted)
+        for i in acted.tolist():
+            super().add(obs[i : i + 1], next_obs[i : i + 1], action[i : i + 1],
+                        reward[i : i + 1], done[i : i + 1], [infos[i]])  # fmt: skip
 
 
 class SlotMaskCallback(BaseCallback):

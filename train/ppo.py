@@ -34,27 +34,20 @@ resumed from the first with proximity shaping switched on (36 + 10 min on 2 shar
 
 from __future__ import annotations
 
-import argparse
-import ast
 import csv
-import dataclasses
 import importlib.util
-import inspect
-import itertools
 import json
 import sys
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-from stable_baselines3 import PPO
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
-from stable_baselines3.common.utils import LinearSchedule
 from tqdm import tqdm
 
 from abc_env.agents.rl import (
@@ -64,154 +57,14 @@ from abc_env.agents.rl import (
     sidecar_path,
 )
 from abc_env.files import atomic_open, atomic_write_bytes, atomic_write_text
-from abc_env.rewards import RewardWeights
-from abc_env.train.curriculum import Curriculum
-from abc_env.train.masking import MaskedVecNormalize, install_masking
+from abc_env.train.algorithms import ALGORITHMS
+from abc_env.train.config import TrainConfig, jsonable, parse_args, parse_runs
+from abc_env.train.masking import MaskedVecNormalize
 from abc_env.train.vec_env import ProximityShaping, SlotVecEnv
 
-__all__ = ["TrainConfig", "cli", "main", "parse_args", "write_learning_curve"]
+__all__ = ["TrainConfig", "cli", "main", "parse_args", "train", "write_learning_curve"]
 
 EPISODE_COLUMNS = ("timesteps", "return", "length", "success", "contacts", "n_robots")
-
-
-@dataclass
-class TrainConfig:
-    """Everything ``train-rl`` needs; each field is a ``--flag`` (underscores as dashes).
-
-    The curriculum's fields are flags too (``--robots-max``...), declared once in
-    :class:`train.curriculum.Curriculum`.
-    """
-
-    total_timesteps: int = 15_000_000
-    """Slot steps to train for, idle slots included (SB3's ``num_timesteps``)."""
-    seed: int = 0
-    """Seeds the env copies (through ``VecEnv.seed``), torch and the minibatch shuffling."""
-    out_dir: str = "runs/ppo_shared"
-    """Directory for the model, sidecar, checkpoints, curves and logs."""
-    resume: bool = False
-    """Continue from ``<out_dir>/checkpoint.json`` instead of starting afresh."""
-
-    n_copies: int = 8
-    """World copies stepped side by side; the VecEnv has ``n_copies * robots_max`` slots."""
-    n_workers: int = 2
-    """Subprocesses the copies are spread over (0: step them in the training process)."""
-    torch_threads: int = 1
-    """Threads torch may use (the workers take the other cores)."""
-
-    curriculum: Curriculum = field(default_factory=Curriculum)
-    """The random training scenarios: each field of train.curriculum.Curriculum is a flag."""
-    lidar_rays: int = 16
-    """``lidar_rays`` of the env (fixes the observation layout)."""
-    k_nearest: int = 4
-    """``k_nearest`` of the env (fixes the observation layout)."""
-    contact_weight: float = 8.0
-    """Training reward: penalty per step touching anything (env default 1)."""
-    arrival_weight: float = 10.0
-    """Training reward: bonus on arrival (env default 10)."""
-    proximity_weight: float = 0.0
-    """Training reward: extra penalty for nearing another robot, at contact (0: off)."""
-    proximity_margin: float = 12.0
-    """Training reward: clearance at which the proximity penalty starts, world units."""
-
-    n_steps: int = 256
-    """Steps per slot in one rollout; a rollout is ``n_steps * n_copies * robots_max`` entries."""
-    batch_size: int = 1024
-    """Minibatch size, in acted (unmasked) transitions."""
-    n_epochs: int = 8
-    """Passes over each rollout."""
-    learning_rate: float = 3e-4
-    """Adam step size at the start of training."""
-    final_learning_rate: float = 5e-5
-    """Adam step size at the end; it decays linearly in between."""
-    gamma: float = 0.99
-    """Discount factor per step."""
-    gae_lambda: float = 0.95
-    """GAE lambda."""
-    clip_range: float = 0.2
-    """PPO's probability-ratio clip."""
-    ent_coef: float = 0.0
-    """Entropy bonus weight."""
-    vf_coef: float = 0.5
-    """Value-loss weight."""
-    max_grad_norm: float = 0.5
-    """Gradient-norm clip."""
-    target_kl: float = 0.05
-    """Stop a rollout's epochs early when the approximate KL exceeds this (0: never)."""
-    log_std_init: float = -1.0
-    """Initial log standard deviation of the Gaussian over offsets (offset 1 = half turn)."""
-    net_arch: tuple[int, ...] = (128, 128)
-    """Hidden layer widths of the policy and of the value network (separate networks)."""
-    norm_reward: bool = True
-    """Divide rewards by the running standard deviation of the discounted return."""
-    clip_obs: float = 10.0
-    """Clip normalized observations to [-clip_obs, clip_obs]."""
-
-    checkpoint_every: int = 250_000
-    """Timesteps between checkpoints."""
-    progress_bar: bool = True
-    """Show a tqdm progress bar."""
-    tensorboard: bool = True
-    """Write TensorBoard logs to ``<out_dir>/tb`` when tensorboard is installed."""
-
-    @property
-    def env_kwargs(self) -> dict[str, Any]:
-        """Keyword arguments of ``abc_env.parallel_env`` that RLPolicy's env needs."""
-        return {"lidar_rays": self.lidar_rays, "k_nearest": self.k_nearest}
-
-    @property
-    def train_env_kwargs(self) -> dict[str, Any]:
-        """:attr:`env_kwargs` plus the training reward weights."""
-        weights = RewardWeights(contact=self.contact_weight, arrival=self.arrival_weight)
-        return {**self.env_kwargs, "reward_weights": weights}
-
-
-def _field_docs(cls: type) -> dict[str, str]:
-    """The docstring under each dataclass field (for ``--help``)."""
-    tree = ast.parse(inspect.getsource(cls))
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    docs: dict[str, str] = {}
-    for node, after in itertools.pairwise(body):
-        if (
-            isinstance(node, ast.AnnAssign)
-            and isinstance(node.target, ast.Name)
-            and isinstance(after, ast.Expr)
-            and isinstance(after.value, ast.Constant)
-            and isinstance(after.value.value, str)
-        ):
-            docs[node.target.id] = after.value.value
-    return docs
-
-
-def _add_flags(parser: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = ()) -> None:
-    """One ``--flag`` per dataclass field of ``cls``, its docstring as the help."""
-    docs = _field_docs(cls)
-    for f in fields(cls):
-        if f.name in skip:
-            continue
-        flag = "--" + f.name.replace("_", "-")
-        default = f.default
-        if isinstance(default, bool):
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=default,
-                                help=docs.get(f.name))  # fmt: skip
-        elif isinstance(default, tuple):
-            parser.add_argument(flag, type=int, nargs="+", default=default, help=docs.get(f.name))
-        else:
-            parser.add_argument(flag, type=type(default), default=default, help=docs.get(f.name))
-
-
-def parse_args(args: Sequence[str] | None = None) -> TrainConfig:
-    """Parse ``train-rl`` arguments into a :class:`TrainConfig` (one flag per field)."""
-    parser = argparse.ArgumentParser(
-        prog="train-rl",
-        description="Train a PPO policy shared by every robot on random abc_env scenarios.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
-    _add_flags(parser, TrainConfig, skip=("curriculum",))
-    _add_flags(parser.add_argument_group("curriculum"), Curriculum)  # type: ignore[arg-type]
-    values = vars(parser.parse_args(args))
-    values["net_arch"] = tuple(values["net_arch"])
-    curriculum = {f.name: values.pop(f.name) for f in fields(Curriculum)}
-    return TrainConfig(**values, curriculum=Curriculum(**curriculum))
 
 
 # -- files ---------------------------------------------------------------------------
@@ -251,13 +104,13 @@ def _sidecar(
 
     return {
         "format": SIDECAR_FORMAT,
-        "algorithm": "PPO",
+        "algorithm": ALGORITHMS[config.algo].name,
         "timesteps": int(timesteps),
-        "features": {"lidar_rays": config.lidar_rays, "k_nearest": config.k_nearest},
+        "features": config.features,
         "env_kwargs": config.env_kwargs,
         "action": "heading = wrap(goal_bearing + pi * clip(a, -1, 1))",
         "normalization": normalizer.to_dict(),
-        "train_config": _jsonable(config),
+        "train_config": jsonable(config),
         "history": history or [],
         "versions": {
             "stable_baselines3": stable_baselines3.__version__,
@@ -266,13 +119,17 @@ def _sidecar(
     }
 
 
-def write_learning_curve(episodes: list[tuple], path: Path, window: int = 500) -> None:
+def write_learning_curve(
+    episodes: list[tuple], path: Path, window: int = 500,
+    title: str = "PPO, shared policy (per robot episode)",
+) -> None:  # fmt: skip
     """Plot episode return and success rate against timesteps (rolling means).
 
     Args:
         episodes: rows of :data:`EPISODE_COLUMNS`, one per robot episode.
         path: the PNG to write.
         window: robot episodes per rolling mean.
+        title: the figure's title.
     """
     from abc_env.render.learning import write_learning_curve as draw
 
@@ -282,7 +139,7 @@ def write_learning_curve(episodes: list[tuple], path: Path, window: int = 500) -
         data[:, 0],
         data[:, 1],
         {"arrived": data[:, 3], "touched anything": np.minimum(data[:, 4], 1.0)},
-        title="PPO, shared policy (per robot episode)",
+        title=title,
         window=window,
     )
 
@@ -304,6 +161,8 @@ class _TrainingMonitor(BaseCallback):
         self.bar: tqdm | None = None
         self.next_checkpoint = 0
         self._shown = 0
+        self.acted = 0
+        self._progress = -1.0
 
     def _on_training_start(self) -> None:
         done = self.model.num_timesteps
@@ -314,11 +173,15 @@ class _TrainingMonitor(BaseCallback):
         self._shown = done
 
     def _on_rollout_start(self) -> None:
-        self.vec_env.set_progress(self.model.num_timesteps / self.config.total_timesteps)
+        progress = self.model.num_timesteps / self.config.total_timesteps
+        if progress - self._progress >= 1e-3:  # off-policy rollouts are one step long
+            self.vec_env.set_progress(progress)
+            self._progress = progress
 
     def _on_step(self) -> bool:
         t = self.model.num_timesteps
         for info in self.locals["infos"]:
+            self.acted += bool(info.get("slot_acted", True))
             episode = info.get("episode")
             if episode is None:
                 continue
@@ -338,8 +201,9 @@ class _TrainingMonitor(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
-        buffer = self.model.rollout_buffer
-        self.logger.record("rollout/acted_fraction", getattr(buffer, "valid_fraction", 1.0))
+        buffer = getattr(self.model, "rollout_buffer", None)
+        if buffer is not None:
+            self.logger.record("rollout/acted_fraction", getattr(buffer, "valid_fraction", 1.0))
         if self.recent:
             recent = np.asarray(self.recent, dtype=np.float64)
             self.logger.record("rollout/contacts_mean", float(recent[:, 4].mean()))
@@ -362,36 +226,16 @@ class _TrainingMonitor(BaseCallback):
 # -- main ----------------------------------------------------------------------------
 
 
-def _build_model(config: TrainConfig, env: MaskedVecNormalize, out_dir: Path) -> PPO:
+def _build_model(config: TrainConfig, env: MaskedVecNormalize, out_dir: Path) -> BaseAlgorithm:
     tensorboard_log = None
-    if config.tensorboard and importlib.util.find_spec("tensorboard") is not None:
+    if config.tensorboard and importlib.util.find_spec("tensorboard") is not None:  # optional
         tensorboard_log = str(out_dir / "tb")
-    arch = list(config.net_arch)
-    return PPO(
-        "MlpPolicy",
-        env,
-        learning_rate=LinearSchedule(config.learning_rate, config.final_learning_rate, 1.0),
-        n_steps=config.n_steps,
-        batch_size=config.batch_size,
-        n_epochs=config.n_epochs,
-        gamma=config.gamma,
-        gae_lambda=config.gae_lambda,
-        clip_range=config.clip_range,
-        ent_coef=config.ent_coef,
-        vf_coef=config.vf_coef,
-        max_grad_norm=config.max_grad_norm,
-        target_kl=config.target_kl or None,
-        policy_kwargs={"net_arch": {"pi": arch, "vf": arch}, "log_std_init": config.log_std_init},
-        tensorboard_log=tensorboard_log,
-        seed=config.seed,
-        device="cpu",
-        verbose=0,
-    )
+    return ALGORITHMS[config.algo].build(config, env, tensorboard_log)
 
 
 def _resume(
     config: TrainConfig, vec_env: SlotVecEnv, out_dir: Path, manifest_path: Path
-) -> tuple[MaskedVecNormalize, PPO, list[tuple], list[dict[str, Any]]]:
+) -> tuple[MaskedVecNormalize, BaseAlgorithm, list[tuple], list[dict[str, Any]]]:
     """Load the latest checkpoint: ``(env, model, episodes, history)``.
 
     ``history`` lists the earlier stages of the run: ``[{"from", "to", "config"}]``.
@@ -399,7 +243,9 @@ def _resume(
     manifest = json.loads(manifest_path.read_text())
     env = MaskedVecNormalize.load(str(out_dir / manifest["vecnormalize"]), vec_env)
     env.training = True
-    model = PPO.load(out_dir / manifest["model"], env=env, device="cpu")
+    model = ALGORITHMS[config.algo].model_class.load(
+        out_dir / manifest["model"], env=env, device="cpu"
+    )
     episodes = _read_episodes(out_dir / manifest["episodes"])
     history = [*manifest.get("history", [])]
     history.append({
@@ -417,8 +263,8 @@ def _resume(
 
 def _start(
     config: TrainConfig, vec_env: SlotVecEnv, out_dir: Path
-) -> tuple[MaskedVecNormalize, PPO]:
-    """A fresh normalized env and PPO model."""
+) -> tuple[MaskedVecNormalize, BaseAlgorithm]:
+    """A fresh normalized env and model."""
     env = MaskedVecNormalize(
         vec_env,
         norm_obs=True,
@@ -429,7 +275,7 @@ def _start(
     return env, _build_model(config, env, out_dir)
 
 
-def _save_model(path: Path, model: PPO) -> None:
+def _save_model(path: Path, model: BaseAlgorithm) -> None:
     with atomic_open(path, "wb") as handle:
         model.save(handle)
 
@@ -437,7 +283,7 @@ def _save_model(path: Path, model: PPO) -> None:
 def _save_state(
     out_dir: Path,
     names: dict[str, str],
-    model: PPO,
+    model: BaseAlgorithm,
     env: MaskedVecNormalize,
     episodes: list[tuple],
 ) -> None:
@@ -450,7 +296,7 @@ def _save_state(
 def _checkpointer(
     config: TrainConfig,
     out_dir: Path,
-    model: PPO,
+    model: BaseAlgorithm,
     env: MaskedVecNormalize,
     episodes: list[tuple],
     history: list[dict[str, Any]],
@@ -467,7 +313,7 @@ def _checkpointer(
         _save_state(out_dir, names, model, env, episodes)
         _write_json(
             out_dir / "checkpoint.json",
-            {"timesteps": t, **names, "config": _jsonable(config), "history": history},
+            {"timesteps": t, **names, "config": jsonable(config), "history": history},
         )
         for old in out_dir.glob("checkpoint-*"):
             if old.name not in names.values():
@@ -479,7 +325,7 @@ def _checkpointer(
 def _write_outputs(
     config: TrainConfig,
     out_dir: Path,
-    model: PPO,
+    model: BaseAlgorithm,
     env: MaskedVecNormalize,
     episodes: list[tuple],
     history: list[dict[str, Any]],
@@ -497,21 +343,26 @@ def _write_outputs(
     _write_json(paths["sidecar"], _sidecar(config, env, model.num_timesteps, history))
     atomic_write_bytes(paths["vecnormalize"], _pickled(env))
     _write_episodes(paths["episodes"], episodes)
-    write_learning_curve(episodes, paths["curve"])
+    title = f"{ALGORITHMS[config.algo].name}, shared policy (per robot episode)"
+    write_learning_curve(episodes, paths["curve"], title=title)
     return paths
 
 
-def main(args: Sequence[str] | TrainConfig | None = None) -> dict[str, Path]:
-    """Train (or resume) and write every output; returns the paths written.
+def train(config: TrainConfig) -> dict[str, Path]:
+    """Train (or resume) one run and write every output; returns the paths written.
 
-    Args:
-        args: command-line arguments, a ready :class:`TrainConfig`, or None for
-            ``sys.argv[1:]``.
+    Prints the samples per second at the end: slot steps (SB3's timesteps, idle slots
+    included) and acted samples (the transitions learned from). Ctrl-C stops training
+    and still writes a checkpoint and the outputs.
 
     Returns:
         ``{"model", "sidecar", "vecnormalize", "episodes", "curve", "checkpoint"}`` paths.
     """
-    config = args if isinstance(args, TrainConfig) else parse_args(args)
+    return _train(config)[0]
+
+
+def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
+    """:func:`train`, and whether it was interrupted."""
     out_dir = Path(config.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(max(1, config.torch_threads))
@@ -525,7 +376,7 @@ def main(args: Sequence[str] | TrainConfig | None = None) -> dict[str, Path]:
         max_robots=config.curriculum.robots_max,
         n_workers=config.n_workers,
         env_kwargs=config.train_env_kwargs,
-        features=EgocentricFeatures(config.lidar_rays, config.k_nearest),
+        features=EgocentricFeatures(**config.features),
         shaping=ProximityShaping(config.proximity_weight, config.proximity_margin),
     )
     try:
@@ -533,31 +384,50 @@ def main(args: Sequence[str] | TrainConfig | None = None) -> dict[str, Path]:
             env, model, episodes, history = _resume(config, vec_env, out_dir, manifest_path)
         else:
             (env, model), episodes, history = _start(config, vec_env, out_dir), [], []
-        mask_callback = install_masking(model, seed=config.seed)
+        mask_callback = ALGORITHMS[config.algo].masking(model, config.seed)
         save_checkpoint = _checkpointer(config, out_dir, model, env, episodes, history)
         monitor = _TrainingMonitor(config, vec_env, episodes, save_checkpoint)
+        callbacks = [monitor] if mask_callback is None else [mask_callback, monitor]
         remaining = max(0, config.total_timesteps - model.num_timesteps)
         interrupted = False
-        started = time.perf_counter()
+        started, first = time.perf_counter(), model.num_timesteps
         try:
-            model.learn(
-                remaining,
-                callback=CallbackList([mask_callback, monitor]),
-                reset_num_timesteps=not config.resume,
-                tb_log_name="ppo",
-            )
+            model.learn(remaining, callback=CallbackList(callbacks),
+                        reset_num_timesteps=not config.resume, tb_log_name=config.algo)  # fmt: skip
         except KeyboardInterrupt:
             interrupted = True
             print("train-rl: interrupted; saving a checkpoint", file=sys.stderr)
+        seconds = max(time.perf_counter() - started, 1e-9)
         save_checkpoint()
         paths = _write_outputs(config, out_dir, model, env, episodes, history)
-        minutes = (time.perf_counter() - started) / 60.0
         status = "interrupted" if interrupted else "done"
-        print(f"train-rl: {status} at {model.num_timesteps} steps in {minutes:.1f} min; "
+        rate = (model.num_timesteps - first) / seconds
+        print(f"train-rl: {status} at {model.num_timesteps} steps in {seconds / 60:.1f} min "
+              f"({rate:.0f} slot steps/s, {monitor.acted / seconds:.0f} acted samples/s); "
               f"wrote {paths['model']}")  # fmt: skip
-        return paths
+        return paths, interrupted
     finally:
         vec_env.close()
+
+
+def main(args: Sequence[str] | TrainConfig | None = None) -> list[dict[str, Path]]:
+    """Train every run of a command line (one per ``--seeds`` entry), one after another.
+
+    Args:
+        args: command-line arguments, a ready :class:`TrainConfig`, or None for
+            ``sys.argv[1:]``.
+
+    Returns:
+        The paths each run wrote (see :func:`train`), in seed order.
+    """
+    configs = [args] if isinstance(args, TrainConfig) else parse_runs(args)
+    runs = []
+    for config in configs:
+        paths, interrupted = _train(config)
+        runs.append(paths)
+        if interrupted:  # Ctrl-C stops the remaining seeds too
+            break
+    return runs
 
 
 def _pickled(env: MaskedVecNormalize) -> bytes:
@@ -566,17 +436,15 @@ def _pickled(env: MaskedVecNormalize) -> bytes:
     return pickle.dumps(env)
 
 
-def _jsonable(config: TrainConfig) -> dict[str, Any]:
-    """The config as flat JSON data (the curriculum's fields beside the others, as flags)."""
-    data = dataclasses.asdict(config)
-    data.update(data.pop("curriculum"))
-    data["net_arch"] = list(config.net_arch)
-    return data
+def cli(args: Sequence[str] | None = None) -> None:
+    """Console-script entry point: ``train-rl [FLAGS]`` or ``train-rl compare RUN_DIR...``."""
+    args = sys.argv[1:] if args is None else list(args)
+    if args[:1] == ["compare"]:
+        from abc_env.train.compare import main as compare
 
-
-def cli() -> None:
-    """Console-script entry point of ``train-rl``."""
-    main(sys.argv[1:])
+        compare(args[1:])
+        return
+    main(args)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,245 @@
+"""``train-rl``'s settings: :class:`TrainConfig`, one ``--flag`` per field, and ``--seeds``.
+
+A training run is fixed by one :class:`TrainConfig`; ``--seeds 0 1 2`` turns one command
+line into one config per seed, each writing to ``<out_dir>/seed_<s>``. Two runs belong to
+the same *configuration* when their configs agree on every field but those of
+:data:`NOT_CONFIGURATION` (the seed, where the files go, how progress is shown): that is
+how ``train-rl compare`` groups runs into curves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from abc_env.observations import OBSERVATION_LAYOUTS
+from abc_env.rewards import RewardWeights
+from abc_env.train.curriculum import Curriculum
+
+__all__ = ["NOT_CONFIGURATION", "TrainConfig", "jsonable", "parse_args", "parse_runs"]
+
+NOT_CONFIGURATION = (
+    "seed", "out_dir", "resume", "progress_bar", "tensorboard", "checkpoint_every",
+    "n_workers", "torch_threads", "total_timesteps",
+)  # fmt: skip
+"""Fields that do not change what is learned (or only how long): ignored when grouping runs.
+
+``total_timesteps`` is among them so that runs of one setting cut at different lengths
+still share a curve; the comparison cuts every curve at its shortest seed."""
+
+
+@dataclass
+class TrainConfig:
+    """Everything ``train-rl`` needs; each field is a ``--flag`` (underscores as dashes).
+
+    The curriculum's fields are flags too (``--robots-max``...), declared once in
+    :class:`train.curriculum.Curriculum`.
+    """
+
+    algo: str = "ppo"
+    """Learning algorithm, a key of ``train.algorithms.ALGORITHMS`` (ppo, sac)."""
+    total_timesteps: int = 15_000_000
+    """Slot steps to train for, idle slots included (SB3's ``num_timesteps``)."""
+    seed: int = 0
+    """Seeds the env copies (through ``VecEnv.seed``), torch and the minibatch shuffling."""
+    out_dir: str = "runs/ppo_shared"
+    """Directory for the model, sidecar, checkpoints, curves and logs."""
+    resume: bool = False
+    """Continue from ``<out_dir>/checkpoint.json`` instead of starting afresh."""
+
+    n_copies: int = 8
+    """World copies stepped side by side; the VecEnv has ``n_copies * robots_max`` slots."""
+    n_workers: int = 2
+    """Subprocesses the copies are spread over (0: step them in the training process)."""
+    torch_threads: int = 1
+    """Threads torch may use (the workers take the other cores)."""
+
+    curriculum: Curriculum = field(default_factory=Curriculum)
+    """The random training scenarios: each field of train.curriculum.Curriculum is a flag."""
+    lidar_rays: int = 16
+    """``lidar_rays`` of the env (fixes the observation layout)."""
+    k_nearest: int = 4
+    """``k_nearest`` of the env (fixes the observation layout)."""
+    observation: str = "base"
+    """``observation`` of the env: base, or neighbour_goals (adds the neighbours' goals)."""
+    contact_weight: float = 8.0
+    """Training reward: penalty per step touching anything (env default 1)."""
+    arrival_weight: float = 10.0
+    """Training reward: bonus on arrival (env default 10)."""
+    proximity_weight: float = 0.0
+    """Training reward: extra penalty for nearing another robot, at contact (0: off)."""
+    proximity_margin: float = 12.0
+    """Training reward: clearance at which the proximity penalty starts, world units."""
+
+    n_steps: int = 256
+    """PPO: steps per slot in one rollout (``n_steps * n_copies * robots_max`` entries)."""
+    batch_size: int = 1024
+    """Minibatch size, in acted transitions (PPO: of a rollout; SAC: of the replay buffer)."""
+    n_epochs: int = 8
+    """PPO: passes over each rollout."""
+    learning_rate: float = 3e-4
+    """Adam step size at the start of training."""
+    final_learning_rate: float = 5e-5
+    """Adam step size at the end; it decays linearly in between."""
+    gamma: float = 0.99
+    """Discount factor per step."""
+    gae_lambda: float = 0.95
+    """GAE lambda."""
+    clip_range: float = 0.2
+    """PPO: probability-ratio clip."""
+    ent_coef: float = 0.0
+    """Entropy bonus weight."""
+    vf_coef: float = 0.5
+    """Value-loss weight."""
+    max_grad_norm: float = 0.5
+    """Gradient-norm clip."""
+    target_kl: float = 0.05
+    """PPO: stop a rollout's epochs when the approximate KL exceeds this (0: never)."""
+    log_std_init: float = -1.0
+    """Initial log standard deviation of the Gaussian over offsets (offset 1 = half turn)."""
+    net_arch: tuple[int, ...] = (128, 128)
+    """Hidden layer widths of the policy and of the value (PPO) or Q (SAC) networks."""
+    buffer_size: int = 300_000
+    """SAC: replay buffer capacity, in acted transitions (idle slots are never stored)."""
+    learning_starts: int = 5_000
+    """SAC: slot steps collected before the first gradient step."""
+    train_freq: int = 1
+    """SAC: VecEnv steps (each ``n_copies * robots_max`` slot steps) between updates."""
+    gradient_steps: int = 4
+    """SAC: gradient steps per update."""
+    tau: float = 0.005
+    """SAC: Polyak averaging coefficient of the target Q networks."""
+    norm_reward: bool = True
+    """Divide rewards by the running standard deviation of the discounted return."""
+    clip_obs: float = 10.0
+    """Clip normalized observations to [-clip_obs, clip_obs]."""
+
+    checkpoint_every: int = 250_000
+    """Timesteps between checkpoints."""
+    progress_bar: bool = True
+    """Show a tqdm progress bar."""
+    tensorboard: bool = True
+    """Write TensorBoard logs to ``<out_dir>/tb`` when tensorboard is installed."""
+
+    def __post_init__(self) -> None:
+        from abc_env.train.algorithms import ALGORITHMS
+
+        if self.algo not in ALGORITHMS:
+            raise ValueError(f"algo: expected one of {sorted(ALGORITHMS)}, got {self.algo!r}")
+        if self.observation not in OBSERVATION_LAYOUTS:
+            raise ValueError(
+                f"observation: expected one of {OBSERVATION_LAYOUTS}, got {self.observation!r}"
+            )
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``abc_env.parallel_env`` that RLPolicy's env needs."""
+        return {"lidar_rays": self.lidar_rays, "k_nearest": self.k_nearest,
+                "observation": self.observation}  # fmt: skip
+
+    @property
+    def features(self) -> dict[str, Any]:
+        """Keyword arguments of :class:`agents.rl.EgocentricFeatures` for this layout."""
+        return {"lidar_rays": self.lidar_rays, "k_nearest": self.k_nearest,
+                "neighbour_goals": self.observation == "neighbour_goals"}  # fmt: skip
+
+    @property
+    def train_env_kwargs(self) -> dict[str, Any]:
+        """:attr:`env_kwargs` plus the training reward weights."""
+        weights = RewardWeights(contact=self.contact_weight, arrival=self.arrival_weight)
+        return {**self.env_kwargs, "reward_weights": weights}
+
+
+def _field_docs(cls: type) -> dict[str, str]:
+    """The docstring under each dataclass field (for ``--help``)."""
+    tree = ast.parse(inspect.getsource(cls))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    docs: dict[str, str] = {}
+    for node, after in itertools.pairwise(body):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(after, ast.Expr)
+            and isinstance(after.value, ast.Constant)
+            and isinstance(after.value.value, str)
+        ):
+            docs[node.target.id] = after.value.value
+    return docs
+
+
+def _add_flags(parser: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = ()) -> None:
+    """One ``--flag`` per dataclass field of ``cls``, its docstring as the help."""
+    docs = _field_docs(cls)
+    for f in fields(cls):
+        if f.name in skip:
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        default = f.default
+        if isinstance(default, bool):
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=default,
+                                help=docs.get(f.name))  # fmt: skip
+        elif isinstance(default, tuple):
+            parser.add_argument(flag, type=int, nargs="+", default=default, help=docs.get(f.name))
+        else:
+            parser.add_argument(flag, type=type(default), default=default, help=docs.get(f.name))
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="train-rl",
+        description="Train one policy shared by every robot on random abc_env scenarios "
+        "(PPO or SAC). `train-rl compare RUN_DIR...` compares finished runs.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    _add_flags(parser, TrainConfig, skip=("curriculum",))
+    parser.add_argument("--seeds", type=int, nargs="+", default=None,
+                        help="train one run per seed, each in <out-dir>/seed_<s> "
+                        "(overrides --seed)")  # fmt: skip
+    _add_flags(parser.add_argument_group("curriculum"), Curriculum)  # type: ignore[arg-type]
+    return parser
+
+
+def parse_runs(args: Sequence[str] | None = None) -> list[TrainConfig]:
+    """Parse ``train-rl`` arguments into one :class:`TrainConfig` per run.
+
+    Without ``--seeds`` that is one run, in ``--out-dir``; with ``--seeds s1 s2 ...`` one
+    run per seed (in the order given), in ``<out-dir>/seed_<s>``.
+
+    Raises:
+        ValueError: for a seed given twice.
+    """
+    values = vars(_parser().parse_args(args))
+    seeds = values.pop("seeds")
+    values["net_arch"] = tuple(values["net_arch"])
+    curriculum = Curriculum(**{f.name: values.pop(f.name) for f in fields(Curriculum)})
+    config = TrainConfig(**values, curriculum=curriculum)
+    if seeds is None:
+        return [config]
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seeds: each seed once, got {seeds}")
+    return [
+        dataclasses.replace(config, seed=seed, out_dir=f"{config.out_dir}/seed_{seed}")
+        for seed in seeds
+    ]
+
+
+def parse_args(args: Sequence[str] | None = None) -> TrainConfig:
+    """Parse ``train-rl`` arguments (without ``--seeds``) into a :class:`TrainConfig`."""
+    configs = parse_runs(args)
+    if len(configs) != 1:
+        raise ValueError("parse_args: --seeds gives several runs; use parse_runs")
+    return configs[0]
+
+
+def jsonable(config: TrainConfig) -> dict[str, Any]:
+    """The config as flat JSON data (the curriculum's fields beside the others, as flags)."""
+    data = dataclasses.asdict(config)
+    data.update(data.pop("curriculum"))
+    data["net_arch"] = list(config.net_arch)
+    return data
