@@ -38,7 +38,7 @@ from abc_env.random_scenarios import random_scenario
 from abc_env.scenario import Scenario
 from abc_env.train.curriculum import TRAINING_SEED_OFFSET
 
-__all__ = ["heldout_scenarios", "main", "summarize"]
+__all__ = ["evaluate_heldout", "heldout_scenarios", "main", "summarize"]
 
 
 def heldout_scenarios(
@@ -64,6 +64,14 @@ def _factory(name: str, model: str | None) -> Any:
     return agent_factory(name)
 
 
+def _model_env_kwargs(model: str | None) -> dict[str, Any]:
+    """The env keyword arguments in an RL model's sidecar (default: the shipped model)."""
+    from abc_env.agents.rl import DEFAULT_MODEL, sidecar_path
+
+    sidecar = sidecar_path(DEFAULT_MODEL if model is None else model)
+    return dict(json.loads(sidecar.read_text()).get("env_kwargs", {}))
+
+
 def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str]) -> list[dict]:
     """Average the evaluator's per-scenario aggregates over the scenarios, per policy."""
     rows = []
@@ -80,6 +88,21 @@ def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str]) -> list
             "ms_per_step": float(np.mean([a["plan_ms"] for a in mine])),
         })  # fmt: skip
     return rows
+
+
+def evaluate_heldout(
+    policies: dict[str, Any], scenarios: dict[str, Scenario],
+    env_kwargs: dict[str, Any] | None = None, *, runs: int = 1, seed: int = 0,
+    workers: int = 1, progress: bool = False,
+) -> list[dict]:  # fmt: skip
+    """Play ``policies`` on ``scenarios`` and return :func:`summarize`'s rows.
+
+    ``env_kwargs`` builds every env (an RL model's ``RLPolicy.env_kwargs``: they change
+    only what the robots observe, so the planners play the same episodes).
+    """
+    results = evaluate(policies, scenarios, runs=runs, seed=seed, workers=workers,
+                       progress=progress, env_kwargs=env_kwargs)  # fmt: skip
+    return summarize(results.aggregates(), list(policies))
 
 
 def markdown(rows: list[dict]) -> str:
@@ -119,9 +142,9 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
     scenarios = heldout_scenarios(options.count, options.robots, options.obstacles,
                                   options.first_seed)  # fmt: skip
     policies = {name: _factory(name, options.model) for name in options.agents}
-    results = evaluate(policies, scenarios, runs=options.runs, seed=options.seed,
-                       workers=options.workers, progress=True)  # fmt: skip
-    rows = summarize(results.aggregates(), list(policies))
+    env_kwargs = _model_env_kwargs(options.model) if {"rl", "rl-shield"} & set(policies) else None
+    rows = evaluate_heldout(policies, scenarios, env_kwargs, runs=options.runs,
+                            seed=options.seed, workers=options.workers, progress=True)  # fmt: skip
     print(markdown(rows))
     if options.out is not None:
         record = {"args": {**vars(options), "out": str(options.out)}, "summary": rows}

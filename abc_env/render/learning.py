@@ -1,4 +1,4 @@
-"""Learning curves of a training run: return and outcome rates against samples.
+"""Learning curves: one run's return and outcome rates, and several runs' seed bands.
 
 Training code (``abc_env.train``) hands over plain arrays; drawing stays here, with the
 other matplotlib users, so training needs no plotting code of its own.
@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 
 from abc_env.files import atomic_open
 
-__all__ = ["write_learning_curve"]
+__all__ = ["write_band_figure", "write_learning_curve"]
 
 
 def _rolling(values: np.ndarray, width: int) -> np.ndarray:
@@ -64,5 +64,46 @@ def write_learning_curve(
     bottom.set_xlabel("timesteps")
     for axes in (top, bottom):
         axes.grid(alpha=0.3)
+    with atomic_open(path, "wb") as handle:
+        figure.savefig(handle, format="png", dpi=110)
+
+
+def write_band_figure(
+    path: str | Path,
+    curves: dict[str, dict],
+    metrics: dict[str, str],
+    *,
+    title: str,
+) -> None:
+    """One panel per metric, one curve per configuration: mean and band against samples.
+
+    Algorithm-agnostic: it draws whatever curves it is given (``train-rl compare``
+    gives the mean and 95% t-interval across seeds).
+
+    Args:
+        path: the PNG to write (atomically).
+        curves: label -> ``{"samples": (B,), "seeds": int, metric: {"mean", "low",
+            "high"}}``, each of those (B,) arrays; NaN leaves a gap (no band where the
+            interval is undefined).
+        metrics: metric key -> y-axis label, in panel order (top to bottom).
+        title: the figure title.
+    """
+    figure = Figure(figsize=(7.0, 2.4 * len(metrics) + 0.6), tight_layout=True)
+    FigureCanvasAgg(figure)
+    panels = figure.subplots(len(metrics), 1, sharex=True, squeeze=False)[:, 0]
+    for colour, (label, curve) in enumerate(curves.items()):
+        x = np.asarray(curve["samples"], dtype=np.float64)
+        for axes, metric in zip(panels, metrics, strict=True):
+            band = curve[metric]
+            axes.plot(x, band["mean"], color=f"C{colour}",
+                      label=f"{label} ({curve['seeds']} seeds)")  # fmt: skip
+            axes.fill_between(x, band["low"], band["high"], color=f"C{colour}", alpha=0.25,
+                              linewidth=0)  # fmt: skip
+    for axes, ylabel in zip(panels, metrics.values(), strict=True):
+        axes.set_ylabel(ylabel)
+        axes.grid(alpha=0.3)
+    panels[0].set_title(f"{title}: mean and 95% t-interval across seeds")
+    panels[0].legend(loc="best", fontsize="small")
+    panels[-1].set_xlabel("samples (slot steps)")
     with atomic_open(path, "wb") as handle:
         figure.savefig(handle, format="png", dpi=110)

@@ -1,0 +1,275 @@
+r"""``train-rl compare RUN_DIR...``: learning curves and held-out numbers across seeds.
+
+Each ``RUN_DIR`` is a finished ``train-rl`` run (``model.zip``, ``model.json``,
+``episodes.csv``). Runs are grouped into *configurations*: two runs share one when their
+training configs (``model.json``'s ``train_config``) agree on every field except those of
+:data:`train.config.NOT_CONFIGURATION` (the seed, the output directory, ...). A
+configuration is labelled by the fields in which the configurations differ
+(``observation=neighbour_goals``), or by its algorithm when there is only one.
+
+Curves. Every run's robot episodes are binned by the sample (slot step) at which they
+ended, on ``--bins`` equal bins from 0 to the configuration's shortest run; in each bin a
+run contributes the mean success, contacts and return of its episodes. Across the
+configuration's S seeds each bin shows the mean and the 95% Student t-interval
+``mean ± t(0.975, S - 1) * sd / sqrt(S)`` (sd with ddof 1; no band for a single seed or
+a bin fewer than two seeds reach).
+
+Held-out table. Each run's model plays the held-out protocol of :mod:`train.heldout`
+(the same maps for every run: ``random_scenario(robots, obstacles, seed)`` for seeds
+``0 .. count - 1``, which training never sees); the table gives each configuration's
+mean and 95% t-interval across its seeds of the per-run success, contacts per episode,
+steps and ATPD.
+
+Outputs in ``--out-dir``: ``compare.png`` (the curves), ``compare.md`` (the table) and
+``compare.json`` (both, as numbers). Example::
+
+    train-rl --observation base --seeds 0 1 2 --out-dir runs/base
+    train-rl --observation neighbour_goals --seeds 0 1 2 --out-dir runs/goals
+    train-rl compare runs/base/seed_* runs/goals/seed_* --out-dir runs/compare
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from abc_env.files import atomic_write_text
+from abc_env.train.config import NOT_CONFIGURATION
+from abc_env.train.heldout import evaluate_heldout, heldout_scenarios
+
+__all__ = ["CURVE_METRICS", "Run", "group_runs", "load_run", "main", "t_interval"]
+
+CURVE_METRICS = {"success": 3, "contacts": 4, "return": 1}
+"""Curve name -> column of ``episodes.csv`` (timesteps, return, length, success, contacts)."""
+
+TABLE_METRICS = ("success", "contacts", "steps", "atpd")
+"""Held-out numbers of the table (keys of :func:`train.heldout.summarize`'s rows)."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One finished training run.
+
+    Attributes:
+        path: the run directory.
+        config: its flat training config (``model.json``'s ``train_config``).
+        timesteps: samples (slot steps) it trained for.
+        episodes: (E, 6) float64 rows of ``episodes.csv``.
+    """
+
+    path: Path
+    config: dict[str, Any]
+    timesteps: int
+    episodes: np.ndarray
+
+    @property
+    def key(self) -> tuple:
+        """The configuration: the config without :data:`NOT_CONFIGURATION`."""
+        return tuple(sorted(
+            (name, json.dumps(value)) for name, value in self.config.items()
+            if name not in NOT_CONFIGURATION
+        ))  # fmt: skip
+
+
+def load_run(path: str | Path) -> Run:
+    """Read a run directory.
+
+    Raises:
+        ValueError: if ``model.json`` or ``episodes.csv`` is missing or malformed.
+    """
+    path = Path(path)
+    sidecar, episodes = path / "model.json", path / "episodes.csv"
+    for needed in (sidecar, episodes):
+        if not needed.is_file():
+            raise ValueError(f"{path}: not a finished train-rl run (no {needed.name})")
+    try:
+        meta = json.loads(sidecar.read_text())
+        config, timesteps = dict(meta["train_config"]), int(meta["timesteps"])
+    except (ValueError, KeyError, TypeError) as error:
+        raise ValueError(f"{sidecar}: no train_config/timesteps ({error})") from None
+    config.setdefault("algo", "ppo")  # runs from before --algo
+    config.setdefault("observation", "base")
+    with open(episodes, newline="") as handle:
+        rows = list(csv.reader(handle))[1:]
+    try:
+        data = np.array(rows, dtype=np.float64).reshape(-1, 6)
+    except ValueError:
+        raise ValueError(f"{episodes}: expected 6 numeric columns per row") from None
+    return Run(path, config, timesteps, data)
+
+
+def group_runs(runs: Sequence[Run]) -> dict[str, list[Run]]:
+    """Runs by configuration, labelled by what tells the configurations apart."""
+    groups: dict[tuple, list[Run]] = {}
+    for run in runs:
+        groups.setdefault(run.key, []).append(run)
+    keys = list(groups)
+    varying = sorted({
+        name for key in keys for name, value in key if any((name, value) not in k for k in keys)
+    })  # fmt: skip
+    labelled: dict[str, list[Run]] = {}
+    for key in keys:
+        values = dict(key)
+        shown = [f"{name}={json.loads(values[name])}" for name in varying if name in values]
+        label = ", ".join(shown)
+        labelled[label or str(groups[key][0].config["algo"])] = groups[key]
+    return labelled
+
+
+def t_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, ...]:
+    """Mean and t-interval across seeds, per column, ignoring NaNs.
+
+    Args:
+        values: (S, B) one row per seed.
+        confidence: the interval's coverage.
+
+    Returns:
+        ``(mean, low, high, seeds)``, each (B,); low/high are NaN where fewer than two
+        seeds have a value, ``seeds`` counts them.
+    """
+    values = np.asarray(values, dtype=np.float64).reshape(len(values), -1)
+    seeds = np.sum(~np.isnan(values), axis=0)
+    mean = np.full(values.shape[1], np.nan)
+    half = np.full(values.shape[1], np.nan)
+    some, several = seeds > 0, seeds > 1
+    mean[some] = np.nanmean(values[:, some], axis=0)
+    if several.any():
+        sd = np.nanstd(values[:, several], axis=0, ddof=1)
+        quantile = stats.t.ppf(0.5 + confidence / 2.0, seeds[several] - 1)
+        half[several] = quantile * sd / np.sqrt(seeds[several])
+    return mean, mean - half, mean + half, seeds
+
+
+def binned(run: Run, edges: np.ndarray) -> dict[str, np.ndarray]:
+    """(B,) per-bin means of each curve metric for one run (NaN in an empty bin)."""
+    t = run.episodes[:, 0]
+    which = np.searchsorted(edges, t, side="right") - 1
+    inside = (which >= 0) & (which < len(edges) - 1)
+    counts = np.bincount(which[inside], minlength=len(edges) - 1).astype(np.float64)
+    curves = {}
+    for name, column in CURVE_METRICS.items():
+        values = run.episodes[inside, column]
+        sums = np.bincount(which[inside], weights=values, minlength=len(edges) - 1)
+        curves[name] = np.where(counts > 0, sums / np.maximum(counts, 1.0), np.nan)
+    return curves
+
+
+def curves(groups: dict[str, list[Run]], bins: int) -> dict[str, dict[str, Any]]:
+    """Per configuration: bin centres and each metric's mean and band across seeds."""
+    out: dict[str, dict[str, Any]] = {}
+    for label, runs in groups.items():
+        edges = np.linspace(0.0, min(run.timesteps for run in runs), bins + 1)
+        per_run = [binned(run, edges) for run in runs]
+        entry: dict[str, Any] = {"samples": 0.5 * (edges[:-1] + edges[1:]), "seeds": len(runs)}
+        for name in CURVE_METRICS:
+            mean, low, high, _ = t_interval(np.stack([c[name] for c in per_run]))
+            entry[name] = {"mean": mean, "low": low, "high": high}
+        out[label] = entry
+    return out
+
+
+def heldout_table(groups: dict[str, list[Run]], options: argparse.Namespace) -> list[dict]:
+    """Each configuration's held-out numbers: mean and t-interval across its seeds."""
+    from abc_env.agents.rl import RLPolicy
+
+    scenarios = heldout_scenarios(options.heldout_count, options.robots, options.obstacles)
+    rows = []
+    for label, runs in groups.items():
+        per_run = []
+        for run in runs:
+            policy = RLPolicy(run.path / "model.zip")
+            (row,) = evaluate_heldout({"rl": policy}, scenarios, policy.env_kwargs,
+                                      workers=options.workers)  # fmt: skip
+            per_run.append(row)
+        row = {"configuration": label, "seeds": len(runs),
+               "samples": min(run.timesteps for run in runs)}  # fmt: skip
+        for name in TABLE_METRICS:
+            mean, low, high, _ = t_interval(np.array([[r[name]] for r in per_run]))
+            row[name] = {"mean": float(mean[0]), "low": float(low[0]), "high": float(high[0]),
+                         "runs": [float(r[name]) for r in per_run]}  # fmt: skip
+        rows.append(row)
+    return rows
+
+
+def markdown(rows: list[dict], options: argparse.Namespace) -> str:
+    """The held-out table: mean [95% t-interval] across seeds."""
+
+    def cell(value: dict, scale: float = 1.0, digits: int = 2) -> str:
+        mean, low, high = (scale * value[k] for k in ("mean", "low", "high"))
+        if np.isnan(low):
+            return f"{mean:.{digits}f}"
+        return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+    lines = [
+        f"Held-out: {options.heldout_count} random maps, {options.robots} robots, "
+        f"{options.obstacles} obstacles (seeds 0-{options.heldout_count - 1}); "
+        "mean [95% t-interval] across seeds.",
+        "",
+        "| configuration | seeds | samples | success % | contacts / episode | steps | ATPD |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['configuration']} | {r['seeds']} | {r['samples']} | "
+            f"{cell(r['success'], 100.0, 0)} | {cell(r['contacts'])} | "
+            f"{cell(r['steps'], digits=1)} | {cell(r['atpd'], digits=1)} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return [None if np.isnan(v) else float(v) for v in value.tolist()]
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    return value
+
+
+def main(args: Sequence[str] | None = None) -> dict[str, Path]:
+    """Compare runs; writes ``compare.png``, ``compare.md``, ``compare.json``.
+
+    Returns:
+        ``{"figure", "table", "data"}`` paths.
+    """
+    parser = argparse.ArgumentParser(
+        prog="train-rl compare", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
+    parser.add_argument("runs", nargs="+", type=Path, help="train-rl run directories")
+    parser.add_argument("--out-dir", type=Path, default=Path("runs/compare"),
+                        help="where the figure, table and data go")  # fmt: skip
+    parser.add_argument("--bins", type=int, default=20, help="sample bins of the curves")
+    parser.add_argument("--heldout-count", type=int, default=50, help="held-out maps")
+    parser.add_argument("--robots", type=int, default=6, help="robots per held-out map")
+    parser.add_argument("--obstacles", type=int, default=4, help="obstacles per held-out map")
+    parser.add_argument("--workers", type=int, default=1, help="evaluator processes")
+    options = parser.parse_args(args)
+    if options.bins < 1 or options.heldout_count < 1:
+        parser.error("--bins and --heldout-count must be >= 1")
+    groups = group_runs([load_run(path) for path in options.runs])
+    data = curves(groups, options.bins)
+    rows = heldout_table(groups, options)
+    options.out_dir.mkdir(parents=True, exist_ok=True)
+    paths = {name: options.out_dir / f"compare.{ext}"
+             for name, ext in (("figure", "png"), ("table", "md"), ("data", "json"))}  # fmt: skip
+    from abc_env.render.learning import write_band_figure
+
+    write_band_figure(paths["figure"], data, {"success": "robot success rate",
+                      "contacts": "contacts per robot episode",
+                      "return": "episode return"}, title="train-rl compare")  # fmt: skip
+    table = markdown(rows, options)
+    atomic_write_text(paths["table"], table)
+    record = {"runs": {label: [str(r.path) for r in runs] for label, runs in groups.items()},
+              "curves": _jsonable(data), "heldout": rows}  # fmt: skip
+    atomic_write_text(paths["data"], json.dumps(record, indent=2) + "\n")
+    print(table, end="")
+    print(f"train-rl compare: wrote {paths['figure']}, {paths['table']}, {paths['data']}")
+    return paths
