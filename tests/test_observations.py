@@ -97,3 +97,92 @@ def test_compiled_is_the_default_when_numba_is_there():
 
     model = ObservationModel(abc_env.load_scenario("paper_o2"))
     assert model.compiled == (kernels.compiled_lidar is not None)
+
+
+def reference_neighbour_goals(scenario, positions, k):
+    """For each robot, its k nearest others (ties: lower index) and their goal directions."""
+    n = len(positions)
+    out = np.zeros((n, 2 * k))
+    for i in range(n):
+        others = sorted((j for j in range(n) if j != i),
+                        key=lambda j: (float(np.sum((positions[j] - positions[i]) ** 2)), j))
+        for m, j in enumerate(others[:k]):
+            to_goal = scenario.goals[j] - positions[j]
+            length = np.hypot(*to_goal)
+            out[i, 2 * m : 2 * m + 2] = to_goal / length if length > 0 else 0.0
+    return out
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+@pytest.mark.parametrize(("n_robots", "k"), [(10, 4), (3, 4), (6, 0), (10, 9)])
+def test_neighbour_goals_match_the_definition(compiled, n_robots, k):
+    from abc_env import kernels
+
+    if compiled and kernels.compiled_lidar is None:
+        pytest.skip("the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA")
+    scenario = abc_env.load_scenario("paper_o4", n_robots)
+    base = ObservationModel(scenario, k_nearest=k, compiled=compiled)
+    model = ObservationModel(scenario, k_nearest=k, compiled=compiled,
+                             observation="neighbour_goals")
+    assert model.dim == 5 + 16 + 6 * k and model.space.shape == (model.dim,)
+    rng = np.random.default_rng(n_robots + k)
+    positions = scenario.starts + rng.normal(0.0, 30.0, scenario.starts.shape)
+    positions[0] = scenario.goals[0]  # a robot on its goal shows (0, 0) to its neighbours
+    velocities = rng.normal(0.0, 5.0, positions.shape)
+    observations = model(positions, velocities)
+    assert observations.shape == (n_robots, model.dim) and observations.dtype == np.float32
+    np.testing.assert_array_equal(observations[:, : base.dim], base(positions, velocities))
+    expected = reference_neighbour_goals(scenario, positions, min(k, n_robots - 1))
+    goals = observations[:, base.dim :]
+    np.testing.assert_allclose(goals[:, : expected.shape[1]], expected, rtol=0, atol=1e-6)
+    assert not goals[:, expected.shape[1] :].any()  # zero-padded beyond n - 1 robots
+    for row in observations:
+        assert model.space.contains(row)
+    if k and n_robots > 1:
+        norms = np.hypot(goals[:, 0::2], goals[:, 1::2])[:, : min(k, n_robots - 1)]
+        assert np.all((np.abs(norms - 1.0) < 1e-6) | (norms == 0.0))
+
+
+def test_compiled_neighbour_goals_give_the_numpy_values():
+    from abc_env import kernels
+
+    if kernels.compiled_lidar is None:
+        pytest.skip("the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA")
+    scenario = abc_env.load_scenario("paper_o8")
+    for k in (1, 4, 12):
+        plain, compiled = (ObservationModel(scenario, k_nearest=k, compiled=c,
+                                            observation="neighbour_goals") for c in (False, True))
+        rng = np.random.default_rng(k)
+        for _ in range(5):
+            positions = scenario.starts + rng.normal(0, 60, scenario.starts.shape)
+            positions[3], positions[4] = positions[1] + [5, 0], positions[1] - [5, 0]  # ties
+            velocities = rng.normal(0.0, 5.0, positions.shape)
+            np.testing.assert_array_equal(compiled(positions, velocities),
+                                          plain(positions, velocities))
+
+
+def test_bad_observation_layout_is_named():
+    with pytest.raises(ValueError, match=r"observation.*'goals'"):
+        ObservationModel(abc_env.load_scenario("paper_o2"), observation="goals")
+    with pytest.raises(ValueError, match="observation"):
+        abc_env.parallel_env("paper_o2", observation="v2")
+
+
+def test_neighbour_goals_id_is_registered_with_both_registries():
+    import gymnasium
+    import pettingzoo
+
+    from abc_env.registration import ENV_ID_NEIGHBOUR_GOALS, ENV_KWARGS
+
+    assert ENV_ID_NEIGHBOUR_GOALS == "abc_env/MultiRobotNeighbourGoals-v1"
+    assert ENV_KWARGS["abc_env/MultiRobot-v1"] == {"info_layout": "flat"}  # default unchanged
+    parallel = pettingzoo.make("parallel", ENV_ID_NEIGHBOUR_GOALS, n_robots=6)
+    observations, _ = parallel.reset(seed=0)
+    assert observations["robot_0"].shape == (5 + 16 + 6 * 4,)
+    assert parallel.info_layout == "flat"
+    aec = pettingzoo.make("aec", ENV_ID_NEIGHBOUR_GOALS, n_robots=3)
+    assert aec.unwrapped.observation_space("robot_0").shape == (45,)  # K = 4 slots, padded
+    central = gymnasium.make(ENV_ID_NEIGHBOUR_GOALS, n_robots=6)
+    assert central.observation_space.shape == (6 * 45,)
+    plain = pettingzoo.make("parallel", "abc_env/MultiRobot-v1", n_robots=6)
+    assert plain.reset(seed=0)[0]["robot_0"].shape == (5 + 16 + 4 * 4,)
