@@ -34,20 +34,37 @@ def test_shipped_model_is_small_and_described():
     assert meta["train_config"]["robots_min"] == 2 and meta["train_config"]["robots_max"] == 10
 
 
-@pytest.mark.parametrize("name", abc_env.BUILTIN_SCENARIOS)
-def test_shipped_model_acts_on_every_builtin_map(shipped, name):
-    assert isinstance(shipped, Policy)
-    env = abc_env.parallel_env(name, **shipped.env_kwargs)
+def test_builtin_maps_include_the_long_maps():
+    assert {f"long_o{k}" for k in (2, 4, 5, 6, 8, 10)} <= set(abc_env.BUILTIN_SCENARIOS)
+
+
+def play(policy, name, n_robots, steps=5):
+    """Headings the policy picks over ``steps`` steps on a fresh env, (steps, live) rows."""
+    env = abc_env.parallel_env(name, n_robots, **policy.env_kwargs)
     observations, _ = env.reset(seed=0)
-    shipped.reset(env.unwrapped.scenario, seed=0)
-    for _ in range(5):
-        actions = shipped.act({a: observations[a] for a in env.agents}, env.unwrapped.world_view())
+    policy.reset(env.unwrapped.scenario, seed=0)
+    chosen = []
+    for _ in range(steps):
+        actions = policy.act({a: observations[a] for a in env.agents}, env.unwrapped.world_view())
         assert set(actions) == set(env.agents)
         for heading in actions.values():
             assert heading.shape == (1,) and heading.dtype == np.float32
             assert -math.pi <= heading[0] <= math.pi
+        chosen.append(np.concatenate([actions[a] for a in sorted(actions)]))
         observations, *_ = env.step(actions)
     env.close()
+    return chosen
+
+
+@pytest.mark.parametrize("n_robots", [6, 10])
+@pytest.mark.parametrize("name", abc_env.BUILTIN_SCENARIOS)
+def test_shipped_model_acts_on_every_builtin_map(shipped, name, n_robots):
+    assert isinstance(shipped, Policy)
+    first = play(shipped, name, n_robots)
+    again = play(RLPolicy(), name, n_robots)  # a fresh load acts the same, bit for bit
+    assert len(first) == len(again) == 5
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_deterministic_by_default_and_seeded_when_sampling(shipped):
@@ -133,6 +150,30 @@ def test_features_do_not_change_when_the_world_turns():
     assert base[0, 3] == pytest.approx(expected, rel=1e-5)
     with pytest.raises(ValueError, match="lidar_rays=8"):
         features(np.zeros((1, 10)))
+
+
+def test_neighbour_goal_features_turn_with_the_world():
+    features = EgocentricFeatures(lidar_rays=8, k_nearest=2, neighbour_goals=True)
+    assert (features.raw_dim, features.dim) == (5 + 8 + 12, 3 + 8 + 12)
+    rng = np.random.default_rng(3)
+    goal = np.array([0.6, 0.8])
+    velocity, neighbours, goals = rng.normal(size=2), rng.normal(size=(4, 2)), rng.normal(size=(2, 2))
+
+    def observation(angle):
+        return np.concatenate([rotate(goal, angle), [0.7], rotate(velocity, angle),
+                               np.zeros(8), rotate(neighbours, angle).ravel(),
+                               rotate(goals, angle).ravel()])[None]  # fmt: skip
+
+    base, _ = features(observation(0.0))
+    turned, _ = features(observation(1.234))
+    np.testing.assert_allclose(turned[:, 11:], base[:, 11:], atol=1e-5)  # neighbours, goals
+    # in the goal frame +x points at this robot's goal: (0.6, 0.8) rotated by -bearing
+    bearing = math.atan2(0.8, 0.6)
+    expected = rotate(goals, -bearing).ravel()
+    np.testing.assert_allclose(base[0, 3 + 8 + 8 :], expected, atol=1e-6)
+    plain = EgocentricFeatures(lidar_rays=8, k_nearest=2)
+    np.testing.assert_array_equal(plain(observation(0.5)[:, : plain.raw_dim])[0],
+                                  features(observation(0.5))[0][:, : plain.dim])
 
 
 def test_normalizer_round_trips():
