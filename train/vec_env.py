@@ -149,6 +149,7 @@ class _WorldCopy:
         self.agents: list[str | None] = [None] * max_robots
         self.live = np.zeros(max_robots, dtype=bool)
         self.raw_obs = np.zeros((max_robots, features.raw_dim), dtype=np.float32)
+        self.bearings = np.zeros(max_robots)  # of raw_obs, kept by _features()
         self.ep_return = np.zeros(max_robots)
         self.ep_length = np.zeros(max_robots, dtype=np.int64)
         self.ep_start = time.perf_counter()
@@ -190,7 +191,9 @@ class _WorldCopy:
     def _features(self, slot: int | None = None) -> np.ndarray:
         """Goal-frame features of every slot's last observation (zeros for empty slots)."""
         raw = self.raw_obs if slot is None else self.raw_obs[slot : slot + 1]
-        features = self.features(raw)[0]
+        features, bearings = self.features(raw)
+        if slot is None:  # step() turns the next actions with them: no second transform
+            self.bearings = bearings
         empty = ~raw.any(axis=1)
         features[empty] = 0.0
         return features if slot is None else features[0]
@@ -199,8 +202,7 @@ class _WorldCopy:
         m = self.max_robots
         slots = np.flatnonzero(self.live)
         names = [self.agents[j] for j in slots]
-        bearings = self.features(self.raw_obs[slots])[1]
-        headings = offsets_to_headings(actions[slots, 0], bearings)
+        headings = offsets_to_headings(actions[slots, 0], self.bearings[slots])
         obs, rewards, terminations, truncations, env_infos = self.env.step(
             {name: headings[i : i + 1] for i, name in enumerate(names)}
         )
