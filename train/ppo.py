@@ -1,5 +1,8 @@
-r"""``train-rl``: PPO with one policy shared by every robot, on a curriculum of random maps.
+r"""``train-rl``: one policy shared by every robot (PPO or SAC), on a curriculum of random maps.
 
+``--algo ppo|sac`` picks the algorithm (:mod:`train.algorithms`), ``--seeds 0 1 2`` trains
+one run per seed (each in ``<out-dir>/seed_<s>``; settings in :mod:`train.config`), and
+``train-rl compare RUN_DIR...`` compares finished runs (:mod:`train.compare`).
 Every robot of every world copy is one slot of a :class:`train.vec_env.SlotVecEnv`; the
 slots that have no moving robot are masked out of learning (:mod:`train.masking`).
 Observations are the goal-frame features of :class:`agents.rl.EgocentricFeatures`,
