@@ -90,19 +90,13 @@ def _read_episodes(path: Path) -> list[tuple]:
     return [(int(t), float(r), int(n), int(s), int(c), int(k)) for t, r, n, s, c, k in rows]
 
 
-def _sidecar(
-    config: TrainConfig,
-    vec_normalize: MaskedVecNormalize,
-    timesteps: int,
-    history: list[dict] | None = None,
-) -> dict:
+def _sidecar(config: TrainConfig, vec_normalize: MaskedVecNormalize, timesteps: int,
+             history: list[dict] | None = None) -> dict:  # fmt: skip
     rms = vec_normalize.obs_rms
     normalizer = ObservationNormalizer(
-        np.asarray(rms.mean, dtype=np.float64),
-        np.asarray(rms.var, dtype=np.float64),
-        float(vec_normalize.clip_obs),
-        float(vec_normalize.epsilon),
-    )
+        np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64),
+        float(vec_normalize.clip_obs), float(vec_normalize.epsilon),
+    )  # fmt: skip
     import stable_baselines3
 
     return {
