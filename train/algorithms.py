@@ -10,6 +10,8 @@ kept off the idle slots of :class:`train.vec_env.SlotVecEnv`:
   :class:`train.masking.MaskedReplayBuffer`, which never stores an idle slot's
   transition, so no callback is needed.
 
+Checkpoints hold the model and the VecNormalize state, not SAC's replay buffer: a resumed
+SAC run starts from an empty buffer (and, being past ``learning_starts``, updates at once).
 Both normalize observations with :class:`train.masking.MaskedVecNormalize` (statistics from
 live slots only). Another algorithm is one more :class:`Algorithm` in :data:`ALGORITHMS`
 (its actor must be an MLP that :class:`agents.rl.NumpyActor` can copy for ``RLPolicy``).
