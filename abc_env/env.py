@@ -70,6 +70,8 @@ class MultiRobotEnv(ParallelEnv):
                         wall or robot at world angle 2 pi k / R, / L, in [0, 1]
     5+R .. 4+R+4K       K nearest robots: (dx, dy) / L, (dvx, dvy) / max speed,
                         nearest first, zero-padded
+    5+R+4K .. 4+R+6K    ``observation="neighbour_goals"`` only (length 5+R+6K): the
+                        same K robots' unit vectors to their goals, world frame
     ==================  =======================================================
 
     **Rewards** (per agent and step; each weighted term is in ``infos[a]["reward_<term>"]``;
@@ -106,6 +108,7 @@ class MultiRobotEnv(ParallelEnv):
         info_layout: ``"flat"`` (default) or ``"nested"`` (v0's infos); see Infos.
         action_mode: ``"heading"`` (default, the paper's) or ``"velocity"``; see Action
             space.
+        observation: ``"base"`` (default) or ``"neighbour_goals"``; see Observation space.
 
     **Bad input.** ``step`` before ``reset``, a missing or unknown agent, an agent that
     already arrived, an action of the wrong shape, NaN or inf, a speed fraction outside
@@ -116,6 +119,8 @@ class MultiRobotEnv(ParallelEnv):
         agent of the last step reads ``truncations[a] = True``; ``max_cycles``. Added
         later in v1 (the default spaces unchanged): ``action_mode="velocity"``.
         v0: first release (nested infos; ``abc_env/MultiRobot-v0`` still builds them).
+        ``observation="neighbour_goals"`` (``abc_env/MultiRobotNeighbourGoals-v1``) is an
+        option; the default observation is unchanged since v0.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 - PettingZoo's convention
@@ -139,6 +144,7 @@ class MultiRobotEnv(ParallelEnv):
         max_cycles: int | None = None,
         info_layout: str = "flat",
         action_mode: str = "heading",
+        observation: str = "base",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -147,7 +153,8 @@ class MultiRobotEnv(ParallelEnv):
         self.render_mode = render_mode
         self.render_scale = float(render_scale)
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
-        self._observation_config = (lidar_rays, lidar_range, k_nearest)
+        self._observation_config = {"lidar_rays": lidar_rays, "lidar_range": lidar_range,
+                                    "k_nearest": k_nearest, "observation": observation}
         self.info_layout = check_info_layout(info_layout)
         self.action_mode = check_action_mode(action_mode)
         if max_cycles is not None and (
@@ -169,7 +176,7 @@ class MultiRobotEnv(ParallelEnv):
         n = scenario.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
-        self._observe = ObservationModel(scenario, *self._observation_config)
+        self._observe = ObservationModel(scenario, **self._observation_config)
         self._action_space = agent_action_space(self.action_mode)
         self.observation_spaces = dict.fromkeys(self.possible_agents, self._observe.space)
         self.action_spaces = dict.fromkeys(self.possible_agents, self._action_space)
