@@ -8,14 +8,14 @@ from abc_env.agents.paper.plan import ALGORITHMS, REFERENCE, RIVALS
 from abc_env.agents.paper.stats import e_rms_against, spearman
 
 SMALL = SuiteConfig(runs=2, speeds=(12.0, 18.0), robots=(2, 3), obstacles=(2, 4),
-                    robots_map="paper_o4", final_robots=2)  # fmt: skip
+                    robots_map="paper_o4", final_robots=2, swap_robots=2)  # fmt: skip
 
 
 def test_plan_labels_every_setting_once_and_everyone_reads_the_same_labels():
     plan = SuitePlan.from_config(SMALL)
     groups = [*plan.speed_labels, *plan.robot_labels, *plan.compare_labels, plan.compare_final]
     groups += [label for labels in plan.grid.values() for label in labels]
-    groups += list(plan.final_labels.values())
+    groups += [*plan.final_labels.values(), *plan.swap_labels.values()]
     assert set(groups) == set(plan.scenarios)  # every label names a scenario, none unused
     assert plan.speed_labels == ("paper_o5_n10_v12", "paper_o5_n10_v18")
     assert plan.grid[4] == plan.robot_labels == plan.compare_labels  # one setting, one label
@@ -49,3 +49,61 @@ def test_spearman_and_e_rms():
     assert rho == pytest.approx(1.0) and p < 0.05
     series = {"ABC": np.array([1.0, 2.0]), "DE": np.array([2.0, 4.0]), "PSO": np.array([1.0, 2.0])}
     assert e_rms_against(series, "ABC", ["DE", "PSO"]) == pytest.approx([math.sqrt(2.5), 0.0])
+
+
+def test_plan_plays_every_protocol_on_the_paired_settings_and_the_swap_on_its_maps():
+    plan = SuitePlan.from_config(SMALL)
+    assert [v.name for v in plan.variants] == [
+        "ABC", "DE", "PSO", "ABC/iter", "DE/iter", "PSO/iter", "ABC/swap", "DE/swap", "PSO/swap"
+    ]  # fmt: skip
+    assert plan.names() == {"ABC": "ABC", "DE": "DE", "PSO": "PSO"}
+    assert plan.names("equal-iterations") == {"ABC": "ABC/iter", "DE": "DE/iter", "PSO": "PSO/iter"}
+    assert plan.names(swapped=True)["DE"] == "DE/swap"
+    played = {}
+    for name, label in plan.pairs:
+        played.setdefault(name, set()).add(label)
+    for name in ("DE", "PSO", "ABC/iter", "DE/iter", "PSO/iter"):
+        assert played[name] == set(plan.paired_labels)
+    assert plan.swap_labels == {"paper_o4": "paper_o4_n2_v12", "paper_o2": "paper_o2_n2_v12"}
+    for name in ("ABC/swap", "DE/swap", "PSO/swap"):
+        assert played[name] == set(plan.swap_labels.values())
+    iterations_first = SuitePlan.from_config(
+        SuiteConfig(runs=1, protocols=("equal-iterations", "equal-evaluations"))
+    )
+    assert iterations_first.names()["DE"] == "DE" and iterations_first.names(
+        "equal-evaluations"
+    ) == {"ABC": "ABC/eval", "DE": "DE/eval", "PSO": "PSO/eval"}
+    for bad in ((), ("equal-evaluations", "equal-evaluations"), ("equal-time",)):
+        with pytest.raises(ValueError, match="protocols"):
+            SuiteConfig(protocols=bad)
+
+
+def test_variant_options_set_the_protocol_and_swap_the_weights():
+    from abc_env.agents.paper.plan import Variant
+    from abc_env.agents.paper.run import variant_options
+
+    plain = Variant("DE/iter", "DE", "equal-iterations")
+    assert variant_options(plain, {"budget": 100}) == {
+        "budget": 100, "protocol": "equal-iterations"
+    }  # fmt: skip
+    swap = Variant("ABC/swap", "ABC", "equal-evaluations", swapped=True)
+    assert variant_options(swap, {}) == {
+        "protocol": "equal-evaluations", "c_team": 100.0, "c_obs": 5000.0
+    }  # fmt: skip
+    # the swap exchanges the base's own weights
+    assert variant_options(swap, {"c_team": 7.0})["c_obs"] == 7.0
+    assert variant_options(swap, {"c_team": 7.0})["c_team"] == 100.0
+
+
+def test_suite_policies_need_the_three_bases_and_factories_for_derived_variants():
+    from abc_env.agents.paper.run import suite_policies
+    from abc_env.agents.planners import ABCPlanner
+
+    plan = SuitePlan.from_config(SMALL)
+    with pytest.raises(ValueError, match="missing"):
+        suite_policies({"ABC": ABCPlanner()}, plan)
+    instances = {name: ABCPlanner() for name in ALGORITHMS}
+    with pytest.raises(ValueError, match="AgentFactory"):
+        suite_policies(instances, plan)
+    given = {v.name: ABCPlanner() for v in plan.variants}
+    assert suite_policies(given, plan).keys() == given.keys()

@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from abc_env.agents.paper.plan import ALGORITHMS, REFERENCE, SuitePlan
+from abc_env.agents.paper.measures import fig7b_series
+from abc_env.agents.paper.plan import ALGORITHMS, REFERENCE, RIVALS, SuitePlan
 from abc_env.agents.paper.summary import Summary
 from abc_env.render import figures as plots
 from abc_env.shortest_path import ShortestPaths
@@ -98,6 +99,29 @@ def atpt_by_algorithm(summary: Summary, plan: SuitePlan) -> Drawn:
     return _by_algorithm(summary, plan, "atpt", "ATPT"), "fig7_atpt_vs_robots"
 
 
+def fig7b(summary: Summary, plan: SuitePlan, protocol: str) -> list[Drawn]:
+    """Fig. 7b under one protocol: (ATPT_X + ATPT_ABC) / 2 and ATPT_X - ATPT_ABC by robots."""
+    names, labels = plan.names(protocol), plan.compare_labels
+    atpt = {a: summary.values(names[a], labels, "atpt") for a in ALGORITHMS}
+    series = {rival: fig7b_series(atpt[rival], atpt[REFERENCE]) for rival in RIVALS}
+    drawn = []
+    for index, (stem, name) in enumerate((("average", "(ATPT_X + ATPT_ABC) / 2"),
+                                          ("difference", "ATPT_X - ATPT_ABC"))):  # fmt: skip
+        nan = np.full(len(labels), np.nan)
+        figure = plots.metric_figure(
+            plan.config.robots,
+            {f"X = {rival}": (values[index], nan, nan) for rival, values in series.items()},
+            xlabel="robots",
+            ylabel=f"{name} (world units)",
+            title=f"Fig. 7b, {protocol}",
+            legend_title="rival",
+        )
+        if stem == "difference":
+            figure.axes[0].axhline(0.0, color="0.4", linewidth=0.6)
+        drawn.append((figure, f"fig7b_{stem}_{protocol}"))
+    return drawn
+
+
 def atpd_by_algorithm(summary: Summary, plan: SuitePlan) -> Drawn:
     """Fig. 8: ATPD against robots, one line per algorithm."""
     return _by_algorithm(summary, plan, "atpd", "ATPD"), "fig8_atpd_vs_robots"
@@ -149,16 +173,19 @@ FIGURES: tuple[Callable[[Summary, SuitePlan], Drawn], ...] = (
     atpd_by_algorithm,
     autd_by_algorithm,
 )
-"""Fig. 4-9, in order; Fig. 10-11 (:func:`final_map`) follow, one per final map."""
+"""Fig. 4-9 (the first protocol), in order; Fig. 7b (:func:`fig7b`) follows under every
+protocol, then Fig. 10-11 (:func:`final_map`), one per final map."""
 
 
 def _drawn(summary: Summary, plan: SuitePlan) -> Iterator[Drawn]:
     for draw in FIGURES:
         yield draw(summary, plan)
+    for protocol in plan.config.protocols:
+        yield from fig7b(summary, plan, protocol)
     for number, map_name in zip((10, 11), plan.config.final_maps, strict=False):
         yield final_map(summary, plan, map_name, number)
 
 
 def write_figures(summary: Summary, plan: SuitePlan, out: Path) -> list[Path]:
-    """Draw Fig. 4-11 as PDF and PNG into ``out``; return the PNG paths."""
+    """Draw Fig. 4-11 (and 7b) as PDF and PNG into ``out``; return the PNG paths."""
     return [plots.save_figure(figure, out / stem)[-1] for figure, stem in _drawn(summary, plan)]

@@ -13,7 +13,15 @@ from dataclasses import dataclass, replace
 from abc_env.scenario import Scenario
 from abc_env.scenario_files import load_scenario
 
-__all__ = ["ALGORITHMS", "SuiteConfig", "SuitePlan", "setting_label", "suite_plan"]
+__all__ = [
+    "ALGORITHMS",
+    "PROTOCOLS",
+    "SuiteConfig",
+    "SuitePlan",
+    "Variant",
+    "setting_label",
+    "suite_plan",
+]
 
 ALGORITHMS: tuple[str, ...] = ("ABC", "DE", "PSO")
 """The compared optimizers, as the suite's policy names (ABC first: the reference)."""
@@ -23,6 +31,37 @@ REFERENCE = ALGORITHMS[0]
 
 RIVALS: tuple[str, ...] = ALGORITHMS[1:]
 """The algorithms compared against :data:`REFERENCE`."""
+
+PROTOCOLS: tuple[str, ...] = ("equal-evaluations", "equal-iterations")
+"""The budget protocols (the planners' ``protocol`` option) [recon: the paper runs every
+algorithm for ``Maxiter`` iterations and states no evaluation budget]: the same objective
+evaluations per step for every algorithm, or the same iterations (generations, cycles) at
+the same population."""
+
+_SHORT = {"equal-evaluations": "eval", "equal-iterations": "iter"}
+"""Suffix of a protocol in policy names (``DE/iter``)."""
+
+SWAP = "swap"
+"""Suffix of the penalty-weight swap ablation in policy names (``ABC/swap``)."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One configuration of one algorithm the suite plays, under its own policy name.
+
+    Attributes:
+        name: the policy name in the results, e.g. ``"ABC"`` (the first protocol, the
+            default weights), ``"DE/iter"`` (the second protocol) or ``"PSO/swap"``
+            (c_team and c_obs exchanged).
+        algorithm: one of :data:`ALGORITHMS`.
+        protocol: one of :data:`PROTOCOLS`.
+        swapped: whether c_team and c_obs are exchanged.
+    """
+
+    name: str
+    algorithm: str
+    protocol: str
+    swapped: bool = False
 
 
 @dataclass(frozen=True)
@@ -42,6 +81,14 @@ class SuiteConfig:
         compare_map: the map on which ABC, DE and PSO are compared (Fig. 7-9).
         final_maps: the maps of Fig. 10 and 11 (4 and 2 obstacles).
         final_robots: robots in Fig. 9-11.
+        protocols: the budget protocols (:data:`PROTOCOLS`); the first plays every
+            setting (Fig. 4-11), the others the comparison settings (Fig. 7-11).
+        swap_maps: maps of the penalty-weight swap ablation (c_team and c_obs exchanged),
+            played by every algorithm under the first protocol.
+        swap_robots: robots in the ablation.
+
+    Raises:
+        ValueError: naming an unknown or repeated protocol, or no protocol at all.
     """
 
     runs: int = 10
@@ -56,11 +103,33 @@ class SuiteConfig:
     compare_map: str = "paper_o4"
     final_maps: tuple[str, ...] = ("paper_o4", "paper_o2")
     final_robots: int = 6
+    protocols: tuple[str, ...] = PROTOCOLS
+    swap_maps: tuple[str, ...] = ("paper_o4", "paper_o2")
+    swap_robots: int = 6
+
+    def __post_init__(self) -> None:
+        unknown = [p for p in self.protocols if p not in PROTOCOLS]
+        if unknown or not self.protocols or len(set(self.protocols)) != len(self.protocols):
+            raise ValueError(
+                f"protocols: expected distinct values of {list(PROTOCOLS)}, got "
+                f"{list(self.protocols)}"
+            )
+
+    @property
+    def primary(self) -> str:
+        """The protocol of every setting: the first of :attr:`protocols`."""
+        return self.protocols[0]
 
 
 def setting_label(map_name: str, n_robots: int, speed: float) -> str:
     """The scenario label of one setting, e.g. ``paper_o4_n6_v12``."""
     return f"{map_name}_n{n_robots}_v{speed:g}"
+
+
+def variant_name(algorithm: str, protocol: str, primary: str, swapped: bool = False) -> str:
+    """The policy name of a variant: ``ABC`` under ``primary``, else ``ABC/iter``, ``ABC/swap``."""
+    suffix = [] if protocol == primary else [_SHORT[protocol]]
+    return "/".join([algorithm, *suffix, *([SWAP] if swapped else [])])
 
 
 def obstacle_map(count: int) -> str:
@@ -80,10 +149,14 @@ class SuitePlan:
         compare_labels: Fig. 7-8, one label per ``config.robots`` on ``compare_map``.
         compare_final: Fig. 9, ``compare_map`` with ``final_robots``.
         final_labels: Fig. 10-11, map name -> its label with ``final_robots``.
-        paired_labels: the settings every algorithm plays (Fig. 7-11), each once.
+        paired_labels: the settings every algorithm plays (Fig. 7-11), each once, under
+            every protocol.
+        swap_labels: ablation map name -> its label with ``swap_robots``.
+        variants: every (algorithm, protocol, weights) played, each under its own name.
         scenarios: label -> scenario, each setting once even if several figures use it.
-        pairs: the (algorithm, label) pairs to play: ABC every setting, DE and PSO the
-            comparison settings.
+        pairs: the (policy name, label) pairs to play: ABC under the first protocol every
+            setting; every algorithm under every protocol the paired settings; every
+            algorithm with swapped weights the ablation settings.
     """
 
     config: SuiteConfig
@@ -94,6 +167,8 @@ class SuitePlan:
     compare_final: str
     final_labels: dict[str, str]
     paired_labels: tuple[str, ...]
+    swap_labels: dict[str, str]
+    variants: tuple[Variant, ...]
     scenarios: dict[str, Scenario]
     pairs: tuple[tuple[str, str], ...]
 
@@ -107,6 +182,16 @@ class SuitePlan:
         }
         compare = tuple(setting_label(c.compare_map, n, c.speed) for n in c.robots)
         final = {m: setting_label(m, c.final_robots, c.speed) for m in c.final_maps}
+        variants = [
+            Variant(variant_name(a, protocol, c.primary), a, protocol)
+            for protocol in c.protocols
+            for a in ALGORITHMS
+        ]
+        if c.swap_maps:
+            variants += [
+                Variant(variant_name(a, c.primary, c.primary, True), a, c.primary, True)
+                for a in ALGORITHMS
+            ]
         plan = cls(
             config=c,
             speed_labels=tuple(setting_label(c.speed_map, c.speed_robots, v) for v in c.speeds),
@@ -116,10 +201,28 @@ class SuitePlan:
             compare_final=setting_label(c.compare_map, c.final_robots, c.speed),
             final_labels=final,
             paired_labels=tuple(dict.fromkeys(compare + tuple(final.values()))),
+            swap_labels={m: setting_label(m, c.swap_robots, c.speed) for m in c.swap_maps},
+            variants=tuple(variants),
             scenarios={},
             pairs=(),
         )
         return plan._with_runs()
+
+    def names(self, protocol: str | None = None, swapped: bool = False) -> dict[str, str]:
+        """Algorithm -> policy name of its variant under ``protocol`` (default: the first).
+
+        Raises:
+            KeyError: when the plan plays no such variant.
+        """
+        protocol = protocol or self.config.primary
+        chosen = {
+            v.algorithm: v.name
+            for v in self.variants
+            if v.protocol == protocol and v.swapped == swapped
+        }
+        if not chosen:
+            raise KeyError(f"no variant with protocol {protocol!r}, swapped={swapped}")
+        return chosen
 
     def _with_runs(self) -> SuitePlan:
         """This plan with its scenarios and (algorithm, label) pairs filled in."""
@@ -127,10 +230,10 @@ class SuitePlan:
         settings = {}  # label -> (map, robots, speed)
         pairs: list[tuple[str, str]] = []
 
-        def add(algorithm: str, label: str, map_name: str, n_robots: int, speed: float) -> None:
+        def add(name: str, label: str, map_name: str, n_robots: int, speed: float) -> None:
             settings.setdefault(label, (map_name, n_robots, speed))
-            if (algorithm, label) not in pairs:
-                pairs.append((algorithm, label))
+            if (name, label) not in pairs:
+                pairs.append((name, label))
 
         for speed, label in zip(c.speeds, self.speed_labels, strict=True):  # Fig. 4
             add(REFERENCE, label, c.speed_map, c.speed_robots, speed)
@@ -139,11 +242,16 @@ class SuitePlan:
                 add(REFERENCE, label, obstacle_map(count), n, c.speed)
         for n, label in zip(c.robots, self.robot_labels, strict=True):  # Fig. 5 otherwise
             add(REFERENCE, label, c.robots_map, n, c.speed)
-        for algorithm in ALGORITHMS:  # Fig. 7-9, then Fig. 10-11
-            for n, label in zip(c.robots, self.compare_labels, strict=True):
-                add(algorithm, label, c.compare_map, n, c.speed)
-            for map_name, label in self.final_labels.items():
-                add(algorithm, label, map_name, c.final_robots, c.speed)
+        for protocol in c.protocols:  # Fig. 7-9, then Fig. 10-11, under every protocol
+            for name in self.names(protocol).values():
+                for n, label in zip(c.robots, self.compare_labels, strict=True):
+                    add(name, label, c.compare_map, n, c.speed)
+                for map_name, label in self.final_labels.items():
+                    add(name, label, map_name, c.final_robots, c.speed)
+        if c.swap_maps:  # the penalty-weight swap ablation
+            for name in self.names(swapped=True).values():
+                for map_name, label in self.swap_labels.items():
+                    add(name, label, map_name, c.swap_robots, c.speed)
         scenarios = {
             label: load_scenario(m, n).replace(speed=float(v), name=label)
             for label, (m, n, v) in settings.items()
@@ -158,8 +266,8 @@ def suite_plan(config: SuiteConfig) -> tuple[dict[str, Scenario], list[tuple[str
         config: the sweeps.
 
     Returns:
-        ``(scenarios, pairs)``: label -> scenario, and the (algorithm, label) pairs to
-        play; ABC plays every setting, DE and PSO the comparison settings.
+        ``(scenarios, pairs)``: label -> scenario, and the (policy name, label) pairs to
+        play (:attr:`SuitePlan.pairs`).
     """
     plan = SuitePlan.from_config(config)
     return plan.scenarios, list(plan.pairs)

@@ -2,17 +2,78 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from abc_env.agents.paper.plan import ALGORITHMS, SuiteConfig, SuitePlan
+from abc_env.agents.objective_config import ObjectiveConfig
+from abc_env.agents.paper.plan import ALGORITHMS, SuiteConfig, SuitePlan, Variant
 from abc_env.agents.paper.report import write_report
 from abc_env.agents.paper.summary import Summary
+from abc_env.agents.registry import AgentFactory, agent_factory
 from abc_env.evaluation import EvaluationResults, PolicyLike, RecordLog, evaluate, write_csv
 
-__all__ = ["run_paper_suite"]
+__all__ = ["PROTOCOL_OPTION", "run_paper_suite", "suite_policies", "variant_options"]
+
+PROTOCOL_OPTION = "protocol"
+"""The planners' option that selects the budget protocol (one of ``plan.PROTOCOLS``)."""
+
+_WEIGHT_DEFAULTS = {f.name: f.default for f in dataclasses.fields(ObjectiveConfig)}
+
+
+def variant_options(variant: Variant, base: Mapping[str, Any]) -> dict[str, Any]:
+    """The planner options of a variant, given the options its base agent is built with.
+
+    Args:
+        variant: the variant.
+        base: the base agent's options (e.g. ``{"budget": 2000, "c_team": 5000}``).
+
+    Returns:
+        ``base`` with the variant's protocol and, for the ablation, ``c_team`` and
+        ``c_obs`` exchanged (the base's values, or the objective's defaults).
+    """
+    options = {**base, PROTOCOL_OPTION: variant.protocol}
+    if variant.swapped:
+        team, obstacle = (options.get(k, _WEIGHT_DEFAULTS[k]) for k in ("c_team", "c_obs"))
+        options.update(c_team=obstacle, c_obs=team)
+    return options
+
+
+def suite_policies(policies: Mapping[str, PolicyLike], plan: SuitePlan) -> dict[str, PolicyLike]:
+    """Every variant's policy, by its name, from the three algorithms' base agents.
+
+    A variant named in ``policies`` is taken as given; any other is built from its
+    algorithm's base agent, which must then be an
+    :class:`~abc_env.agents.registry.AgentFactory` (its options plus
+    :func:`variant_options`, validated by :func:`~abc_env.agents.registry.agent_factory`).
+
+    Raises:
+        ValueError: when ``policies`` lacks one of :data:`ALGORITHMS`, or a variant
+            cannot be built from a base that is not an ``AgentFactory``.
+    """
+    missing = [name for name in ALGORITHMS if name not in policies]
+    if missing:
+        raise ValueError(f"policies: the suite needs {list(ALGORITHMS)}, missing {missing}")
+    built: dict[str, PolicyLike] = {}
+    for variant in plan.variants:
+        if variant.name in policies and variant.name != variant.algorithm:
+            built[variant.name] = policies[variant.name]
+            continue
+        base = policies[variant.algorithm]
+        if not isinstance(base, AgentFactory):
+            if variant.name == variant.algorithm:
+                built[variant.name] = base  # the caller's own configuration
+                continue
+            raise ValueError(
+                f"policies[{variant.algorithm!r}]: the variant {variant.name!r} is built "
+                "from an AgentFactory (abc_env.agents.registry.agent_factory); pass it by "
+                f"name or give {variant.algorithm!r} as a factory"
+            )
+        options = variant_options(variant, dict(base.options))
+        built[variant.name] = agent_factory(base.name, **options)
+    return built
 
 
 def run_paper_suite(
@@ -30,8 +91,9 @@ def run_paper_suite(
     """Play the suite (resuming from ``out/suite_runs.jsonl``), draw it, write the report.
 
     Args:
-        policies: ``{"ABC": ..., "DE": ..., "PSO": ...}`` instances or factories at
-            equal budget.
+        policies: ``{"ABC": ..., "DE": ..., "PSO": ...}``, the base agents; every
+            variant of the plan (other protocols, swapped weights) is built from them
+            (:func:`suite_policies`).
         out: output directory.
         config: the sweeps (default :class:`SuiteConfig`).
         workers: local processes, or CPUs of a local Ray instance.
@@ -46,19 +108,17 @@ def run_paper_suite(
         The results and the path of ``report.md``.
 
     Raises:
-        ValueError: when ``policies`` lacks one of :data:`ALGORITHMS`.
+        ValueError: from :func:`suite_policies`.
     """
     config = config or SuiteConfig()
-    missing = [name for name in ALGORITHMS if name not in policies]
-    if missing:
-        raise ValueError(f"policies: the suite needs {list(ALGORITHMS)}, missing {missing}")
+    plan = SuitePlan.from_config(config)
+    players = suite_policies(policies, plan)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    plan = SuitePlan.from_config(config)
     start = time.perf_counter()
     with RecordLog(out / "suite_runs.jsonl") as log:
         results = evaluate(
-            {name: policies[name] for name in ALGORITHMS},
+            players,
             plan.scenarios,
             runs=config.runs,
             seed=config.seed,
@@ -79,8 +139,17 @@ def run_paper_suite(
         from abc_env.agents.paper.figures import write_figures  # matplotlib: the viz extra
 
         figure_paths = write_figures(Summary(results), plan, out)
-    report = write_report(results, config, out, played_seconds, figure_paths, plan=plan)
+    descriptions = {name: _describe(policy) for name, policy in players.items()}
+    report = write_report(
+        results, config, out, played_seconds, figure_paths, plan=plan, descriptions=descriptions
+    )
     return results, report
+
+
+def _describe(policy: PolicyLike) -> str:
+    """How a policy was built: a factory's recipe, else its repr."""
+    describe = getattr(policy, "describe", None)
+    return describe() if callable(describe) else repr(policy)
 
 
 def _rounded(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:

@@ -79,9 +79,9 @@ def paired_values(
 
 
 def wilcoxon_comparison(
-    abc: np.ndarray, rival: np.ndarray, resolution: float = 0.0
+    abc: np.ndarray, rival: np.ndarray, resolution: float = 0.0, first: str = "ABC"
 ) -> dict[str, Any]:
-    """Paired Wilcoxon signed-rank test of ABC against a rival (smaller is better).
+    """Paired Wilcoxon signed-rank test of ABC (or ``first``) against a rival, smaller better.
 
     Zero differences are ties, dropped by the test (scipy's ``zero_method="wilcox"``).
 
@@ -91,11 +91,15 @@ def wilcoxon_comparison(
         resolution: values are rounded to this step before comparing (0: exact), so
             that differences far below what matters (e.g. 1e-6 units of path from
             float32 headings) count as ties rather than as wins or losses.
+        first: the name of the first sample in ``direction`` and ``verdict``.
 
     Returns:
-        ``pairs``, ``wins``/``ties``/``losses`` of ABC, ``median_difference`` (ABC -
-        rival), ``p_less`` (one-sided: ABC smaller), ``p_greater`` and ``p_two_sided``
-        (NaN when every difference is zero), and a ``verdict`` sentence fragment.
+        ``pairs`` (n), ``wins``/``ties``/``losses`` of ABC, ``median_difference`` and
+        ``mean_difference`` (ABC - rival), ``direction`` ("ABC smaller", "ABC larger" or
+        "equal", by the mean difference), ``statistic`` (the two-sided signed-rank
+        statistic W = min(W+, W-) over the non-tied pairs), ``p_less`` (one-sided: ABC
+        smaller), ``p_greater`` and ``p_two_sided`` (NaN when every difference is
+        zero), and a ``verdict`` sentence fragment.
     """
     if resolution > 0:
         abc = np.round(np.asarray(abc) / resolution) * resolution
@@ -109,8 +113,12 @@ def wilcoxon_comparison(
         "median_difference": float(np.median(difference)) if len(difference) else float("nan"),
         "mean_difference": float(np.mean(difference)) if len(difference) else float("nan"),
     }
+    mean = out["mean_difference"]
+    direction = "smaller" if mean < 0 else "larger" if mean > 0 else ""
+    out["direction"] = f"{first} {direction}" if direction else "equal"
     if len(difference) == 0 or np.all(difference == 0):
         out.update(p_less=float("nan"), p_greater=float("nan"), p_two_sided=float("nan"))
+        out["statistic"] = float("nan")
         out["verdict"] = "no difference (every pair tied)"
         return out
     for key, alternative in (
@@ -119,10 +127,11 @@ def wilcoxon_comparison(
         ("p_two_sided", "two-sided"),
     ):
         out[key] = float(stats.wilcoxon(abc, rival, alternative=alternative).pvalue)
+    out["statistic"] = float(stats.wilcoxon(abc, rival).statistic)
     if out["p_less"] < 0.05:
-        out["verdict"] = "ABC is better (p < 0.05)"
+        out["verdict"] = f"{first} is better (p < 0.05)"
     elif out["p_greater"] < 0.05:
-        out["verdict"] = "ABC is worse (p < 0.05)"
+        out["verdict"] = f"{first} is worse (p < 0.05)"
     else:
         out["verdict"] = "no significant difference at p < 0.05"
     return out
