@@ -417,6 +417,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: Path) -> int:
     from abc_env.agents.paper import SuiteConfig, run_paper_suite
+    from abc_env.agents.paper.report import screen_part
 
     if args.agents or args.scenario or args.robots is not None:
         parser.error(
@@ -442,9 +443,7 @@ def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: P
         figures=not args.no_figures,
         progress=not args.quiet,
     )
-    text = report.read_text()
-    headline = text.split("## Trends")[0]
-    print(headline.rstrip())
+    print(screen_part(report.read_text()))
     print(f"\n{len(results.records)} episodes; report: {report}")
     return 0
 

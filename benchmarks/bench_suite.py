@@ -1,7 +1,8 @@
 """Time ``evaluate-agents --suite paper`` end to end (target: <= 5 minutes, --workers 2).
 
 Runs the command in a fresh output directory (so nothing is resumed), then prints the
-wall time, the number of episodes played and the report's headline table.
+wall time, the episodes played (under each budget protocol and in the weight-swap
+ablation), the CPU seconds they took, the load average, and the report's headline table.
 
     python benchmarks/bench_suite.py              # the paper's settings, k = 10
     python benchmarks/bench_suite.py --runs 2     # a quicker look
@@ -16,7 +17,10 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
+
+from abc_env.agents.paper import SuiteConfig, SuitePlan
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -43,12 +47,20 @@ def main(argv: list[str] | None = None) -> int:
     episodes = len(records)
     cpu = sum(r["cpu_seconds"] for r in records)
     steps = sum(r["episode_steps"] for r in records)
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     print(
         f"suite paper: {episodes} episodes ({steps} steps) in {wall:.1f} s wall with "
         f"--workers {args.workers} ({wall / max(episodes, 1):.2f} s per episode; "
-        f"load average at the end {load:.1f})"
+        f"load average at the end {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} over 1 / 5 / "
+        "15 min)"
     )
+    variants = {v.name: v for v in SuitePlan.from_config(SuiteConfig(runs=args.runs)).variants}
+    kinds: Counter[str] = Counter()
+    for record in records:
+        variant = variants.get(record["policy"])
+        kinds["unknown" if variant is None else
+              "swap ablation" if variant.swapped else variant.protocol] += 1  # fmt: skip
+    print("episodes by protocol: " + ", ".join(f"{k} {n}" for k, n in sorted(kinds.items())))
     # CPU time is what the episodes cost whatever else runs on the machine; on idle
     # cores the wall time would be about CPU / workers plus start-up and figures.
     print(
@@ -58,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"target <= 300 s wall: {'met' if wall <= 300 else 'NOT met'}")
     report = (out / "report.md").read_text()
     headline = report.split("## Headline", 1)[-1].split("## E_rms")[0]
-    print("## Headline" + headline.rstrip())
+    print("## Headline" + headline.rstrip())  # and the verdicts under each protocol
     print(f"report: {out / 'report.md'}")
     return 0
 

@@ -98,7 +98,10 @@ def verdicts(summary: Summary, plan: SuitePlan) -> list[str]:
         "dropped by the test; W = min(W+, W-) over the rest; difference = "
         f'{REFERENCE} - rival; one-sided p for "{REFERENCE} smaller". Total paths and '
         f"deviations are rounded to {PATH_RESOLUTION:g} world unit, the goal tolerance "
-        "(smaller differences count as ties).\n",
+        "(smaller differences count as ties). A run's path deviation is its total path less "
+        "the setting's ideal total whenever no robot's path is shorter than its ideal one "
+        "(one can be, by at most the goal tolerance), so its test nearly repeats the total "
+        "path's.\n",
         md_row("protocol", "metric", "comparison", *_TEST_HEADER),
         "|---" * (3 + len(_TEST_HEADER)) + "|",
     ]
@@ -121,8 +124,10 @@ def _finding(test: dict[str, Any]) -> str:
     if np.isnan(test["p_two_sided"]):
         return "tied in every pair"
     word = {"ABC is better (p < 0.05)": "ABC better", "ABC is worse (p < 0.05)": "ABC worse"}
-    text = word.get(test["verdict"], f"no significant difference ({test['direction']})")
-    return f"{text} (mean {test['mean_difference']:+.2f}, two-sided p = {test['p_two_sided']:.2g})"
+    numbers = f"mean {test['mean_difference']:+.2f}, two-sided p = {test['p_two_sided']:.2g}"
+    if test["verdict"] in word:
+        return f"{word[test['verdict']]} ({numbers})"
+    return f"no significant difference ({test['direction']}, {numbers})"
 
 
 def _profiles(summary: Summary, plan: SuitePlan, protocol: str, metric: str) -> dict[str, Any]:

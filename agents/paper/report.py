@@ -149,44 +149,52 @@ def every_setting(summary: Summary) -> list[str]:
 
 
 def _mean_of(records: Sequence[dict[str, Any]], key: str, digits: int) -> str:
-    """Mean of a per-step record field over the records that report it, or ``-``."""
-    values = [r[key] for r in records if r.get(key) is not None]
-    return f"{np.mean(values):.{digits}f}" if values else "-"
+    """Mean of a per-step record field (top level or in ``step_stats``), or ``-``.
+
+    ``digits`` >= 0 are decimals, < 0 significant digits.
+    """
+    values = [r.get(key, (r.get("step_stats") or {}).get(key)) for r in records]
+    values = [v for v in values if v is not None]
+    if not values:
+        return "-"
+    return f"{np.mean(values):.{digits}f}" if digits >= 0 else f"{np.mean(values):.{-digits}g}"
+
+
+_COST_COLUMNS = (
+    ("evaluations per step", "evaluations_per_step", 0),
+    ("scouts per step", "scouts_per_step", 3),
+    ("onlooker best/worst fitness, final cycle", "selection_pressure_final", -4),
+)
+"""(heading, record field, digits) of the planning-cost table's per-step columns."""
 
 
 def planning_cost(summary: Summary, plan: SuitePlan) -> list[str]:
-    """Planning time, objective evaluations and scouts per step of every variant."""
+    """Planning time, evaluations, scouts and selection pressure per step of every variant."""
     label = plan.compare_final
+    columns = [heading for heading, _, _ in _COST_COLUMNS]
     lines = [
-        "## Planning cost and scouts per step\n",
-        "Means over each policy's episodes of the per-episode means per step; `-` where the "
-        "records carry no such number (DE and PSO have no scouts). The last columns are "
-        f"on `{label}` alone.\n",
-        md_row(
-            "policy",
-            "protocol",
-            "weights",
-            "episodes",
-            "mean ms per step",
-            "evaluations per step",
-            "scouts per step",
-            f"evaluations per step, {label}",
-            f"scouts per step, {label}",
-        ),
-        "|---" * 9 + "|",
-    ]
+        "## Planning cost, scouts and selection pressure per step\n",
+        "Means over each policy's episodes of the per-episode means per step, over all its "
+        f"settings and on `{label}` alone; `-` where the records carry no such number (DE "
+        "and PSO have no scouts and compare costs, not fitness). The selection pressure is "
+        "ABC's best-to-worst onlooker fitness ratio 1/(1+f) across the colony in a step's "
+        "last cycle.\n",
+        md_row("policy", "protocol", "weights", "episodes", "ms per step", *columns,
+               *(f"{c}, {label}" for c in columns)),
+        "|---" * (5 + 2 * len(columns)) + "|",
+    ]  # fmt: skip
     for variant in plan.variants:
         records = summary.results.select(variant.name)
         if not records:
             continue
         here = summary.results.select(variant.name, label)
         plan_ms = np.mean([r["plan_ms_mean"] for r in records])
-        lines.append(md_row(
-            variant.name, variant.protocol, "swapped" if variant.swapped else "default",
-            len(records), f"{plan_ms:.1f}", _mean_of(records, "evaluations_per_step", 0),
-            _mean_of(records, "scouts_per_step", 3), _mean_of(here, "evaluations_per_step", 0),
-            _mean_of(here, "scouts_per_step", 3),
-        ))  # fmt: skip
+        cells = [_mean_of(records, key, digits) for _, key, digits in _COST_COLUMNS]
+        cells += [_mean_of(here, key, digits) for _, key, digits in _COST_COLUMNS]
+        weights = "swapped" if variant.swapped else "default"
+        lines.append(
+            md_row(variant.name, variant.protocol, weights, len(records), f"{plan_ms:.1f}", *cells)
+        )
     return [*lines, ""]
 
 
