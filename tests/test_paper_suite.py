@@ -107,3 +107,43 @@ def test_suite_policies_need_the_three_bases_and_factories_for_derived_variants(
         suite_policies(instances, plan)
     given = {v.name: ABCPlanner() for v in plan.variants}
     assert suite_policies(given, plan).keys() == given.keys()
+
+
+@pytest.mark.slow
+def test_report_holds_both_protocols_the_verdicts_fig7b_the_ablation_and_the_recon_list(tmp_path):
+    from abc_env.agents.paper import run_paper_suite
+    from abc_env.agents.paper.report import screen_part
+    from abc_env.agents.registry import agent_factory
+
+    config = SuiteConfig(runs=2, speeds=(12.0,), robots=(2, 3), obstacles=(4,),
+                         robots_map="paper_o4", final_robots=2, swap_robots=2)  # fmt: skip
+    policies = {
+        n.upper(): agent_factory(n, budget=120, warm_start=False) for n in ("abc", "de", "pso")
+    }
+    results, report = run_paper_suite(policies, tmp_path, config, progress=False, figures=False)
+    plan = SuitePlan.from_config(config)
+    assert len(results.records) == config.runs * len(plan.pairs)
+    by_name = {r["policy"]: r for r in results.records}
+    assert by_name["DE/iter"]["evaluations_per_step"] < by_name["DE"]["evaluations_per_step"]
+    assert by_name["ABC/swap"]["policy"] == "ABC/swap"
+    text = report.read_text()
+    for protocol in ("equal-evaluations", "equal-iterations"):
+        assert f"| paper_o4 | 4 | {protocol} |" in text and f"| paper_o2 | 2 | {protocol} |" in text
+        assert f"- **{protocol}**: ABC vs DE in steps:" in text
+        assert f"| {protocol} | path deviation (ATPD) | ABC vs PSO | 6 |" in text
+        assert f"### {protocol}" in text
+        assert f"Fig. 7b's series by robots, {protocol}" in text
+    assert "RMS of the averaged ATPT profile (ATPT_X + ATPT_ABC) / 2 |" in text
+    assert "| 1091.754 |" in text and "| 107.323 |" in text
+    assert "2.62%" in text and "9.44%" in text
+    assert "Signs of the differences (the paper: all positive)" in text
+    assert "## Penalty-weight swap ablation" in text and "| ABC: swapped vs default |" in text
+    assert "Σ_t UTD(t) / UTD(0) vs robots" in text
+    assert "- [recon] world size: 640 x 480" in text
+    assert "ABC/iter = `abc(budget=120, protocol=equal-iterations, warm_start=False)`" in text
+    scouts = [r["step_stats"]["scouts_per_step"] for r in results.select("ABC")]
+    assert all(s is not None for s in scouts)
+    assert "| ABC | equal-evaluations | default | " in text
+    screen = screen_part(text)
+    assert "## Headline" in screen and "Which way each comparison falls" in screen
+    assert "## E_rms" not in screen
