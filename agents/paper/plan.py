@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from abc_env.agents.search import EQUAL_EVALUATIONS, EQUAL_ITERATIONS, PROTOCOLS
 from abc_env.scenario import Scenario
 from abc_env.scenario_files import load_scenario
 
@@ -32,13 +33,7 @@ REFERENCE = ALGORITHMS[0]
 RIVALS: tuple[str, ...] = ALGORITHMS[1:]
 """The algorithms compared against :data:`REFERENCE`."""
 
-PROTOCOLS: tuple[str, ...] = ("equal-evaluations", "equal-iterations")
-"""The budget protocols (the planners' ``protocol`` option) [recon: the paper runs every
-algorithm for ``Maxiter`` iterations and states no evaluation budget]: the same objective
-evaluations per step for every algorithm, or the same iterations (generations, cycles) at
-the same population."""
-
-_SHORT = {"equal-evaluations": "eval", "equal-iterations": "iter"}
+_SHORT = {EQUAL_EVALUATIONS: "eval", EQUAL_ITERATIONS: "iter"}
 """Suffix of a protocol in policy names (``DE/iter``)."""
 
 SWAP = "swap"
@@ -81,7 +76,9 @@ class SuiteConfig:
         compare_map: the map on which ABC, DE and PSO are compared (Fig. 7-9).
         final_maps: the maps of Fig. 10 and 11 (4 and 2 obstacles).
         final_robots: robots in Fig. 9-11.
-        protocols: the budget protocols (:data:`PROTOCOLS`); the first plays every
+        protocols: the budget protocols (:data:`abc_env.agents.search.PROTOCOLS`, the
+            planners' ``protocol`` option) [recon: the paper runs every algorithm for
+            ``Maxiter`` iterations and states no evaluation budget]; the first plays every
             setting (Fig. 4-11), the others the comparison settings (Fig. 7-11).
         swap_maps: maps of the penalty-weight swap ablation (c_team and c_obs exchanged),
             played by every algorithm under the first protocol.
