@@ -147,3 +147,15 @@ def test_report_holds_both_protocols_the_verdicts_fig7b_the_ablation_and_the_rec
     screen = screen_part(text)
     assert "## Headline" in screen and "Which way each comparison falls" in screen
     assert "## E_rms" not in screen
+
+
+def test_wilcoxon_direction_follows_the_signed_ranks_not_the_mean():
+    difference = np.array([-1.0] * 8 + [100.0, 100.0])  # ABC - rival
+    test = wilcoxon_comparison(difference, np.zeros(10))
+    assert test["mean_difference"] == pytest.approx(19.2)  # the mean says ABC is larger
+    assert (test["w_minus"], test["w_plus"]) == (36.0, 19.0)  # ranks 1-8 tie at 4.5; 9.5 each
+    assert test["statistic"] == 19.0 and test["direction"] == "ABC smaller"
+    assert test["verdict"] == "no significant difference at p < 0.05"  # two-sided p > 0.05
+    swapped = wilcoxon_comparison(np.arange(10.0) + 1.0, np.arange(10.0), first="swapped")
+    assert swapped["direction"] == "swapped larger"
+    assert swapped["verdict"] == "swapped is worse (p < 0.05)"

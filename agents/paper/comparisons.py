@@ -96,7 +96,10 @@ def verdicts(summary: Summary, plan: SuitePlan) -> list[str]:
         f"Pairs are (setting, seed) over the {len(labels)} settings every algorithm plays "
         f"under every protocol ({', '.join(labels)}). n counts every pair; tied pairs are "
         "dropped by the test; W = min(W+, W-) over the rest; difference = "
-        f'{REFERENCE} - rival; one-sided p for "{REFERENCE} smaller". Total paths and '
+        f'{REFERENCE} - rival; one-sided p for "{REFERENCE} smaller"; the direction is '
+        "the side the signed ranks lean to (W- > W+: ABC smaller), which a few large "
+        "differences (a run that did not finish) can set against the mean; the verdict "
+        "needs a two-sided p < 0.05. Total paths and "
         f"deviations are rounded to {PATH_RESOLUTION:g} world unit, the goal tolerance "
         "(smaller differences count as ties). A run's path deviation is its total path less "
         "the setting's ideal total whenever no robot's path is shorter than its ideal one "
@@ -270,17 +273,20 @@ def ablation(summary: Summary, plan: SuitePlan) -> list[str]:
         f"## Penalty-weight swap ablation ({c.swap_robots} robots, {c.primary})\n",
         "The paper gives the weights 5000 and 100 without saying which term takes which "
         "[recon]; ours are c_team = 5000, c_obs = 100, and the ablation exchanges them "
-        "(planner options c_team / c_obs). Mean [95 % t-interval] over the runs.\n",
-        md_row("map", "algorithm", "weights", "success", "steps", "ATPT", "ATPD"),
-        "|---|---|---|---|---|---|---|",
-    ]
+        "(planner options c_team / c_obs). Mean [95 % t-interval] over the runs; robots "
+        "arrived: mean over the runs at their end.\n",
+        md_row("map", "algorithm", "weights", "success", "robots arrived", "steps", "ATPT",
+               "ATPD"),
+        "|---|---|---|---|---|---|---|---|",
+    ]  # fmt: skip
     for map_name, label in plan.swap_labels.items():
         for algorithm in ALGORITHMS:
             for weights, name in (("default", default[algorithm]), ("swapped", swapped[algorithm])):
                 row = summary.row(name, label)
+                arrived = np.mean([r["n_arrived"] for r in summary.results.select(name, label)])
                 lines.append(md_row(map_name, algorithm, weights, f"{row['success_rate']:.0%}",
-                                    ci_text(row, "steps"), ci_text(row, "atpt"),
-                                    ci_text(row, "atpd")))  # fmt: skip
+                                    f"{arrived:.1f} / {row['n_robots']}", ci_text(row, "steps"),
+                                    ci_text(row, "atpt"), ci_text(row, "atpd")))  # fmt: skip
     lines += [
         "",
         f"Paired tests over (setting, seed) on {', '.join(labels)}: swapped against default "

@@ -14,7 +14,9 @@ from abc_env.agents.abc import ABCConfig
 from abc_env.agents.de import DEConfig
 from abc_env.agents.objective_config import ObjectiveConfig
 from abc_env.agents.paper.plan import SuitePlan
+from abc_env.agents.planners import ABCPlanner
 from abc_env.agents.pso import PSOConfig
+from abc_env.agents.search import EQUAL_ITERATIONS
 
 __all__ = ["reconstructed"]
 
@@ -34,6 +36,7 @@ def reconstructed(plan: SuitePlan, descriptions: Mapping[str, str] = ()) -> list
     c = plan.config
     scenario = plan.scenarios[plan.compare_final]
     objective = ObjectiveConfig()
+    iterations = ABCPlanner(protocol=EQUAL_ITERATIONS).iterations
     lines = [
         "## Reconstructed settings [recon]\n",
         "Everything below is our choice where the paper is silent (docs/model.md, "
@@ -58,6 +61,9 @@ def reconstructed(plan: SuitePlan, descriptions: Mapping[str, str] = ()) -> list
         "setting, the others the comparison settings. The paper runs every algorithm for "
         "`Maxiter` iterations and states neither an iteration count nor an evaluation "
         "budget.",
+        f"- [recon] iterations per step under equal-iterations: {iterations} generations "
+        "(DE, PSO) or cycles (ABC) at the default budget and population "
+        "(`PlannerConfig.iterations`, derived from ABC's full cycles at the budget).",
         f"- [recon] ABC parameters (defaults of `ABCConfig`): {_defaults(ABCConfig)}.",
         f"- [recon] DE parameters (defaults of `DEConfig`): {_defaults(DEConfig)}.",
         f"- [recon] PSO parameters (defaults of `PSOConfig`): {_defaults(PSOConfig)}.",

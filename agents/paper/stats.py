@@ -95,11 +95,14 @@ def wilcoxon_comparison(
 
     Returns:
         ``pairs`` (n), ``wins``/``ties``/``losses`` of ABC, ``median_difference`` and
-        ``mean_difference`` (ABC - rival), ``direction`` ("ABC smaller", "ABC larger" or
-        "equal", by the mean difference), ``statistic`` (the two-sided signed-rank
-        statistic W = min(W+, W-) over the non-tied pairs), ``p_less`` (one-sided: ABC
+        ``mean_difference`` (ABC - rival), ``w_plus`` and ``w_minus`` (the signed-rank
+        sums of the positive and negative differences, ties dropped), ``statistic``
+        (the two-sided W = min(W+, W-)), ``direction`` ("ABC smaller" when W- > W+,
+        "ABC larger" when W+ > W-, else "equal": the side the test leans to, which a few
+        large differences can set against the mean), ``p_less`` (one-sided: ABC
         smaller), ``p_greater`` and ``p_two_sided`` (NaN when every difference is
-        zero), and a ``verdict`` sentence fragment.
+        zero), and a ``verdict`` sentence fragment: better or worse when the two-sided
+        p < 0.05, by the direction.
     """
     if resolution > 0:
         abc = np.round(np.asarray(abc) / resolution) * resolution
@@ -113,10 +116,13 @@ def wilcoxon_comparison(
         "median_difference": float(np.median(difference)) if len(difference) else float("nan"),
         "mean_difference": float(np.mean(difference)) if len(difference) else float("nan"),
     }
-    mean = out["mean_difference"]
-    direction = "smaller" if mean < 0 else "larger" if mean > 0 else ""
-    out["direction"] = f"{first} {direction}" if direction else "equal"
-    if len(difference) == 0 or np.all(difference == 0):
+    nonzero = difference[difference != 0]
+    ranks = stats.rankdata(np.abs(nonzero))
+    out["w_plus"] = float(ranks[nonzero > 0].sum())
+    out["w_minus"] = float(ranks[nonzero < 0].sum())
+    lean = np.sign(out["w_plus"] - out["w_minus"])
+    out["direction"] = {-1.0: f"{first} smaller", 1.0: f"{first} larger"}.get(lean, "equal")
+    if len(nonzero) == 0:
         out.update(p_less=float("nan"), p_greater=float("nan"), p_two_sided=float("nan"))
         out["statistic"] = float("nan")
         out["verdict"] = "no difference (every pair tied)"
@@ -128,9 +134,10 @@ def wilcoxon_comparison(
     ):
         out[key] = float(stats.wilcoxon(abc, rival, alternative=alternative).pvalue)
     out["statistic"] = float(stats.wilcoxon(abc, rival).statistic)
-    if out["p_less"] < 0.05:
+    significant = out["p_two_sided"] < 0.05
+    if significant and lean < 0:
         out["verdict"] = f"{first} is better (p < 0.05)"
-    elif out["p_greater"] < 0.05:
+    elif significant and lean > 0:
         out["verdict"] = f"{first} is worse (p < 0.05)"
     else:
         out["verdict"] = "no significant difference at p < 0.05"
