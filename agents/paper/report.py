@@ -163,7 +163,8 @@ def _mean_of(records: Sequence[dict[str, Any]], key: str, digits: int) -> str:
 _COST_COLUMNS = (
     ("evaluations per step", "evaluations_per_step", 0),
     ("scouts per step", "scouts_per_step", 3),
-    ("onlooker best/worst fitness, final cycle", "selection_pressure_final", -4),
+    ("onlooker fitness best/worst", "selection_pressure", -4),
+    ("onlooker fitness best/median", "selection_pressure_median", -4),
 )
 """(heading, record field, digits) of the planning-cost table's per-step columns."""
 
@@ -177,8 +178,9 @@ def planning_cost(summary: Summary, plan: SuitePlan) -> list[str]:
         "Means over each policy's episodes of the per-episode means per step, over all its "
         f"settings and on `{label}` alone; `-` where the records carry no such number (DE "
         "and PSO have no scouts and compare costs, not fitness). The selection pressure is "
-        "ABC's best-to-worst onlooker fitness ratio 1/(1+f) across the colony in a step's "
-        "last cycle.\n",
+        "ABC's onlooker fitness 1/(1+f) of the best source over the worst and over the "
+        "median one, the median over a step's onlooker phases (near 1: a nearly uniform "
+        "roulette; huge while an infeasible source, f ~ 1e9, remains).\n",
         md_row("policy", "protocol", "weights", "episodes", "ms per step", *columns,
                *(f"{c}, {label}" for c in columns)),
         "|---" * (5 + 2 * len(columns)) + "|",
