@@ -67,6 +67,9 @@ def test_plan_plays_every_protocol_on_the_paired_settings_and_the_swap_on_its_ma
     assert plan.swap_labels == {"paper_o4": "paper_o4_n2_v12", "paper_o2": "paper_o2_n2_v12"}
     for name in ("ABC/swap", "DE/swap", "PSO/swap"):
         assert played[name] == set(plan.swap_labels.values())
+    lone = SuitePlan.from_config(SuiteConfig(runs=1, robots=(2,), obstacles=(2,), swap_robots=3))
+    for name in ALGORITHMS:  # the ablation's default weighting plays its settings too
+        assert {"paper_o4_n3_v12", "paper_o2_n3_v12"} <= {lab for a, lab in lone.pairs if a == name}
     iterations_first = SuitePlan.from_config(
         SuiteConfig(runs=1, protocols=("equal-iterations", "equal-evaluations"))
     )

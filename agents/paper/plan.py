@@ -153,7 +153,7 @@ class SuitePlan:
         scenarios: label -> scenario, each setting once even if several figures use it.
         pairs: the (policy name, label) pairs to play: ABC under the first protocol every
             setting; every algorithm under every protocol the paired settings; every
-            algorithm with swapped weights the ablation settings.
+            algorithm under the first protocol with both weightings the ablation settings.
     """
 
     config: SuiteConfig
@@ -245,10 +245,11 @@ class SuitePlan:
                     add(name, label, c.compare_map, n, c.speed)
                 for map_name, label in self.final_labels.items():
                     add(name, label, map_name, c.final_robots, c.speed)
-        if c.swap_maps:  # the penalty-weight swap ablation
-            for name in self.names(swapped=True).values():
-                for map_name, label in self.swap_labels.items():
-                    add(name, label, map_name, c.swap_robots, c.speed)
+        if c.swap_maps:  # the penalty-weight swap ablation: both weightings
+            for swapped in (False, True):
+                for name in self.names(swapped=swapped).values():
+                    for map_name, label in self.swap_labels.items():
+                        add(name, label, map_name, c.swap_robots, c.speed)
         scenarios = {
             label: load_scenario(m, n).replace(speed=float(v), name=label)
             for label, (m, n, v) in settings.items()
