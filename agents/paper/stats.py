@@ -79,9 +79,9 @@ def paired_values(
 
 
 def wilcoxon_comparison(
-    abc: np.ndarray, rival: np.ndarray, resolution: float = 0.0
+    abc: np.ndarray, rival: np.ndarray, resolution: float = 0.0, first: str = "ABC"
 ) -> dict[str, Any]:
-    """Paired Wilcoxon signed-rank test of ABC against a rival (smaller is better).
+    """Paired Wilcoxon signed-rank test of ABC (or ``first``) against a rival, smaller better.
 
     Zero differences are ties, dropped by the test (scipy's ``zero_method="wilcox"``).
 
@@ -91,11 +91,18 @@ def wilcoxon_comparison(
         resolution: values are rounded to this step before comparing (0: exact), so
             that differences far below what matters (e.g. 1e-6 units of path from
             float32 headings) count as ties rather than as wins or losses.
+        first: the name of the first sample in ``direction`` and ``verdict``.
 
     Returns:
-        ``pairs``, ``wins``/``ties``/``losses`` of ABC, ``median_difference`` (ABC -
-        rival), ``p_less`` (one-sided: ABC smaller), ``p_greater`` and ``p_two_sided``
-        (NaN when every difference is zero), and a ``verdict`` sentence fragment.
+        ``pairs`` (n), ``wins``/``ties``/``losses`` of ABC, ``median_difference`` and
+        ``mean_difference`` (ABC - rival), ``w_plus`` and ``w_minus`` (the signed-rank
+        sums of the positive and negative differences, ties dropped), ``statistic``
+        (the two-sided W = min(W+, W-)), ``direction`` ("ABC smaller" when W- > W+,
+        "ABC larger" when W+ > W-, else "equal": the side the test leans to, which a few
+        large differences can set against the mean), ``p_less`` (one-sided: ABC
+        smaller), ``p_greater`` and ``p_two_sided`` (NaN when every difference is
+        zero), and a ``verdict`` sentence fragment: better or worse when the two-sided
+        p < 0.05, by the direction.
     """
     if resolution > 0:
         abc = np.round(np.asarray(abc) / resolution) * resolution
@@ -109,8 +116,15 @@ def wilcoxon_comparison(
         "median_difference": float(np.median(difference)) if len(difference) else float("nan"),
         "mean_difference": float(np.mean(difference)) if len(difference) else float("nan"),
     }
-    if len(difference) == 0 or np.all(difference == 0):
+    nonzero = difference[difference != 0]
+    ranks = stats.rankdata(np.abs(nonzero))
+    out["w_plus"] = float(ranks[nonzero > 0].sum())
+    out["w_minus"] = float(ranks[nonzero < 0].sum())
+    lean = np.sign(out["w_plus"] - out["w_minus"])
+    out["direction"] = {-1.0: f"{first} smaller", 1.0: f"{first} larger"}.get(lean, "equal")
+    if len(nonzero) == 0:
         out.update(p_less=float("nan"), p_greater=float("nan"), p_two_sided=float("nan"))
+        out["statistic"] = float("nan")
         out["verdict"] = "no difference (every pair tied)"
         return out
     for key, alternative in (
@@ -119,10 +133,12 @@ def wilcoxon_comparison(
         ("p_two_sided", "two-sided"),
     ):
         out[key] = float(stats.wilcoxon(abc, rival, alternative=alternative).pvalue)
-    if out["p_less"] < 0.05:
-        out["verdict"] = "ABC is better (p < 0.05)"
-    elif out["p_greater"] < 0.05:
-        out["verdict"] = "ABC is worse (p < 0.05)"
+    out["statistic"] = float(stats.wilcoxon(abc, rival).statistic)
+    significant = out["p_two_sided"] < 0.05
+    if significant and lean < 0:
+        out["verdict"] = f"{first} is better (p < 0.05)"
+    elif significant and lean > 0:
+        out["verdict"] = f"{first} is worse (p < 0.05)"
     else:
         out["verdict"] = "no significant difference at p < 0.05"
     return out
