@@ -17,7 +17,14 @@ class Policy(Protocol):
     """A centralized controller that gives every live robot its heading each step.
 
     The evaluator (:mod:`abc_env.evaluation`) knows agents only through this protocol,
-    so no base class is needed.
+    so no base class is needed. Two optional members are read when present:
+
+    * ``action_mode`` (class attribute, default ``"heading"``): ``"velocity"`` for a
+      policy that sends ``[heading, speed fraction]``; the evaluator builds the env in
+      that action mode (see :class:`abc_env.env.MultiRobotEnv`).
+    * ``step_stats() -> Mapping[str, float | None]``, called after every ``act``: numbers
+      the policy reports about its last step (e.g. a planner's scouts per step); the
+      evaluator averages each name over the steps into the record's ``step_stats``.
     """
 
     def reset(self, scenario: Scenario, seed: int | None) -> None:
@@ -27,6 +34,9 @@ class Policy(Protocol):
         self, observations: dict[str, np.ndarray], view: WorldView
     ) -> dict[str, np.ndarray]:
         """Return ``{agent: array([theta])}`` (float32 radians) for every live agent.
+
+        In ``"velocity"`` action mode each value is ``array([theta, fraction])`` with
+        the speed fraction in [0, 1].
 
         Args:
             observations: the env's per-agent observations for the live agents.

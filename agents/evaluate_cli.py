@@ -19,7 +19,7 @@ Agents are the rows of :data:`agents.registry.AGENTS`, any ``module:Class`` Poli
 names installed packages register in the ``abc_env.agents`` entry-point group; every
 option of an agent (:func:`agents.registry.agent_options`) can be set with
 ``--set NAME=VALUE``. ``--suite paper`` instead plays the paper's sweeps (Fig. 4-11,
-speed 12, k = 10) and writes ``report.md`` beside the figures; see :mod:`abc_env.suite`.
+speed 12, k = 10) and writes ``report.md`` beside the figures; see :mod:`abc_env.agents.paper`.
 """
 
 from __future__ import annotations

@@ -57,6 +57,24 @@ def _finite_or_none(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
+def _planning_fields(episode: Episode) -> dict[str, Any]:
+    """Planning time (ms), evaluations per step and the policy's per-step numbers."""
+    plan_ms = episode.plan_seconds * 1e3
+    return {
+        "plan_ms_mean": float(plan_ms.mean()) if len(plan_ms) else 0.0,
+        "plan_ms_max": float(plan_ms.max()) if len(plan_ms) else 0.0,
+        "evaluations_per_step": (
+            float(episode.evaluations.mean())
+            if episode.evaluations is not None and len(episode.evaluations)
+            else None
+        ),
+        "step_stats": {
+            name: None if value is None else _finite_or_none(value)
+            for name, value in sorted(episode.step_stats.items())
+        },
+    }
+
+
 def episode_record(
     episode: Episode,
     scenario: Scenario,
@@ -94,7 +112,6 @@ def episode_record(
     steps = metrics.steps_to_goal(episode.arrived)
     clearance = metrics.min_clearances(episode.trajectory, scenario)
     curve = metrics.utd(episode.trajectory, scenario.goals, episode.arrived)
-    plan_ms = episode.plan_seconds * 1e3
     return {
         "policy": policy,
         "scenario": scenario_label,
@@ -120,17 +137,7 @@ def episode_record(
         "min_clearance_obstacle": _finite_or_none(clearance["obstacle"]),
         "min_clearance_robot": _finite_or_none(clearance["robot"]),
         "min_clearance_wall": _finite_or_none(clearance["wall"]),
-        "plan_ms_mean": float(plan_ms.mean()) if len(plan_ms) else 0.0,
-        "plan_ms_max": float(plan_ms.max()) if len(plan_ms) else 0.0,
-        "evaluations_per_step": (
-            float(episode.evaluations.mean())
-            if episode.evaluations is not None and len(episode.evaluations)
-            else None
-        ),
-        "step_stats": {
-            name: None if value is None else _finite_or_none(value)
-            for name, value in sorted(episode.step_stats.items())
-        },
+        **_planning_fields(episode),
         "wall_seconds": float(episode.wall_seconds),
         "cpu_seconds": float(episode.cpu_seconds),
         "path_lengths": lengths.tolist(),
