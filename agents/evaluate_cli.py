@@ -42,7 +42,8 @@ from abc_env.agents.registry import (
     parse_option,
 )
 from abc_env.agents.search import EQUAL_EVALUATIONS, PROTOCOLS
-from abc_env.evaluation import EvaluationResults, RecordLog, evaluate, write_csv
+from abc_env.evaluation import RecordLog, evaluate, write_csv
+from abc_env.evaluation.outputs import format_table, write_figures
 from abc_env.scenario import Scenario
 from abc_env.scenario_files import BUILTIN_SCENARIOS, load_scenario
 
@@ -297,71 +298,6 @@ def _headline(
     )
 
 
-def _format_table(results: EvaluationResults) -> str:
-    header = ("agent", "scenario", "success", "steps", "ATPT", "ATPD", "contacts", "ms/step")
-    rows = [header]
-    for row in results.aggregates():
-        contacts = row["contacts_robot"] + row["contacts_obstacle"] + row["contacts_wall"]
-        half = (row["steps_high"] - row["steps_low"]) / 2
-        steps = f"{row['steps']:.1f}" + ("" if half != half else f" ± {half:.1f}")
-        rows.append(
-            (
-                row["policy"],
-                row["scenario"],
-                f"{row['success_rate']:.0%}",
-                steps,
-                f"{row['atpt']:.1f}",
-                f"{row['atpd']:.1f}",
-                f"{contacts:.1f}",
-                f"{row['plan_ms']:.1f}",
-            )
-        )
-    widths = [max(len(str(r[i])) for r in rows) for i in range(len(header))]
-    lines = ["  ".join(str(c).rjust(w) if i > 1 else str(c).ljust(w)
-                       for i, (c, w) in enumerate(zip(r, widths, strict=True)))
-             for r in rows]  # fmt: skip
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
-
-
-def _write_figures(results: EvaluationResults, out: Path) -> list[Path]:
-    from abc_env.render import figures
-
-    written = []
-    for label, scenario in results.scenarios.items():
-        panels = {}
-        curves = {}
-        for agent in results.policies:
-            records = results.select(agent, label)
-            if not records:
-                continue
-            first = records[0]
-            if first["steps"] is not None:
-                subtitle = f"{first['steps']} steps"
-            else:
-                subtitle = f"{first['n_arrived']}/{first['n_robots']} arrived"
-            panels[agent] = (results.trajectories(agent, label)[0], subtitle)
-            curves[agent] = results.autd(agent, label)
-            written.append(
-                figures.episode_gif(
-                    scenario,
-                    panels[agent][0],
-                    out / f"episode_{label}_{agent}.gif",
-                    title=f"{agent}, {label}",
-                )
-            )
-        if not panels:
-            continue
-        written += figures.save_figure(
-            figures.trajectory_figure(scenario, panels, title=f"{label} (run 0)"),
-            out / f"map_{label}",
-        )
-        written += figures.save_figure(
-            figures.autd_figure(curves, title=label, legend_title="agent"), out / f"autd_{label}"
-        )
-    return written
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``evaluate-agents`` with ``argv`` (default: the process's arguments).
 
@@ -399,13 +335,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             progress=not args.quiet,
             tag=_tag(args),
         )
-    print(_format_table(results))
+    print(format_table(results))
     write_csv(out / "runs.csv", results.table())
     write_csv(out / "aggregates.csv", results.aggregates())
     figures = not args.no_figures
     if figures:
         try:
-            _write_figures(results, out)
+            write_figures(results, out)
         except ImportError as error:  # a core install: no matplotlib / pygame / pillow
             figures = False
             notes.insert(0, f"no figures: {VIZ_HINT}; {error}")
