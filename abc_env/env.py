@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -153,8 +154,10 @@ class MultiRobotEnv(ParallelEnv):
         self.render_mode = render_mode
         self.render_scale = float(render_scale)
         self.reward_weights = reward_weights if reward_weights is not None else RewardWeights()
-        self._observation_config = {"lidar_rays": lidar_rays, "lidar_range": lidar_range,
-                                    "k_nearest": k_nearest, "observation": observation}
+        self._observation_model = functools.partial(
+            ObservationModel, lidar_rays=lidar_rays, lidar_range=lidar_range,
+            k_nearest=k_nearest, observation=observation,
+        )  # fmt: skip
         self.info_layout = check_info_layout(info_layout)
         self.action_mode = check_action_mode(action_mode)
         if max_cycles is not None and (
@@ -176,7 +179,7 @@ class MultiRobotEnv(ParallelEnv):
         n = scenario.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
-        self._observe = ObservationModel(scenario, **self._observation_config)
+        self._observe = self._observation_model(scenario)
         self._action_space = agent_action_space(self.action_mode)
         self.observation_spaces = dict.fromkeys(self.possible_agents, self._observe.space)
         self.action_spaces = dict.fromkeys(self.possible_agents, self._action_space)
@@ -345,12 +348,12 @@ class MultiRobotEnv(ParallelEnv):
 
     def world_view(self) -> WorldView:
         """A frozen snapshot of the world for planners (see :class:`WorldView`)."""
-        self._require_reset("world_view")
+        world = self._require_reset("world_view")
         scenario = self.scenario
         return WorldView(
-            positions=_frozen(self._world.positions),
+            positions=_frozen(world.positions),
             goals=scenario.goals,
-            arrived=_frozen(self._world.arrived),
+            arrived=_frozen(world.arrived),
             radius=scenario.robot_radius,
             speeds=scenario.speeds,
             obstacles=scenario.obstacles,
@@ -358,18 +361,18 @@ class MultiRobotEnv(ParallelEnv):
             step=self._steps,
             agents=tuple(self.possible_agents),
             scenario=scenario,
-            dt=self._world.dt,
+            dt=world.dt,
         )
 
     def state(self) -> np.ndarray:
         """(7n,) float32 global state; see the class docstring."""
-        self._require_reset("state")
+        world = self._require_reset("state")
         scale = max(self.scenario.width, self.scenario.height)
         return np.concatenate([
-            (self._world.positions / scale).ravel(),
+            (world.positions / scale).ravel(),
             (self.scenario.goals / scale).ravel(),
             (self._velocities / self._observe.speed_scale).ravel(),
-            self._world.arrived.astype(np.float64),
+            world.arrived.astype(np.float64),
         ]).astype(np.float32)  # fmt: skip
 
     def render(self) -> np.ndarray | None:
