@@ -11,13 +11,19 @@ readings (a test compares them). Install with ``pip install -e ".[fast]"``; set
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from typing import Any, TypeAlias
 
 import numpy as np
 
 __all__ = ["compiled_lidar", "compiled_neighbours"]
 
 
-def _load():
+Kernel: TypeAlias = Callable[..., Any]
+"""A numba-compiled function (numba has no type information)."""
+
+
+def _load() -> tuple[Kernel, Kernel] | None:
     if os.environ.get("ABC_ENV_NO_NUMBA"):
         return None
     try:
@@ -106,5 +112,7 @@ def _load():
     return lidar, neighbours
 
 
+compiled_lidar: Kernel | None
+compiled_neighbours: Kernel | None
 compiled_lidar, compiled_neighbours = _load() or (None, None)
 """The compiled kernels, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""

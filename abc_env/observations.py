@@ -162,16 +162,20 @@ class ObservationModel:
         Rays see obstacle edges, the world's walls and every other robot's disc; a reading
         is capped at ``lidar_range``.
         """
-        return self._lidar(positions, *_offsets(positions)) if not self.compiled else (
-            self._lidar(positions, None, None, None)
-        )
+        return self._lidar(positions, None)
 
     def _lidar(
-        self, positions: np.ndarray, offset_x: np.ndarray | None,
-        offset_y: np.ndarray | None, gap: np.ndarray | None,
+        self, positions: np.ndarray,
+        offsets: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
     ) -> np.ndarray:  # fmt: skip
-        """The lidar (see :meth:`lidar`); the numpy path reuses the (n, n) offsets."""
+        """The lidar (see :meth:`lidar`); the numpy path reuses the (n, n) offsets if given.
+
+        Args:
+            positions: (n, 2) float64 robot centres, world units.
+            offsets: :func:`_offsets` of ``positions``, or None to compute them here.
+        """
         if self.compiled:
+            assert compiled_lidar is not None  # __init__ checked it; this narrows the type
             return compiled_lidar(
                 positions, self.ray_directions, self._far_wall, self._inverse_direction,
                 self._edge_back, self._edge_inverse_cross, self._edge_vectors,
@@ -179,7 +183,9 @@ class ObservationModel:
                 self._edge_reach_squared, self._robot_reach_squared,
                 self.scenario.robot_radius, self.lidar_range,
             )  # fmt: skip
-        return self._numpy_lidar(positions, offset_x, offset_y, gap)
+        if offsets is None:
+            offsets = _offsets(positions)
+        return self._numpy_lidar(positions, *offsets)
 
     def _numpy_lidar(
         self, positions: np.ndarray, offset_x: np.ndarray, offset_y: np.ndarray,
@@ -240,14 +246,15 @@ class ObservationModel:
         r = self.lidar_rays
         k = min(self.k_nearest, n - 1)
         if self.compiled:
-            out[:, 5 : 5 + r] = self._lidar(positions, None, None, None) / self.lidar_range
+            out[:, 5 : 5 + r] = self._lidar(positions, None) / self.lidar_range
             if k > 0:
+                assert compiled_neighbours is not None  # __init__ checked it (as compiled_lidar)
                 out[:, 5 + r : 5 + r + 4 * k], nearest = compiled_neighbours(
                     positions, velocities, k, self.lidar_range, self.speed_scale
                 )
         else:
             offset_x, offset_y, gap = _offsets(positions)
-            out[:, 5 : 5 + r] = self._lidar(positions, offset_x, offset_y, gap) / self.lidar_range
+            out[:, 5 : 5 + r] = self._lidar(positions, (offset_x, offset_y, gap)) / self.lidar_range
             if k > 0:
                 gap = gap.copy()
                 np.fill_diagonal(gap, np.inf)
