@@ -15,6 +15,7 @@ therefore ends exactly where the planners' kinematics (docs/model.md, "Kinematic
 from __future__ import annotations
 
 import math
+from typing import Any, TypeAlias, TypedDict
 
 import numpy as np
 import pymunk
@@ -30,6 +31,18 @@ CONTACT_KINDS: tuple[str, ...] = ("robot", "obstacle", "wall")
 
 _ROBOT, _PARKED, _OBSTACLE, _WALL = 1, 2, 3, 4
 _KIND_COLUMN = {_ROBOT: 0, _PARKED: 0, _OBSTACLE: 1, _WALL: 2}
+
+_Event: TypeAlias = np.ndarray | tuple[np.ndarray, np.ndarray] | int
+"""One entry of a world's history: a step's headings (with its fractions), or a parking."""
+
+
+class _WorldState(TypedDict):
+    """A pickled :class:`PhysicsWorld` (see :meth:`PhysicsWorld.__getstate__`)."""
+
+    scenario: Scenario
+    settings: tuple[float, float, int]  # dt, wall_thickness, solver_iterations
+    history: list[_Event]
+    positions: np.ndarray
 
 
 class _BatchBuffer(pymunk.batch.Buffer):
@@ -50,7 +63,7 @@ class _BatchBuffer(pymunk.batch.Buffer):
         own_storage: list[object] = []
         self._own_float_storage = own_storage
 
-        def free_floats(array: object) -> None:
+        def free_floats(array: Any) -> None:  # a cffi pointer (cffi has no types)
             if own_storage:
                 array.arr = own_storage[0]
             lib.pmFloatArrayFree(array)
@@ -92,7 +105,7 @@ class PhysicsWorld:
         # Every step's headings (with its fractions, if any) and every parked index since
         # construction, in order: the world is copied and pickled by building it again
         # and replaying these.
-        self._history: list[np.ndarray | tuple[np.ndarray, np.ndarray] | int] = []
+        self._history: list[_Event] = []
         n = scenario.n_robots
         a = scenario.robot_radius
         self.substeps = max(1, math.ceil(float(scenario.speeds.max()) * self.dt / (0.5 * a)))
@@ -122,7 +135,7 @@ class PhysicsWorld:
         self._robot_of: dict[pymunk.Shape, int] = {}
         self._bodies: list[pymunk.Body] = []
         self._drivers: list[pymunk.Body] = []
-        self._parts: list[tuple[object, ...]] = []
+        self._parts: list[tuple[pymunk.Body, pymunk.Circle, pymunk.Body, pymunk.Constraint]] = []
         max_force = 4.0 * float(scenario.speeds.max()) * self.substeps / self.dt
         # A drive: a kinematic body moving at the commanded velocity, tied to the robot
         # by a pivot joint that matches velocities only (max_bias = 0). The joint is
@@ -282,7 +295,7 @@ class PhysicsWorld:
         self.arrived[index] = True
         self._index_rows()
 
-    def __getstate__(self) -> dict[str, object]:
+    def __getstate__(self) -> _WorldState:
         """The scenario, the settings and the history of steps and parkings.
 
         A pymunk Space does pickle, but rebuilt by re-adding its bodies, shapes and
@@ -299,10 +312,10 @@ class PhysicsWorld:
             "positions": self.positions.copy(),
         }
 
-    def __setstate__(self, state: dict[str, object]) -> None:
+    def __setstate__(self, state: _WorldState) -> None:
         """Build the world again and replay its history (see :meth:`__getstate__`)."""
         dt, wall_thickness, solver_iterations = state["settings"]
-        self.__init__(state["scenario"], dt, wall_thickness, solver_iterations)
+        PhysicsWorld.__init__(self, state["scenario"], dt, wall_thickness, solver_iterations)
         for event in state["history"]:
             if isinstance(event, int):
                 self.park(event)
