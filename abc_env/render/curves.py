@@ -43,23 +43,23 @@ def loglog_figure(
     """
     import matplotlib as mpl
 
-    x = np.asarray(x, dtype=np.float64)
+    sizes = np.asarray(x, dtype=np.float64)
     figure = new_figure(6.4, 3.2)
     with mpl.rc_context({"font.size": 9, "legend.fontsize": 7}):
         ax = figure.subplots()
         for number, (label, values) in enumerate(series.items()):
-            values = np.asarray(values, dtype=np.float64)
-            if values.shape != x.shape:
+            curve = np.asarray(values, dtype=np.float64)
+            if curve.shape != sizes.shape:
                 raise ValueError(
-                    f"series[{label!r}]: expected {x.shape[0]} values, got shape {values.shape}"
+                    f"series[{label!r}]: expected {sizes.shape[0]} values, got shape {curve.shape}"
                 )
-            keep = np.isfinite(values) & (values > 0)
+            keep = np.isfinite(curve) & (curve > 0)
             if keep.any():
-                ax.plot(x[keep], values[keep], _STYLES[number % len(_STYLES)], markersize=3.5,
+                ax.plot(sizes[keep], curve[keep], _STYLES[number % len(_STYLES)], markersize=3.5,
                         label=label)  # fmt: skip
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xticks(x, [f"{v:g}" for v in x])
+        ax.set_xticks(sizes, [f"{v:g}" for v in sizes])
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3, linewidth=0.5, which="both")
