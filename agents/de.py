@@ -138,12 +138,13 @@ class DEConfig:
                 f"strategy: unknown {self.strategy!r} (known: {sorted(MUTATIONS)})"
             )
         smallest = MUTATIONS[self.strategy][1] + 1
+        population = check_int("population", self.population, minimum=smallest)
         checked = {
-            "population": check_int("population", self.population, minimum=smallest),
+            "population": population,
             "factor": check_real("factor", self.factor, low=0.0, high=2.0, low_open=True),
             "crossover": check_real("crossover", self.crossover, low=0.0, high=1.0),
         }
-        checked["budget"] = check_int("budget", self.budget, minimum=checked["population"])
+        checked["budget"] = check_int("budget", self.budget, minimum=population)
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 

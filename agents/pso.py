@@ -58,14 +58,15 @@ class PSOConfig:
     budget: int = BUDGET
 
     def __post_init__(self) -> None:
+        swarm = check_int("swarm", self.swarm, minimum=2)
         checked = {
-            "swarm": check_int("swarm", self.swarm, minimum=2),
+            "swarm": swarm,
             "inertia": check_real("inertia", self.inertia, low=0.0, high=1.0, high_open=True),
             "cognitive": check_real("cognitive", self.cognitive, low=0.0),
             "social": check_real("social", self.social, low=0.0),
             "v_max": check_real("v_max", self.v_max, low=0.0, high=1.0, low_open=True),
         }
-        checked["budget"] = check_int("budget", self.budget, minimum=checked["swarm"])
+        checked["budget"] = check_int("budget", self.budget, minimum=swarm)
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 

@@ -194,7 +194,7 @@ def _config_hints(cls: Any) -> dict[str, tuple[Any, Any]]:
             for f in dataclasses.fields(kind):
                 options[f.name] = (hints[f.name], f.default)
         return options
-    init = cls.__init__ if isinstance(cls, type) else cls
+    init = cls.__init__ if inspect.isclass(cls) else cls
     hints = typing.get_type_hints(init)
     for parameter in inspect.signature(init).parameters.values():
         if parameter.name == "self" or parameter.kind in (

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -356,7 +357,11 @@ class RLPolicy:
         return geometry.wrap_angle(chosen).astype(np.float32)
 
 
-_ACTIVATIONS = {"Tanh": np.tanh, "ReLU": lambda x: np.maximum(x, 0.0), "Identity": lambda x: x}
+_ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "Tanh": np.tanh,
+    "ReLU": lambda x: np.maximum(x, 0.0),
+    "Identity": lambda x: x,
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -436,6 +441,8 @@ def _load_torch_policy(model_path: Path, device: str) -> Any:
     data, params, _ = load_from_zip_file(
         model_path, device=device, custom_objects=custom_objects, print_system_info=False
     )
+    if data is None:
+        raise ValueError(f"model: {model_path} holds no model data (not an SB3 model .zip?)")
     policy = data["policy_class"](
         data["observation_space"], data["action_space"], _zero_schedule, **data["policy_kwargs"]
     )

@@ -183,6 +183,9 @@ class SearchBox:
             x: (..., k) values, where k matches the selected ``columns``.
             columns: which dimensions the last axis of ``x`` holds (default: all D).
         """
+        lower: float | np.ndarray  # scalars when every dimension has the same bounds
+        upper: float | np.ndarray
+        width: float | np.ndarray
         if self._same is not None:
             lower, upper, width = self._same
         else:
