@@ -28,6 +28,7 @@ are not in them (the objective's feasibility and obstacle terms see those).
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import Protocol
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -38,7 +39,7 @@ from abc_env.agents.checks import check_real
 from abc_env.agents.field_kernel import compiled_fields
 from abc_env.scenario import Scenario
 
-__all__ = ["NEIGHBOURHOODS", "SOLVERS", "GeodesicField", "geodesic_field"]
+__all__ = ["NEIGHBOURHOODS", "SOLVERS", "GeodesicField", "GeodesicSource", "geodesic_field"]
 
 SOLVERS: tuple[str, ...] = ("auto", "compiled", "scipy")
 """Shortest-path solvers of :class:`GeodesicField` (same fields to rounding)."""
@@ -65,6 +66,17 @@ NEIGHBOURHOODS: dict[int, np.ndarray] = {
     32: np.array(_HALF_32, dtype=np.int64),
 }
 """Grid link offsets by neighbourhood size (half of them; links go both ways)."""
+
+
+class GeodesicSource(Protocol):
+    """What a :class:`~abc_env.agents.objective.HeadingObjective` reads a field through.
+
+    A :class:`GeodesicField`, or a view of one through other robot indices.
+    """
+
+    def for_robots(self, robots: np.ndarray, goals: np.ndarray, origins: np.ndarray) -> _Lookup:
+        """See :meth:`GeodesicField.for_robots`."""
+        ...
 
 
 class GeodesicField:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from abc_env import geometry
-from abc_env.agents.geodesic import GeodesicField, geodesic_field
+from abc_env.agents.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
 from abc_env.agents.search import configured
 from abc_env.world_view import WorldView
@@ -140,7 +140,7 @@ class HeadingObjective:
         view: WorldView,
         config: ObjectiveConfig | None = None,
         *,
-        geodesic: GeodesicField | None = None,
+        geodesic: GeodesicSource | None = None,
         **overrides: Any,
     ) -> None:
         if not isinstance(view, WorldView):
