@@ -26,11 +26,13 @@ from collections.abc import Generator
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.buffers import ReplayBuffer, RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import RolloutBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 __all__ = [
     "MaskedReplayBuffer", "MaskedRolloutBuffer", "MaskedVecNormalize", "SlotMaskCallback",
@@ -52,7 +54,8 @@ class MaskedRolloutBuffer(RolloutBuffer):
 
     valid: np.ndarray
 
-    def __init__(self, *args: object, seed: int | None = None, **kwargs: object) -> None:
+    def __init__(self, *args: Any, seed: int | None = None, **kwargs: Any) -> None:
+        """``RolloutBuffer``'s arguments, and ``seed`` for the minibatch shuffling."""
         self.rng = np.random.default_rng(seed)
         super().__init__(*args, **kwargs)
 
@@ -120,7 +123,7 @@ class SlotMaskCallback(BaseCallback):
     """Writes each step's ``slot_acted`` flags into a :class:`MaskedRolloutBuffer`."""
 
     def _on_step(self) -> bool:
-        buffer = self.model.rollout_buffer
+        buffer = self.model.rollout_buffer if isinstance(self.model, OnPolicyAlgorithm) else None
         if isinstance(buffer, MaskedRolloutBuffer) and buffer.pos < buffer.buffer_size:
             buffer.valid[buffer.pos] = _flags(self.locals["infos"], "slot_acted")
         return True
@@ -157,7 +160,7 @@ class MaskedVecNormalize(VecNormalize):
         self.returns[dones] = 0
         return normalized, rewards, dones, infos
 
-    def reset(self) -> VecEnvObs:
+    def reset(self) -> np.ndarray | dict[str, np.ndarray]:
         """Reset; the statistics learn from the live slots' first observations only."""
         obs = self.venv.reset()
         assert isinstance(obs, np.ndarray)
@@ -169,7 +172,7 @@ class MaskedVecNormalize(VecNormalize):
         return self.normalize_obs(obs)
 
 
-def install_masking(model: object, seed: int | None = None) -> SlotMaskCallback:
+def install_masking(model: BaseAlgorithm, seed: int | None = None) -> SlotMaskCallback:
     """Swap a PPO model's rollout buffer for a masked one; returns the callback to use.
 
     Called after constructing or loading the model (the buffer is never saved, so the
@@ -178,7 +181,12 @@ def install_masking(model: object, seed: int | None = None) -> SlotMaskCallback:
     Args:
         model: a stable-baselines3 on-policy model (PPO).
         seed: seeds the minibatch shuffling.
+
+    Raises:
+        ValueError: if ``model`` is not an on-policy model (it has no rollout buffer).
     """
+    if not isinstance(model, OnPolicyAlgorithm):
+        raise ValueError(f"model: expected an on-policy model (PPO), got {type(model).__name__}")
     old = model.rollout_buffer
     model.rollout_buffer = MaskedRolloutBuffer(
         old.buffer_size,

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import csv
 import importlib.util
+import io
 import json
 import sys
 import time
@@ -51,6 +52,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from tqdm import tqdm
 
 from abc_env.agents.rl import (
@@ -93,6 +95,8 @@ def _read_episodes(path: Path) -> list[tuple]:
 def _sidecar(config: TrainConfig, vec_normalize: MaskedVecNormalize, timesteps: int,
              history: list[dict] | None = None) -> dict:  # fmt: skip
     rms = vec_normalize.obs_rms
+    if not isinstance(rms, RunningMeanStd):  # SB3 keeps one per key for dict observations
+        raise ValueError(f"vec_normalize: expected one array observation, got {type(rms)}")
     normalizer = ObservationNormalizer(
         np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64),
         float(vec_normalize.clip_obs), float(vec_normalize.epsilon),
@@ -238,7 +242,10 @@ def _resume(
     ``history`` lists the earlier stages of the run: ``[{"from", "to", "config"}]``.
     """
     manifest = json.loads(manifest_path.read_text())
-    env = MaskedVecNormalize.load(str(out_dir / manifest["vecnormalize"]), vec_env)
+    env_path = out_dir / manifest["vecnormalize"]
+    env = MaskedVecNormalize.load(str(env_path), vec_env)
+    if not isinstance(env, MaskedVecNormalize):  # load() unpickles whatever was saved
+        raise ValueError(f"{env_path}: expected a MaskedVecNormalize, got {type(env).__name__}")
     env.training = True
     model = ALGORITHMS[config.algo].model_class.load(
         out_dir / manifest["model"], env=env, device="cpu"
@@ -274,6 +281,7 @@ def _start(
 
 def _save_model(path: Path, model: BaseAlgorithm) -> None:
     with atomic_open(path, "wb") as handle:
+        assert isinstance(handle, io.BufferedIOBase)  # what SB3 accepts; open(.., "wb") is one
         model.save(handle)
 
 
@@ -384,7 +392,9 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
         mask_callback = ALGORITHMS[config.algo].masking(model, config.seed)
         save_checkpoint = _checkpointer(config, out_dir, model, env, episodes, history)
         monitor = _TrainingMonitor(config, vec_env, episodes, save_checkpoint)
-        callbacks = [monitor] if mask_callback is None else [mask_callback, monitor]
+        callbacks: list[BaseCallback] = [monitor]
+        if mask_callback is not None:
+            callbacks.insert(0, mask_callback)
         remaining = max(0, config.total_timesteps - model.num_timesteps)
         interrupted = False
         started, first = time.perf_counter(), model.num_timesteps

@@ -213,7 +213,7 @@ class _WorldCopy:
         penalties = self.shaping(
             unwrapped.world_view(), np.array([unwrapped.agent_index(n) for n in names])
         )
-        for j, name, penalty in zip(slots, names, penalties, strict=True):
+        for j, name, penalty in zip(slots.tolist(), names, penalties, strict=True):
             reward = float(rewards[name]) - float(penalty)
             slot_rewards[j] = reward
             self.ep_return[j] += reward
