@@ -27,6 +27,7 @@ decomposes.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,11 +40,21 @@ from abc_env.agents.prioritized import prioritized_headings
 from abc_env.agents.search import headings_box
 from abc_env.world_view import WorldView
 
-__all__ = ["ROBOT_BUDGET", "DecomposedStep", "decomposed_headings", "interaction_groups"]
+__all__ = [
+    "REPAIR_ROUNDS",
+    "ROBOT_BUDGET",
+    "DecomposedStep",
+    "decomposed_headings",
+    "interaction_groups",
+]
 
 ROBOT_BUDGET = 200
 """Evaluations per robot of a group, capped at the planner's budget [recon]: the share
 a robot gets at the paper's scale (budget 2,000 over 10 robots)."""
+
+REPAIR_ROUNDS = 2
+"""Reruns of a group whose optimizer ended infeasible, each with twice the evaluations
+[recon] (:func:`_optimize_group`)."""
 
 _SLACK = 1e-9  # as the objective's culling: keep anything within reach plus this
 
@@ -85,9 +96,12 @@ class _FieldSubset:
 
 
 def _sub_objective(
-    objective: HeadingObjective, columns: np.ndarray, field: Any
+    objective: HeadingObjective, columns: np.ndarray, field: Any, obstacle_scale: float = 1.0
 ) -> HeadingObjective:
-    """The objective of the moving robots ``columns`` alone (parked robots kept)."""
+    """The objective of the moving robots ``columns`` alone (parked robots kept).
+
+    ``obstacle_scale`` multiplies ``c_obs`` (an escaping robot's group, :mod:`agents.deadlock`).
+    """
     view = objective.view
     robots = objective.moving[columns]
     parked = np.flatnonzero(view.arrived)
@@ -100,7 +114,10 @@ def _sub_objective(
         scenario=view.scenario, dt=view.dt,
     )  # fmt: skip
     subset = None if field is None else _FieldSubset(field, keep)
-    return HeadingObjective(sub, objective.config, geodesic=subset)
+    config = objective.config
+    if obstacle_scale != 1.0:
+        config = dataclasses.replace(config, c_obs=config.c_obs * obstacle_scale)
+    return HeadingObjective(sub, config, geodesic=subset)
 
 
 @dataclass
@@ -167,12 +184,54 @@ def _arrive(objective: HeadingObjective, headings: np.ndarray) -> np.ndarray:
     return headings
 
 
+def _feasible(objective: HeadingObjective, headings: np.ndarray) -> bool:
+    """Whether ``headings`` ((m,), as sent: rounded to float32) violate no constraint."""
+    sent = headings[None, :].astype(np.float32).astype(np.float64)
+    return bool(objective.terms(sent).violation[0] <= 0)
+
+
+def _optimize_group(
+    planner: Any,
+    sub: HeadingObjective,
+    rng: np.random.Generator,
+    initial: np.ndarray,
+    budget: int,
+) -> tuple[np.ndarray, int]:
+    """(m,) a group's headings and the evaluations spent, repaired if infeasible.
+
+    [recon] A group's share of the budget can leave its optimizer on an infeasible
+    vector (a contact) when a feasible one exists: then it runs again, from its best
+    and the warm rows, with twice the evaluations, up to :data:`REPAIR_ROUNDS` times
+    (under equal iterations: twice the iterations); the first feasible result, or the
+    cheapest, is kept.
+    """
+    optimizer = planner.optimizer
+    box = headings_box(sub.dim)
+    best_x, best_cost, used = None, np.inf, 0
+    for round_ in range(REPAIR_ROUNDS + 1):
+        if planner.iterations is None:
+            result = optimizer.minimize(sub.evaluate, box, rng, initial,
+                                        budget=budget * 2**round_)  # fmt: skip
+        else:
+            result = optimizer.minimize(sub.evaluate, box, rng, initial,
+                                        iterations=planner.iterations * 2**round_)  # fmt: skip
+        used += result.evaluations
+        if result.cost < best_cost:
+            best_x, best_cost = result.x, result.cost
+        if _feasible(sub, best_x):
+            break
+        initial = np.concatenate([best_x[None, :], initial])
+    return best_x, used
+
+
 def decomposed_headings(
     planner: Any,
     objective: HeadingObjective,
     field: Any,
     previous: np.ndarray,
     robot_budget: int = ROBOT_BUDGET,
+    escaping: np.ndarray | None = None,
+    obstacle_scale: float = 1.0,
 ) -> DecomposedStep:
     """Optimize each interaction group of ``objective``'s robots on its own.
 
@@ -183,6 +242,9 @@ def decomposed_headings(
         field: the geodesic field of the scenario, or None (Euclidean goal term).
         previous: (D,) last step's headings (goal direction for robots without one).
         robot_budget: evaluations per robot of a group, >= 1 [recon].
+        escaping: (D,) bool, the robots escaping a deadlock (:mod:`agents.deadlock`);
+            their groups' ``c_obs`` is multiplied by ``obstacle_scale`` [recon].
+        obstacle_scale: that factor, in [0, 1].
 
     Returns:
         The headings, the evaluations spent and the groups.
@@ -191,28 +253,28 @@ def decomposed_headings(
     groups = interaction_groups(objective.starts, objective.step_lengths, reach)
     step_seed = int(planner._rng.integers(2**63))
     headings = np.empty(objective.dim)
+    if escaping is None:
+        escaping = np.zeros(objective.dim, dtype=bool)
     singles = np.concatenate([g for g in groups if len(g) == 1] or [np.zeros(0, np.int64)])
     evaluations = 0
     scan = planner.scan
-    if singles.size:
-        sub = _sub_objective(objective, singles, field)
-        alone, used = _alone(sub, scan, previous[singles])
-        headings[singles] = _arrive(sub, alone)
-        evaluations += used
+    for batch, scale in ((singles[~escaping[singles]], 1.0),
+                         (singles[escaping[singles]], obstacle_scale)):  # fmt: skip
+        if batch.size:
+            sub = _sub_objective(objective, batch, field, scale)
+            alone, used = _alone(sub, scan, previous[batch])
+            headings[batch] = _arrive(sub, alone)
+            evaluations += used
     optimizer = planner.optimizer
     floor = optimizer.size + scan + 2 * optimizer.size  # a population, the scan, one cycle
     for group in (g for g in groups if len(g) > 1):
-        sub = _sub_objective(objective, group, field)
+        scale = obstacle_scale if escaping[group].any() else 1.0
+        sub = _sub_objective(objective, group, field, scale)
         rng = np.random.default_rng([step_seed, int(objective.moving[group[0]])])
         initial = _warm_rows(sub, scan, previous[group])
-        box = headings_box(len(group))
-        if planner.iterations is None:
-            budget = min(planner.budget, max(floor, robot_budget * len(group)))
-            result = optimizer.minimize(sub.evaluate, box, rng, initial, budget=budget - scan)
-        else:
-            result = optimizer.minimize(sub.evaluate, box, rng, initial,
-                                        iterations=planner.iterations)  # fmt: skip
-        headings[group] = _arrive(sub, result.x)
-        evaluations += result.evaluations + scan
+        budget = min(planner.budget, max(floor, robot_budget * len(group))) - scan
+        x, used = _optimize_group(planner, sub, rng, initial, budget)
+        headings[group] = _arrive(sub, x)
+        evaluations += used + scan
     cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])
     return DecomposedStep(headings=headings, evaluations=evaluations, cost=cost, groups=groups)

@@ -26,6 +26,7 @@ import numpy as np
 from abc_env.agents.abc import ABCConfig, ArtificialBeeColony
 from abc_env.agents.checks import check_int
 from abc_env.agents.de import DEConfig, DifferentialEvolution
+from abc_env.agents.deadlock import DeadlockConfig, DeadlockMonitor
 from abc_env.agents.decomposition import decomposed_headings
 from abc_env.agents.geodesic import geodesic_field
 from abc_env.agents.objective import HeadingObjective
@@ -199,7 +200,7 @@ class SwarmPlanner:
             space (arrivals snapped to the goal as the env parks them), world units.
     """
 
-    config_types: ClassVar[tuple[type, ...]] = (ObjectiveConfig, PlannerConfig)
+    config_types: ClassVar[tuple[type, ...]] = (ObjectiveConfig, PlannerConfig, DeadlockConfig)
     """The config types whose fields this planner takes as keyword options."""
 
     def __init__(
@@ -210,9 +211,12 @@ class SwarmPlanner:
         planner: PlannerConfig | None = None,
         **options: Any,
     ) -> None:
-        objective_options, planner_options = _split((ObjectiveConfig, PlannerConfig), options)
+        objective_options, planner_options, deadlock_options = _split(
+            (ObjectiveConfig, PlannerConfig, DeadlockConfig), options
+        )
         self.objective_config = configured(ObjectiveConfig, objective, objective_options)
         self.planner_config = configured(PlannerConfig, planner, planner_options)
+        self.deadlock_config = configured(DeadlockConfig, None, deadlock_options)
         self.optimizer = optimizer
         self.goal_metric = self.objective_config.goal_metric
         self.warm_start = self.planner_config.warm_start
@@ -236,6 +240,7 @@ class SwarmPlanner:
         self._field: Any = None
         self._scenario: Scenario | None = None
         self._previous: dict[int, float] = {}
+        self._deadlock: DeadlockMonitor | None = None
         self.last_evaluations = 0
         self.last_stats: dict[str, float | None] = {}
         self.last_cost = float("nan")
@@ -275,6 +280,7 @@ class SwarmPlanner:
         self._scenario = scenario
         self._previous = {}
         self._field = None
+        self._deadlock = DeadlockMonitor(self.deadlock_config, self.objective_config.field_spacing)
         if self.goal_metric == "geodesic":
             self._field = geodesic_field(scenario, spacing=self.objective_config.field_spacing)
 
@@ -352,7 +358,11 @@ class SwarmPlanner:
             field = None
             if self.goal_metric == "geodesic":
                 field = geodesic_field(view.scenario, self.objective_config.field_spacing)
-            step = decomposed_headings(self, objective, field, self._previous_headings(objective))
+            escaping, field = self._deadlock.update(objective, field)
+            step = decomposed_headings(
+                self, objective, field, self._previous_headings(objective), escaping=escaping,
+                obstacle_scale=self.deadlock_config.deadlock_obstacle_scale,
+            )  # fmt: skip
             headings = step.headings.astype(np.float32)
             self.last_evaluations, self.last_cost = step.evaluations, step.cost
             self.last_stats = dict.fromkeys(STEP_STATS)
