@@ -32,7 +32,7 @@ from abc_env.agents.geodesic import GeodesicField
 from abc_env.agents.objective import HeadingObjective
 from abc_env.scenario import Scenario
 
-__all__ = ["DeadlockConfig", "DeadlockMonitor", "EscapeField"]
+__all__ = ["DeadlockConfig", "DeadlockMonitor", "EscapeField", "parked_field"]
 
 _DISC_SIDES = 16  # a parked robot in its own field: the 16-gon inscribed in its disc
 

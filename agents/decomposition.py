@@ -18,7 +18,11 @@ component's objective), so each component's headings are optimized on their own
   stream per step and the group's first robot, so a group's headings do not depend on
   the robots outside it;
 * a robot whose step reaches its goal lands on it if that keeps its group feasible
-  (:func:`_arrive`).
+  (:func:`_arrive`);
+* a group whose optimizer ends infeasible runs again with twice the evaluations, up to
+  :data:`REPAIR_ROUNDS` times (:func:`_optimize_group`);
+* the robots the planner's deadlock rule finds stuck (:mod:`agents.deadlock`) escape:
+  their groups' ``c_obs`` is scaled down and their goal term reads their own fields.
 
 Used by :class:`agents.planners.SwarmPlanner` when ``decompose`` is on (``"auto"``: with
 the geodesic goal metric); the paper's planner (``goal_metric="euclidean"``) never

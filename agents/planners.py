@@ -259,6 +259,14 @@ class SwarmPlanner:
         """
         return int(self.optimizer.budget)
 
+    @property
+    def deadlock_escapes(self) -> int:
+        """Robots the deadlock rule found stuck this episode (:mod:`agents.deadlock`, [recon]).
+
+        Counted by the decomposed planner only; 0 without decomposition or before reset.
+        """
+        return 0 if self._deadlock is None else self._deadlock.stuck_events
+
     def step_stats(self) -> dict[str, float | None]:
         """The last :meth:`act`'s optimizer numbers, :data:`STEP_STATS`.
 

@@ -3,12 +3,13 @@
 Run: ``python benchmarks/bench_swarm_abc.py`` (defaults: 20 maps, seeds 0-19, from
 ``random_scenario(100, 12, seed, width=1280, height=960, max_steps=400)``); ``--seeds``,
 ``--robots``, ``--width``, ``--height`` and planner options (``--decompose``,
-``--budget``) change it. Lines printed:
+``--budget``, ``--deadlock-patience``) change it. Lines printed:
 
 * ``field``: the geodesic field build of the first map (100 goals), seconds and ms per
   field, and the solver (compiled or scipy);
 * one line per map: share of robots home, contacts (robot, obstacle, wall), steps,
-  the planner's mean and maximum ms per step;
+  escapes (robots the deadlock rule of :mod:`agents.deadlock` found stuck), the
+  planner's mean and maximum ms per step;
 * ``total``: maps with every robot home and no contact, mean and worst ms per step.
 """
 
@@ -41,8 +42,9 @@ def episode(planner: ABCPlanner, scenario: abc_env.Scenario, seed: int) -> dict:
         observations, *_ = env.step(actions)
         steps += 1
     contacts = {kind: int(count.sum()) for kind, count in world.contacts.items()}
+    escapes = planner.deadlock_escapes
     return {"home": float(np.mean(world.world_view().arrived)), "contacts": contacts,
-            "steps": steps, "ms": 1000.0 * np.array(times)}  # fmt: skip
+            "steps": steps, "ms": 1000.0 * np.array(times), "escapes": escapes}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -56,6 +58,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--max-steps", type=int, default=400)
     parser.add_argument("--decompose", default="auto")
     parser.add_argument("--budget", type=int, default=None)
+    parser.add_argument(
+        "--deadlock-patience",
+        type=int,
+        default=None,
+        help="steps without progress before the deadlock rule (0: off)",
+    )
     args = parser.parse_args(argv)
     scenarios = [
         random_scenario(args.robots, args.obstacles, seed, width=args.width,
@@ -70,6 +78,8 @@ def main(argv: list[str] | None = None) -> None:
     options = {"goal_metric": "geodesic", "decompose": args.decompose}
     if args.budget is not None:
         options["budget"] = args.budget
+    if args.deadlock_patience is not None:
+        options["deadlock_patience"] = args.deadlock_patience
     clean, means, worst = 0, [], 0.0
     for seed, scenario in zip(args.seeds, scenarios, strict=True):
         result = episode(ABCPlanner(**options), scenario, seed)
@@ -80,7 +90,8 @@ def main(argv: list[str] | None = None) -> None:
         c = result["contacts"]
         print(f"seed {seed}: home {100 * result['home']:.0f}%, contacts {touches} "
               f"(robot {c['robot']}, obstacle {c['obstacle']}, wall {c['wall']}), "
-              f"steps {result['steps']}, ms/step mean {result['ms'].mean():.1f} "
+              f"steps {result['steps']}, escapes {result['escapes']}, "
+              f"ms/step mean {result['ms'].mean():.1f} "
               f"max {result['ms'].max():.1f}", flush=True)  # fmt: skip
     print(f"total: {clean}/{len(args.seeds)} maps all home with 0 contacts; ms/step mean "
           f"{np.mean(means):.1f} (per-map means {min(means):.1f}-{max(means):.1f}), "

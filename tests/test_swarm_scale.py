@@ -6,9 +6,13 @@ import numpy as np
 import pytest
 
 import abc_env
+from abc_env.agents.deadlock import DeadlockConfig, DeadlockMonitor, EscapeField, parked_field
 from abc_env.agents.decomposition import interaction_groups
+from abc_env.agents.geodesic import geodesic_field
+from abc_env.agents.objective import HeadingObjective
 from abc_env.agents.planners import ABCPlanner
 from abc_env.random_scenarios import random_scenario
+from abc_env.scenario import Scenario
 
 
 def run_episode(planner, scenario, seed):
@@ -100,3 +104,100 @@ def test_geodesic_abc_hundred_robots_home_without_contact(seed):
     scenario = random_scenario(100, 12, seed, width=1280, height=960, max_steps=400)
     arrived, contacts = run_episode(ABCPlanner(goal_metric="geodesic"), scenario, seed)
     assert arrived.all() and contacts == 0
+
+
+# -- the deadlock rule (agents/deadlock.py) ----------------------------------------------
+
+
+def test_deadlock_config_is_validated_and_offered_as_planner_options():
+    with pytest.raises(ValueError, match="deadlock_patience"):
+        DeadlockConfig(deadlock_patience=-1)
+    with pytest.raises(ValueError, match="deadlock_obstacle_scale"):
+        DeadlockConfig(deadlock_obstacle_scale=1.5)
+    with pytest.raises(ValueError, match="deadlock_hold"):
+        ABCPlanner(deadlock_hold=0)
+    with pytest.raises(ValueError, match="deadlock_replan"):
+        DeadlockConfig(deadlock_replan="yes")
+    planner = ABCPlanner(goal_metric="geodesic", deadlock_patience=3)
+    assert planner.deadlock_config == DeadlockConfig(deadlock_patience=3)
+
+
+def gap_scenario() -> Scenario:
+    """Robot 0 parked in the only gap of a wall; robot 1's goal is behind the wall."""
+    wall = [
+        np.array([[300.0, 0.0], [310.0, 0.0], [310.0, 232.0], [300.0, 232.0]]),
+        np.array([[300.0, 248.0], [310.0, 248.0], [310.0, 480.0], [300.0, 480.0]]),
+    ]
+    return Scenario(width=640.0, height=480.0, starts=[[200.0, 240.0], [250.0, 240.0]],
+                    goals=[[305.0, 240.0], [400.0, 240.0]], obstacles=tuple(wall))  # fmt: skip
+
+
+def test_escape_field_knows_the_parked_robots():
+    scenario = gap_scenario()
+    base = geodesic_field(scenario)
+    own = parked_field(scenario, 1, scenario.goals[:1], spacing=2.0)
+    point = np.array([[250.0, 240.0]])
+    assert base.distance(point, 1)[0] == pytest.approx(150.0, abs=1.0)  # through the gap
+    assert own.distance(point, 0)[0] > 1000.0  # the parked robot closes the only way
+    mixed = EscapeField(base, {1: own})
+    lookup = mixed.for_robots(np.array([0, 1]), scenario.goals, np.repeat(point, 2, axis=0))
+    zeros = np.zeros((1, 2))
+    residual = lookup.residual(zeros, zeros.copy())[0]
+    assert residual[0] == pytest.approx(base.distance(point, 0)[0] - 55.0, abs=1e-6)
+    assert residual[1] + 150.0 == pytest.approx(own.distance(point, 0)[0], abs=1e-6)
+
+
+def test_a_robot_without_progress_escapes_after_patience_steps():
+    scenario = gap_scenario()
+    env = abc_env.parallel_env(scenario=scenario)
+    env.reset(seed=0)
+    view = env.unwrapped.world_view()
+    monitor = DeadlockMonitor(DeadlockConfig(deadlock_patience=3, deadlock_hold=2), 2.0)
+    field = geodesic_field(scenario)
+    objective = HeadingObjective(view, goal_metric="geodesic", geodesic=field)
+    flags = [monitor.update(objective, field)[0].tolist() for _ in range(6)]
+    # the same view every step: no progress; stuck at step 4 (3 steps after the first),
+    # escaping for 2 steps, then patience again
+    assert flags == [[False, False]] * 3 + [[True, True]] * 2 + [[False, False]]
+    assert monitor.stuck_events == 2
+    _, mixed = monitor.update(objective, field)
+    assert isinstance(mixed, EscapeField)
+    off = DeadlockMonitor(DeadlockConfig(deadlock_patience=0), 2.0)
+    assert not any(off.update(objective, field)[0].any() for _ in range(10))
+
+
+def test_deadlock_rule_brings_paper_o10_robot_7_through_a_parked_robot_s_gap():
+    """Seed 6: robot_7 stepped back and forth in front of the gap between the trapezoid
+    and robot_3 parked on its goal (docs/maps.md) until the rule was added."""
+    scenario = abc_env.load_scenario("paper_o10")
+    arrived, contacts = run_episode(
+        ABCPlanner(goal_metric="geodesic", deadlock_patience=0), scenario, 6
+    )
+    assert arrived.tolist() == [True] * 7 + [False] + [True] * 2 and contacts == 0
+    planner = ABCPlanner(goal_metric="geodesic")
+    arrived, contacts = run_episode(planner, scenario, 6)
+    assert arrived.all() and contacts == 0
+    assert planner.deadlock_escapes >= 1
+
+
+def test_deadlock_rule_brings_the_last_of_thirty_robots_home():
+    scenario = random_scenario(30, 8, 6, width=800, height=600, max_steps=300)
+    arrived, contacts = run_episode(
+        ABCPlanner(goal_metric="geodesic", deadlock_patience=0), scenario, 6
+    )
+    assert arrived.sum() == 29 and contacts == 0  # one robot stuck for 250 steps
+    planner = ABCPlanner(goal_metric="geodesic")
+    arrived, contacts = run_episode(planner, scenario, 6)
+    assert arrived.all() and contacts == 0
+    assert planner.deadlock_escapes >= 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [5, 8])
+def test_deadlock_rule_fires_and_hundred_robots_get_home(seed):
+    # benchmarks/bench_swarm_abc.py: the rule found 3 (seed 5) and 2 (seed 8) robots stuck
+    scenario = random_scenario(100, 12, seed, width=1280, height=960, max_steps=400)
+    planner = ABCPlanner(goal_metric="geodesic")
+    arrived, contacts = run_episode(planner, scenario, seed)
+    assert arrived.all() and contacts == 0
+    assert planner.deadlock_escapes >= 1
