@@ -193,9 +193,10 @@ def test_deadlock_rule_brings_the_last_of_thirty_robots_home():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [5, 8])
+@pytest.mark.parametrize("seed", [5, 6])
 def test_deadlock_rule_fires_and_hundred_robots_get_home(seed):
-    # benchmarks/bench_swarm_abc.py: the rule found 3 (seed 5) and 2 (seed 8) robots stuck
+    # benchmarks/bench_swarm_abc.py: the rule finds 3 (seed 5) and 1 (seed 6) robots stuck;
+    # with --deadlock-patience 0 these maps end 98% and 99% home after 400 steps
     scenario = random_scenario(100, 12, seed, width=1280, height=960, max_steps=400)
     planner = ABCPlanner(goal_metric="geodesic")
     arrived, contacts = run_episode(planner, scenario, seed)
