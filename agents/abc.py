@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from abc_env.agents import optimizer_kernels
 from abc_env.agents.checks import check_int
 from abc_env.agents.search import (
     BUDGET,
@@ -238,25 +239,36 @@ class ArtificialBeeColony:
         limit = n * dim if self.limit is None else self.limit
         evaluations, iterations = run_limit(self.budget, budget, iterations, n)
         counter = Budget(objective, evaluations, track_best=False)
-        colony = _Colony(initial_population(box, n, rng, initial), counter, _FITNESS[self.fitness])
+        colony = _Colony(initial_population(box, n, rng, initial), counter, _FITNESS[self.fitness],
+                         box)  # fmt: skip
         # Every cycle's random numbers at once (an upper bound of cycles), so a cycle
-        # costs few numpy calls; scouts draw theirs when they fly. Eq. 9 changes one
-        # element x_ij per bee: it works on flat indices i * D + j into the sources.
+        # costs few numpy calls (or compiled ones, agents.optimizer_kernels); scouts draw
+        # theirs when they fly. Eq. 9 changes one element x_ij per bee: the numpy path
+        # works on flat indices i * D + j into the sources.
         cycles = -(-counter.remaining // (2 * n)) if iterations is None else iterations
         partner = rng.integers(n - 1, size=(cycles, 2, n))
         column = rng.integers(dim, size=(cycles, 2, n))
         u = rng.uniform(-1.0, 1.0, size=(cycles, 2, n))
         spin = rng.random((cycles, n))
         rows = np.arange(n)
-        target = rows * dim + column  # (cycles, 2, n): where each bee's x_ij goes
-        employed_k = (partner[:, 0] + (partner[:, 0] >= rows)) * dim + column[:, 0]
+        employed_k = partner[:, 0] + (partner[:, 0] >= rows)  # (cycles, n): partner k != i
+        if colony.compiled is None:
+            target = rows * dim + column  # (cycles, 2, n): where each bee's x_ij goes
+            employed_k = employed_k * dim + column[:, 0]
         for cycle in range(cycles):
-            colony.employed(box, target[cycle, 0], employed_k[cycle], u[cycle, 0],
-                            column[cycle, 0])  # fmt: skip
+            if colony.compiled is None:
+                colony.employed(box, target[cycle, 0], employed_k[cycle], u[cycle, 0],
+                                column[cycle, 0])  # fmt: skip
+            else:
+                colony.employed_compiled(employed_k[cycle], column[cycle, 0], u[cycle, 0])
             if counter.remaining == 0:
                 break
-            colony.onlookers(box, spin[cycle], partner[cycle, 1], column[cycle, 1],
-                             u[cycle, 1], target[cycle, 1])  # fmt: skip
+            if colony.compiled is None:
+                colony.onlookers(box, spin[cycle], partner[cycle, 1], column[cycle, 1],
+                                 u[cycle, 1], target[cycle, 1])  # fmt: skip
+            else:
+                colony.onlookers_compiled(spin[cycle], partner[cycle, 1], column[cycle, 1],
+                                          u[cycle, 1])  # fmt: skip
             colony.scout(box, rng, limit, every=self.scouts == "all")
             if counter.remaining == 0:
                 break
@@ -290,14 +302,27 @@ class ArtificialBeeColony:
 class _Colony:
     """The food sources of one :meth:`ArtificialBeeColony.minimize` run and its phases.
 
+    The phases run on numpy (:meth:`employed`, :meth:`onlookers`) or, when numba is
+    installed and the box is one the kernels cover, on the compiled kernels of
+    :mod:`agents.optimizer_kernels` (:meth:`employed_compiled`,
+    :meth:`onlookers_compiled`), with bit-identical results.
+
     Args:
         sources: (n, D) initial sources (modified in place as the colony improves).
         counter: the run's evaluation budget (scores the initial sources now).
         fitness: ``(n,) costs -> (n,)`` onlooker fitness (eq. 8 or ranking).
+        box: the search box (decides whether the compiled phases apply; None: numpy).
+
+    Attributes:
+        compiled: the box's constants for the kernels, or None for the numpy phases.
     """
 
     def __init__(
-        self, sources: np.ndarray, counter: Budget, fitness: Callable[[np.ndarray], np.ndarray]
+        self,
+        sources: np.ndarray,
+        counter: Budget,
+        fitness: Callable[[np.ndarray], np.ndarray],
+        box: SearchBox | None = None,
     ) -> None:
         self.n = n = len(sources)
         self.dim = sources.shape[1]
@@ -312,7 +337,46 @@ class _Colony:
         self.kept: tuple[float, np.ndarray | None] = (np.inf, None)  # best scouted-out source
         self.fitness = fitness
         self.scouted = 0
-        self.pressure: list[tuple[float, float]] = []  # best/worst, best/median per phase
+        self.wheels: list[np.ndarray] = []  # the fitness of every onlooker phase
+        kernels = optimizer_kernels.KERNELS
+        self.compiled = None
+        if kernels is not None and box is not None:
+            self.compiled = optimizer_kernels.box_constants(box)
+        self.chosen = np.empty(n, dtype=np.int64)
+        self.most_trials: int | None = None  # the compiled phases' largest trial count
+
+    def employed_compiled(self, partner: np.ndarray, column: np.ndarray, u: np.ndarray) -> None:
+        """:meth:`employed` on the compiled kernels.
+
+        Args:
+            partner: (n,) each bee's partner source k != i.
+            column: (n,) the dimension j.
+            u: (n,) eq. 9 factors.
+        """
+        kernels = optimizer_kernels.KERNELS
+        count = min(self.n, self.counter.remaining)
+        kernels.abc_employed(self.sources, self.candidates, count, partner, column, u,
+                             *self.compiled)  # fmt: skip
+        candidate_costs = self.counter(self.candidates[:count])
+        kernels.abc_select_employed(self.sources, self.costs, self.trials, self.candidates,
+                                    candidate_costs, count)  # fmt: skip
+
+    def onlookers_compiled(
+        self, spin: np.ndarray, draw: np.ndarray, j: np.ndarray, u: np.ndarray
+    ) -> None:
+        """:meth:`onlookers` on the compiled kernels (arguments as there, no ``target``)."""
+        kernels = optimizer_kernels.KERNELS
+        count = min(self.n, self.counter.remaining)
+        paper = self.fitness is abc_fitness  # eq. 8 is computed in the kernel
+        fitness = np.empty(self.n) if paper else self.fitness(self.costs)
+        self.wheels.append(fitness)
+        kernels.abc_onlookers(self.sources, self.costs, self.candidates, self.chosen, fitness,
+                              paper, spin, draw, j, u, count, *self.compiled)  # fmt: skip
+        candidate_costs = self.counter(self.candidates[:count])
+        self.most_trials = kernels.abc_select_onlookers(
+            self.sources, self.costs, self.trials, self.candidates, candidate_costs,
+            self.chosen, count,
+        )  # fmt: skip
 
     def employed(
         self,
@@ -368,8 +432,7 @@ class _Colony:
         sources, costs, trials, flat = self.sources, self.costs, self.trials, self.flat
         count = min(n, self.counter.remaining)
         fitness = self.fitness(costs)
-        best = fitness.max()
-        self.pressure.append((float(best / fitness.min()), float(best / np.median(fitness))))
+        self.wheels.append(fitness)
         wheel = np.cumsum(fitness)
         chosen = np.searchsorted(wheel, spin[:count] * wheel[-1], side="right")
         np.minimum(chosen, n - 1, out=chosen)
@@ -407,23 +470,36 @@ class _Colony:
                 most-tried one (Karaboga's code). A budget running out stops the
                 scouts early (most-tried first).
         """
+        if self.most_trials is not None and self.most_trials <= limit:
+            return  # known from the compiled onlooker phase: no source is exhausted
         if every:
             worn = np.flatnonzero(self.trials > limit)
             worn = worn[np.argsort(-self.trials[worn], kind="stable")]
         else:
             most = int(self.trials.argmax())
             worn = np.array([most] if self.trials[most] > limit else [], dtype=np.int64)
-        for index in worn[: self.counter.remaining].tolist():
+        worn = worn[: self.counter.remaining]
+        if not len(worn):
+            return
+        for index in worn.tolist():  # the best source thrown away, before any is replaced
             if self.costs[index] < self.kept[0]:
                 self.kept = (float(self.costs[index]), self.sources[index].copy())
-            self.sources[index] = box.uniform(rng, 1)[0]
-            self.costs[index] = self.counter(self.sources[index : index + 1])[0]
-            self.trials[index] = 0
-            self.scouted += 1
+        # One row each, most-tried first: the same draws as one call per scout, and the
+        # objective scores each row on its own, so one call scores them all.
+        self.sources[worn] = box.uniform(rng, len(worn))
+        self.costs[worn] = self.counter(self.sources[worn])
+        self.trials[worn] = 0
+        self.scouted += len(worn)
+        self.most_trials = None
 
     def stats(self) -> dict[str, float]:
         """Scouts flown; the best-to-worst and best-to-median fitness ratios (medians)."""
-        worst, median = np.median(self.pressure, axis=0) if self.pressure else (np.nan, np.nan)
+        worst = median = np.nan
+        if self.wheels:
+            wheels = np.array(self.wheels)  # (phases, n)
+            best = wheels.max(axis=1)
+            pressure = np.stack([best / wheels.min(axis=1), best / np.median(wheels, axis=1)])
+            worst, median = np.median(pressure, axis=1)
         return {
             "scouts_per_step": float(self.scouted),
             "selection_pressure": float(worst),

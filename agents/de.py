@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from abc_env.agents import optimizer_kernels
 from abc_env.agents.checks import check_int, check_real
 from abc_env.agents.search import (
     BUDGET,
@@ -38,8 +39,12 @@ def _distinct_others(rng: np.random.Generator, rounds: int, n: int, count: int) 
     ``n - 1 - m`` members left, mapped past the ones excluded so far (i and the earlier
     picks, in ascending order). A few numpy calls on (rounds, n) arrays in all.
     """
-    excluded = np.broadcast_to(np.arange(n)[None, :, None], (rounds, n, 1))
     picks = np.empty((rounds, n, count), dtype=np.int64)
+    if optimizer_kernels.KERNELS is not None:  # the same draws, mapped by compiled loops
+        draws = np.stack([rng.integers(n - 1 - m, size=(rounds, n)) for m in range(count)])
+        optimizer_kernels.KERNELS.de_distinct(draws, picks)
+        return picks
+    excluded = np.broadcast_to(np.arange(n)[None, :, None], (rounds, n, 1))
     for m in range(count):
         pick = rng.integers(n - 1 - m, size=(rounds, n))
         for e in range(m + 1):  # excluded sorted ascending along its last axis
@@ -228,12 +233,23 @@ class DifferentialEvolution:
         forced = rng.integers(dim, size=(generations, n))  # one gene from the mutant
         cross[np.arange(generations)[:, None], np.arange(n)[None, :], forced] = True
         parent = ~cross  # where a trial keeps its target's gene
-        bring_in = box.fold if reach * self.factor <= 2.0 or not box.periodic else box.project
+        folds = reach * self.factor <= 2.0 or not box.periodic
+        bring_in = box.fold if folds else box.project
+        kernels = optimizer_kernels.KERNELS
+        compiled = None if kernels is None else optimizer_kernels.box_constants(box)
+        if mutate is not _rand_1 or not folds:
+            compiled = None  # the kernels cover rand/1 brought in by one fold
+        trials = np.empty_like(members)
         for generation in range(generations):
+            count = min(n, counter.remaining)
+            if compiled is not None:  # the same arithmetic, compiled
+                kernels.de_rand_1(members, others[generation], parent[generation], self.factor,
+                                  trials, *compiled)  # fmt: skip
+                kernels.de_select(members, costs, trials, counter(trials[:count]), count)
+                continue
             trials = mutate(members, costs, self.factor, box, others[generation])
             np.copyto(trials, members, where=parent[generation])
             trials = bring_in(trials)
-            count = min(n, counter.remaining)
             trial_costs = counter(trials[:count])
             # Greedy one-to-one selection; a trial as good as its target replaces it.
             keep = trial_costs <= costs[:count]

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from abc_env.agents import optimizer_kernels
 from abc_env.agents.checks import check_int, check_real
 from abc_env.agents.search import (
     BUDGET,
@@ -152,7 +153,17 @@ class ParticleSwarm:
         pulls = rng.random((iterations, 2, n, dim))  # r1, r2 of every iteration at once
         pulls[:, 0] *= self.cognitive
         pulls[:, 1] *= self.social
+        kernels = optimizer_kernels.KERNELS
+        compiled = None if kernels is None else optimizer_kernels.box_constants(box)
         for iteration in range(iterations):
+            count = min(n, counter.remaining)
+            if compiled is not None:  # the same arithmetic, compiled
+                kernels.pso_move(positions, velocities, best_positions, best_costs,
+                                 pulls[iteration, 0], pulls[iteration, 1], self.inertia, clamp,
+                                 *compiled)  # fmt: skip
+                kernels.pso_select(positions, counter(positions[:count]), best_positions,
+                                   best_costs, count)  # fmt: skip
+                continue
             leader = best_positions[int(best_costs.argmin())]
             velocities *= self.inertia
             pull = box.arc(best_positions, positions)
@@ -165,7 +176,6 @@ class ParticleSwarm:
             np.maximum(velocities, -clamp, out=velocities)
             positions += velocities
             box.fold(positions)  # |velocity| <= v_max * width <= width: one fold
-            count = min(n, counter.remaining)
             costs = counter(positions[:count])
             improved = costs < best_costs[:count]
             np.copyto(best_positions[:count], positions[:count], where=improved[:, None])

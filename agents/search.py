@@ -8,6 +8,7 @@ rows scored, i.e. objective evaluations.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -270,8 +271,15 @@ class SearchBox:
 
 
 def headings_box(dim: int) -> SearchBox:
-    """The periodic box (-pi, pi]^dim of ``dim`` absolute headings, radians."""
-    dim = check_int("dim", dim, minimum=1)
+    """The periodic box (-pi, pi]^dim of ``dim`` absolute headings, radians.
+
+    Boxes are immutable, so one box per ``dim`` is built and then reused.
+    """
+    return _headings_box(check_int("dim", dim, minimum=1))
+
+
+@functools.lru_cache(maxsize=64)
+def _headings_box(dim: int) -> SearchBox:
     return SearchBox(np.full(dim, -np.pi), np.full(dim, np.pi), periodic=True)
 
 

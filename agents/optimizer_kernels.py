@@ -1,0 +1,268 @@
+"""Compiled bookkeeping of the ABC, DE and PSO loops (numba, optional).
+
+An optimizer step between two objective calls (make the candidates by eq. 9, a DE
+mutation and crossover, or a PSO move; then greedy selection) is a few dozen small numpy
+calls whose fixed cost (~1-2 us each) rivals the arithmetic on a 50 x 10 population.
+These kernels do the same arithmetic as loops, in the same order per element and with
+no fast-math, so they give bit-identical populations (a test compares the two paths
+on several seeds and objectives). Every random number is still drawn by the callers
+from their numpy Generator, exactly as on the numpy path; the kernels only compute.
+
+They cover boxes whose dimensions share one pair of bounds and that either clip or wrap
+around a centred interval (the headings' (-pi, pi]); the optimizers use numpy for any
+other box. Install with ``pip install -e ".[fast]"``; ``ABC_ENV_NO_NUMBA=1`` selects
+numpy.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, NamedTuple
+
+import numpy as np
+
+__all__ = ["KERNELS", "Kernels", "box_constants"]
+
+
+class Kernels(NamedTuple):
+    """The compiled functions (see :func:`_load` for each one's contract)."""
+
+    abc_employed: Any
+    abc_onlookers: Any
+    abc_select_employed: Any
+    abc_select_onlookers: Any
+    de_rand_1: Any
+    de_select: Any
+    de_distinct: Any
+    pso_move: Any
+    pso_select: Any
+
+
+def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
+    """``(periodic, lower, upper, width, 1 / width)`` of a box the kernels cover, else None.
+
+    Args:
+        box: an :class:`agents.search.SearchBox`.
+    """
+    if not box.uniform_bounds or (box.periodic and not box._centred):
+        return None
+    lower, upper, width = box._same
+    return bool(box.periodic), lower, upper, width, 1.0 / width
+
+
+def _load() -> Kernels | None:
+    if os.environ.get("ABC_ENV_NO_NUMBA"):
+        return None
+    try:
+        import numba
+    except ImportError:
+        return None
+    elements = _elements(numba)
+    return Kernels(*_abc(numba, *elements), *_de(numba, *elements), *_pso(numba, *elements))
+
+
+def _elements(numba: Any) -> tuple[Any, Any, Any]:
+    """One element's box arithmetic: ``bring_in``, ``arc``, ``eq9`` (inlined)."""
+
+    @numba.njit(cache=True, fastmath=False, inline="always")
+    def bring_in(x, periodic, lower, upper, width, inverse):
+        # SearchBox.fold of one value: subtract whole turns (centred periodic) or clip.
+        if periodic:
+            return x - np.rint(x * inverse) * width
+        return max(min(x, upper), lower)
+
+    @numba.njit(cache=True, fastmath=False, inline="always")
+    def arc(a, b, periodic, width, inverse):
+        # SearchBox.arc of one pair: a - b, as the shortest signed arc when periodic.
+        delta = a - b
+        if periodic:
+            delta = delta - np.rint(delta * inverse) * width
+        return delta
+
+    @numba.njit(cache=True, fastmath=False, inline="always")
+    def eq9(x, partner, u, periodic, lower, upper, width, inverse):
+        # ArtificialBeeColony._step of one element: x + u (x - partner), brought in.
+        return bring_in(arc(x, partner, periodic, width, inverse) * u + x,
+                        periodic, lower, upper, width, inverse)  # fmt: skip
+
+    return bring_in, arc, eq9
+
+
+def _abc(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
+    """The ABC phases: make the candidates, then greedy selection."""
+    jit = numba.njit(cache=True, fastmath=False)
+
+    @jit
+    def abc_employed(sources, candidates, count, partner, column, u, periodic, lower,
+                     upper, width, inverse):  # fmt: skip
+        # Rows [:count] of candidates: source i with element column[i] moved by eq. 9
+        # towards/away from source partner[i] (already mapped past i).
+        dim = sources.shape[1]
+        for i in range(count):
+            for d in range(dim):
+                candidates[i, d] = sources[i, d]
+            j = column[i]
+            candidates[i, j] = eq9(sources[i, j], sources[partner[i], j], u[i], periodic,
+                                   lower, upper, width, inverse)  # fmt: skip
+
+    @jit
+    def abc_select_employed(sources, costs, trials, candidates, candidate_costs, count):
+        # Greedy selection of the employed phase: a strictly better neighbour replaces
+        # its source (trials reset), otherwise the trial count grows by one.
+        for i in range(count):
+            if candidate_costs[i] < costs[i]:
+                sources[i, :] = candidates[i, :]
+                costs[i] = candidate_costs[i]
+                trials[i] = 0
+            else:
+                trials[i] += 1
+
+    @jit
+    def abc_onlookers(sources, costs, candidates, chosen, fitness, paper, spin, draw, column,
+                      u, count, periodic, lower, upper, width, inverse):  # fmt: skip
+        # Roulette on the cumulative fitness (np.cumsum, np.searchsorted side="right"),
+        # then eq. 9 on the chosen source with partner draw (mapped past it). With
+        # paper, fitness is first filled with agents.abc.abc_fitness(costs) (eq. 8).
+        n, dim = sources.shape
+        if paper:
+            for i in range(n):
+                c = costs[i]
+                fitness[i] = 1.0 / (1.0 + c) if c >= 0.0 else 1.0 + abs(c)
+        wheel = np.empty(n)
+        total = 0.0
+        for i in range(n):
+            total += fitness[i]
+            wheel[i] = total
+        for b in range(count):
+            value = spin[b] * wheel[n - 1]
+            low, high = 0, n  # the first index whose wheel exceeds value
+            while low < high:
+                middle = (low + high) // 2
+                if wheel[middle] <= value:
+                    low = middle + 1
+                else:
+                    high = middle
+            c = min(low, n - 1)
+            chosen[b] = c
+            k = draw[b] + (draw[b] >= c)
+            for d in range(dim):
+                candidates[b, d] = sources[c, d]
+            j = column[b]
+            candidates[b, j] = eq9(sources[c, j], sources[k, j], u[b], periodic, lower,
+                                   upper, width, inverse)  # fmt: skip
+
+    @jit
+    def abc_select_onlookers(sources, costs, trials, candidates, candidate_costs, chosen,
+                             count):  # fmt: skip
+        # Each picked source keeps its best onlooker (the first bee on a tie) if that
+        # beats it (trials reset); else its trials grow by the onlookers that picked it.
+        # Returns the largest trial count after the phase.
+        n = len(costs)
+        best = costs.copy()
+        winner = np.full(n, -1)
+        for b in range(count):
+            c = chosen[b]
+            trials[c] += 1
+            if candidate_costs[b] < best[c]:
+                best[c] = candidate_costs[b]
+                winner[c] = b
+        for c in range(n):
+            if winner[c] >= 0:
+                sources[c, :] = candidates[winner[c], :]
+                costs[c] = best[c]
+                trials[c] = 0
+        return trials.max()
+
+    return abc_employed, abc_onlookers, abc_select_employed, abc_select_onlookers
+
+
+def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
+    """DE/rand/1/bin trials, greedy selection, and the distinct partners' mapping."""
+    jit = numba.njit(cache=True, fastmath=False)
+
+    @jit
+    def de_rand_1(members, others, parent, factor, trials, periodic, lower, upper, width,
+                  inverse):  # fmt: skip
+        # DE/rand/1 with binomial crossover: the mutant x_r1 + F (x_r2 - x_r3) where
+        # parent is False, the target's gene where it is True; every gene brought in.
+        n, dim = members.shape
+        for i in range(n):
+            r1, r2, r3 = others[i, 0], others[i, 1], others[i, 2]
+            for d in range(dim):
+                if parent[i, d]:
+                    value = members[i, d]
+                else:
+                    value = arc(members[r2, d], members[r3, d], periodic, width, inverse)
+                    value = value * factor + members[r1, d]
+                trials[i, d] = bring_in(value, periodic, lower, upper, width, inverse)
+
+    @jit
+    def de_select(members, costs, trials, trial_costs, count):
+        # Greedy one-to-one selection; a trial as good as its target replaces it.
+        for i in range(count):
+            if trial_costs[i] <= costs[i]:
+                members[i, :] = trials[i, :]
+                costs[i] = trial_costs[i]
+
+    @jit
+    def de_distinct(draws, picks):
+        # agents.de._distinct_others after its draws: pick m of member i is draws[m]
+        # (uniform over the n - 1 - m members left) mapped past i and the earlier picks,
+        # in ascending order (each step past one moves the pick up by one).
+        count, rounds, n = draws.shape
+        excluded = np.empty(count + 1, dtype=np.int64)
+        for r in range(rounds):
+            for i in range(n):
+                excluded[0] = i
+                for m in range(count):
+                    pick = draws[m, r, i]
+                    for e in range(m + 1):
+                        if pick >= excluded[e]:
+                            pick += 1
+                    picks[r, i, m] = pick
+                    slot = m + 1  # insert, keeping excluded[: m + 2] sorted
+                    while slot > 0 and excluded[slot - 1] > pick:
+                        excluded[slot] = excluded[slot - 1]
+                        slot -= 1
+                    excluded[slot] = pick
+
+    return de_rand_1, de_select, de_distinct
+
+
+def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
+    """The PSO move and the personal bests' update."""
+    jit = numba.njit(cache=True, fastmath=False)
+
+    @jit
+    def pso_move(positions, velocities, best_positions, best_costs, cognitive, social,
+                 inertia, clamp, periodic, lower, upper, width, inverse):  # fmt: skip
+        # v = w v + r1 c1 arc(pbest, x) + r2 c2 arc(gbest, x), clamped; x += v, brought in.
+        # gbest is the first particle of least best cost (argmin).
+        n, dim = positions.shape
+        leader = 0
+        for i in range(1, n):
+            if best_costs[i] < best_costs[leader]:
+                leader = i
+        for i in range(n):
+            for d in range(dim):
+                x = positions[i, d]
+                v = velocities[i, d] * inertia
+                v = v + arc(best_positions[i, d], x, periodic, width, inverse) * cognitive[i, d]
+                v = v + arc(best_positions[leader, d], x, periodic, width, inverse) * social[i, d]
+                v = max(min(v, clamp[d]), -clamp[d])
+                velocities[i, d] = v
+                positions[i, d] = bring_in(x + v, periodic, lower, upper, width, inverse)
+
+    @jit
+    def pso_select(positions, costs, best_positions, best_costs, count):
+        # A particle's personal best moves to its position where that is strictly better.
+        for i in range(count):
+            if costs[i] < best_costs[i]:
+                best_positions[i, :] = positions[i, :]
+                best_costs[i] = costs[i]
+
+    return pso_move, pso_select
+
+
+KERNELS: Kernels | None = _load()
+"""The compiled kernels, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
