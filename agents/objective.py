@@ -180,11 +180,7 @@ class HeadingObjective:
     ) -> None:
         """Keep, per robot, the edges, vertices and parked discs it can reach this step."""
         d = self.dim
-        xmin, ymin, xmax, ymax = view.bounds
-        corners = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]], float)
-        walls = np.stack([corners, np.roll(corners, -1, axis=0)], axis=1)
-        edges = np.concatenate([geometry.polygon_edges(list(view.obstacles)), walls])
-        vertices = np.concatenate(list(view.obstacles)) if view.obstacles else np.zeros((0, 2))
+        edges, vertices = _static_geometry(view.obstacles, view.bounds)
         reach = self.obstacle_range + a  # an edge farther than s + reach leaves d_obs capped
         if d:
             edge_distance = geometry.point_segment_distance(
@@ -433,6 +429,41 @@ class HeadingObjective:
         """(P, D) each robot's violation depth against obstacles, walls, parked robots."""
         moves = self._moves(self._checked(thetas))
         return self._static_depth(moves, self._clearance(moves))
+
+
+_GEOMETRY_CACHE: dict[int, tuple[Any, tuple, np.ndarray, np.ndarray]] = {}
+_GEOMETRY_CACHE_SIZE = 16
+
+
+def _static_geometry(
+    obstacles: tuple[np.ndarray, ...], bounds: tuple[float, float, float, float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(E, 2, 2) obstacle edges then the four walls, and (V, 2) obstacle vertices.
+
+    A scenario's views share one tuple of read-only polygons, so for such a tuple the
+    arrays are built once per bounds and reused at every step (read-only). The cache
+    holds the tuple itself, so its id cannot be reused by another object while the
+    entry lives; anything else (a list, writable polygons) is built afresh.
+    """
+    key = id(obstacles)
+    entry = _GEOMETRY_CACHE.get(key)
+    if entry is not None and entry[0] is obstacles and entry[1] == tuple(bounds):
+        return entry[2], entry[3]
+    cacheable = isinstance(obstacles, tuple) and not any(
+        np.asarray(polygon).flags.writeable for polygon in obstacles
+    )
+    xmin, ymin, xmax, ymax = bounds
+    corners = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]], float)
+    walls = np.stack([corners, np.roll(corners, -1, axis=0)], axis=1)
+    edges = np.concatenate([geometry.polygon_edges(list(obstacles)), walls])
+    vertices = np.concatenate(list(obstacles)) if obstacles else np.zeros((0, 2))
+    for array in (edges, vertices):
+        array.setflags(write=False)
+    if cacheable:
+        if len(_GEOMETRY_CACHE) >= _GEOMETRY_CACHE_SIZE:
+            _GEOMETRY_CACHE.pop(next(iter(_GEOMETRY_CACHE)))  # the oldest entry
+        _GEOMETRY_CACHE[key] = (obstacles, tuple(bounds), edges, vertices)
+    return edges, vertices
 
 
 _row_sum = functools.partial(np.add.reduce, axis=1)
