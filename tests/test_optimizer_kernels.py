@@ -1,0 +1,101 @@
+"""The compiled optimizer loops (agents.optimizer_kernels) give the numpy results bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import abc_env
+from abc_env.agents import optimizer_kernels
+from abc_env.agents.abc import ArtificialBeeColony
+from abc_env.agents.de import DifferentialEvolution, _distinct_others
+from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
+from abc_env.agents.pso import ParticleSwarm
+from abc_env.agents.search import SearchBox, headings_box
+
+pytestmark = pytest.mark.skipif(
+    optimizer_kernels.KERNELS is None,
+    reason="the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA",
+)
+
+DIM = 6
+
+
+def sphere(x: np.ndarray) -> np.ndarray:
+    return np.sum(x * x, axis=1)
+
+
+def rastrigin(x: np.ndarray) -> np.ndarray:
+    return 10.0 * x.shape[1] + np.sum(x * x - 10.0 * np.cos(2.0 * np.pi * x), axis=1)
+
+
+def shifted(x: np.ndarray) -> np.ndarray:  # optimum at 3: across the wrap of (-pi, pi]
+    return np.sum((x - 3.0) ** 2, axis=1)
+
+
+BOXES = {
+    "clip": SearchBox(np.full(DIM, -5.12), np.full(DIM, 5.12)),
+    "headings": headings_box(DIM),
+}
+
+OPTIMIZERS = {
+    "abc": lambda: ArtificialBeeColony(n_sources=20, budget=1500),
+    "abc-one-scout": lambda: ArtificialBeeColony(n_sources=20, budget=1500, limit=3, scouts="one"),
+    "abc-rank": lambda: ArtificialBeeColony(n_sources=20, budget=1517, limit=2, fitness="rank"),
+    "de": lambda: DifferentialEvolution(population=20, budget=1510),
+    "de-best": lambda: DifferentialEvolution(population=20, budget=1500, strategy="best/1/bin"),
+    "pso": lambda: ParticleSwarm(swarm=20, budget=1510),
+}
+
+
+def _run(make, function, box, seed, initial):
+    optimizer = make()
+    result = optimizer.minimize(function, box, np.random.default_rng(seed), initial)
+    return result.x.tobytes(), result.cost, result.evaluations, getattr(optimizer, "last_stats", None)
+
+
+@pytest.mark.parametrize("box", sorted(BOXES))
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_compiled_and_numpy_optimizers_give_identical_results(name, box, monkeypatch):
+    runs = [
+        (function, seed, np.full((2, DIM), 0.3) if seed == 1 else None)
+        for function in (sphere, rastrigin, shifted)
+        for seed in range(3)
+    ]
+    compiled = [_run(OPTIMIZERS[name], f, BOXES[box], s, i) for f, s, i in runs]
+    monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
+    numpy = [_run(OPTIMIZERS[name], f, BOXES[box], s, i) for f, s, i in runs]
+    assert compiled == numpy
+    if name.startswith("abc") and box == "clip":  # scouts flew: the batched scouts agree
+        assert any(stats["scouts_per_step"] > 0 for *_, stats in compiled)
+
+
+def test_compiled_distinct_picks_are_the_numpy_ones(monkeypatch):
+    for count in (1, 2, 3):
+        compiled = _distinct_others(np.random.default_rng(count), 7, 9, count)
+        monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
+        numpy = _distinct_others(np.random.default_rng(count), 7, 9, count)
+        monkeypatch.undo()
+        np.testing.assert_array_equal(compiled, numpy)
+        rows = np.concatenate([compiled, np.broadcast_to(np.arange(9)[None, :, None], (7, 9, 1))], 2)
+        assert all(len(set(row)) == count + 1 for row in rows.reshape(-1, count + 1).tolist())
+
+
+def _headings(planner_type, steps: int = 12) -> list[list[tuple[str, bytes]]]:
+    env = abc_env.parallel_env(scenario="paper_o8", n_robots=10)
+    observations, _ = env.reset(seed=5)
+    planner = planner_type()
+    planner.reset(env.unwrapped.scenario, 5)
+    sent = []
+    for _ in range(steps):
+        actions = planner.act(observations, env.unwrapped.world_view())
+        sent.append(sorted((agent, a.tobytes()) for agent, a in actions.items()))
+        observations, *_ = env.step(actions)
+    return sent
+
+
+@pytest.mark.parametrize("planner_type", [ABCPlanner, DEPlanner, PSOPlanner])
+def test_planners_send_the_same_headings_on_both_paths(planner_type, monkeypatch):
+    compiled = _headings(planner_type)
+    monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
+    assert _headings(planner_type) == compiled
