@@ -242,7 +242,7 @@ class DifferentialEvolution:
         trials = np.empty_like(members)
         for generation in range(generations):
             count = min(n, counter.remaining)
-            if compiled is not None:  # the same arithmetic, compiled
+            if kernels is not None and compiled is not None:  # the same arithmetic, compiled
                 kernels.de_rand_1(members, others[generation], parent[generation], self.factor,
                                   trials, *compiled)  # fmt: skip
                 kernels.de_select(members, costs, trials, counter(trials[:count]), count)

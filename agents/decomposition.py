@@ -211,7 +211,8 @@ def _optimize_group(
     """
     optimizer = planner.optimizer
     box = headings_box(sub.dim)
-    best_x, best_cost, used = None, np.inf, 0
+    best_x: np.ndarray | None = None
+    best_cost, used = np.inf, 0
     for round_ in range(REPAIR_ROUNDS + 1):
         if planner.iterations is None:
             result = optimizer.minimize(sub.evaluate, box, rng, initial,
@@ -220,11 +221,12 @@ def _optimize_group(
             result = optimizer.minimize(sub.evaluate, box, rng, initial,
                                         iterations=planner.iterations * 2**round_)  # fmt: skip
         used += result.evaluations
-        if result.cost < best_cost:
+        if best_x is None or result.cost < best_cost:
             best_x, best_cost = result.x, result.cost
         if _feasible(sub, best_x):
             break
         initial = np.concatenate([best_x[None, :], initial])
+    assert best_x is not None  # the loop runs at least once
     return best_x, used
 
 

@@ -77,7 +77,7 @@ def _agents_help() -> str:
     """The agents and their ``--set`` options, generated from the registry table."""
     lines = ["agents and their --set options:"]
     for name, spec in AGENTS.items():
-        options = ", ".join(agent_options(name))
+        options = ", ".join(agent_options(name)) or "(its extra is not installed here)"
         lines.append(f"  {name:<10} {spec.summary}; options: {options}")
     lines.append("  module:Class   any Policy class, built with no arguments")
     lines.append(f"built-in scenarios: {', '.join(BUILTIN_SCENARIOS)}")

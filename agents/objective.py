@@ -19,6 +19,7 @@ import numpy as np
 from abc_env import geometry
 from abc_env.agents.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
+from abc_env.agents.objective_geometry import as_complex, ragged, static_geometry
 from abc_env.agents.search import configured
 from abc_env.world_view import WorldView
 
@@ -50,27 +51,6 @@ class ObjectiveTerms:
     def total(self) -> np.ndarray:
         """(P,) float64, the objective value: the sum of the terms."""
         return self.goal + self.team + self.obstacle + self.infeasible
-
-
-def _ragged(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Flatten per-robot selections, each closed by a dummy slot (index -1).
-
-    Args:
-        keep: (n, M) bool, which of the M items each robot keeps.
-
-    Returns:
-        ``(robot, item, starts)``: (S,) robot of each slot, (S,) item index (-1 for the
-        dummy), and (n,) the first slot of each robot, for ``ufunc.reduceat``; slots
-        run robot by robot, items ascending, the dummy last.
-    """
-    n, m = keep.shape
-    closed = np.ones((n, m + 1), dtype=bool)
-    closed[:, :m] = keep
-    robot, item = np.nonzero(closed)
-    item[item == m] = -1
-    starts = np.zeros(n, dtype=np.int64)
-    np.cumsum(closed.sum(axis=1)[:-1], out=starts[1:])
-    return robot, item, starts
 
 
 class HeadingObjective:
@@ -161,7 +141,7 @@ class HeadingObjective:
         for array in (p, goals, s):
             array.setflags(write=False)
         self.dim = d = len(self.moving)
-        self._to_goal = _complex(goals - p)  # (D,) complex
+        self._to_goal = as_complex(goals - p)  # (D,) complex
         self._field = None
         if goal_metric == "geodesic" and d:
             field = geodesic
@@ -180,7 +160,7 @@ class HeadingObjective:
     ) -> None:
         """Keep, per robot, the edges, vertices and parked discs it can reach this step."""
         d = self.dim
-        edges, vertices = _static_geometry(view.obstacles, view.bounds)
+        edges, vertices = static_geometry(view.obstacles, view.bounds)
         reach = self.obstacle_range + a  # an edge farther than s + reach leaves d_obs capped
         if d:
             edge_distance = geometry.point_segment_distance(
@@ -190,17 +170,17 @@ class HeadingObjective:
             edge_distance = np.zeros((0, len(edges)))
         disc_distance = np.linalg.norm(p[:, None, :] - parked[None, :, :], axis=-1)  # (D, K)
         vertex_distance = np.linalg.norm(p[:, None, :] - vertices[None, :, :], axis=-1)
-        origin = _complex(p)
+        origin = as_complex(p)
         # Clearance block: per robot, the edges and parked discs within reach and a far
         # dummy. A disc is a zero-length edge whose distance is offset by its radius.
         segments = np.concatenate([edges, np.repeat(parked[:, None, :], 2, axis=1)])
         offsets = np.concatenate([np.zeros(len(edges)), np.full(len(parked), a)])
         keep = np.concatenate([edge_distance, disc_distance], axis=1) - offsets - s[:, None]
         keep = keep <= reach + _SLACK
-        robot, item, self._edge_starts = _ragged(keep)
+        robot, item, self._edge_starts = ragged(keep)
         real = item >= 0
-        tail = np.where(real, _complex(segments[item, 0]), origin[robot] + _FAR)
-        along = np.where(real, _complex(segments[item, 1] - segments[item, 0]), 0.0)
+        tail = np.where(real, as_complex(segments[item, 0]), origin[robot] + _FAR)
+        along = np.where(real, as_complex(segments[item, 1] - segments[item, 0]), 0.0)
         length2 = along.real**2 + along.imag**2
         self._edge_robot = robot
         self._edge_w = tail - origin[robot]
@@ -215,9 +195,9 @@ class HeadingObjective:
         points = np.concatenate([vertices, parked, np.zeros((1, 2))])
         point_distance = np.concatenate([vertex_distance, disc_distance], axis=1)
         near = point_distance <= s[:, None] + thresholds[:-1] + _SLACK
-        robot, item, self._point_starts = _ragged(near)
+        robot, item, self._point_starts = ragged(near)
         real = item >= 0
-        w = np.where(real, _complex(points[item]) - origin[robot], _FAR)
+        w = np.where(real, as_complex(points[item]) - origin[robot], _FAR)
         s2 = s[robot] ** 2
         self._point_robot = robot
         self._point_w = w
@@ -243,7 +223,7 @@ class HeadingObjective:
     def _build_team(self, p: np.ndarray, s: np.ndarray, a: float) -> None:
         """Keep the pairs of moving robots that can come within 2a + margin this step."""
         first, second = np.triu_indices(self.dim, k=1)
-        gap = _complex(p[first] - p[second])
+        gap = as_complex(p[first] - p[second])
         near = np.abs(gap) <= s[first] + s[second] + 2.0 * a + self.margin + _SLACK
         self._team_i, self._team_j = first[near], second[near]
         self._team_g = gap[near]
@@ -431,46 +411,5 @@ class HeadingObjective:
         return self._static_depth(moves, self._clearance(moves))
 
 
-_GEOMETRY_CACHE: dict[int, tuple[Any, tuple, np.ndarray, np.ndarray]] = {}
-_GEOMETRY_CACHE_SIZE = 16
-
-
-def _static_geometry(
-    obstacles: tuple[np.ndarray, ...], bounds: tuple[float, float, float, float]
-) -> tuple[np.ndarray, np.ndarray]:
-    """(E, 2, 2) obstacle edges then the four walls, and (V, 2) obstacle vertices.
-
-    A scenario's views share one tuple of read-only polygons, so for such a tuple the
-    arrays are built once per bounds and reused at every step (read-only). The cache
-    holds the tuple itself, so its id cannot be reused by another object while the
-    entry lives; anything else (a list, writable polygons) is built afresh.
-    """
-    key = id(obstacles)
-    entry = _GEOMETRY_CACHE.get(key)
-    if entry is not None and entry[0] is obstacles and entry[1] == tuple(bounds):
-        return entry[2], entry[3]
-    cacheable = isinstance(obstacles, tuple) and not any(
-        np.asarray(polygon).flags.writeable for polygon in obstacles
-    )
-    xmin, ymin, xmax, ymax = bounds
-    corners = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]], float)
-    walls = np.stack([corners, np.roll(corners, -1, axis=0)], axis=1)
-    edges = np.concatenate([geometry.polygon_edges(list(obstacles)), walls])
-    vertices = np.concatenate(list(obstacles)) if obstacles else np.zeros((0, 2))
-    for array in (edges, vertices):
-        array.setflags(write=False)
-    if cacheable:
-        if len(_GEOMETRY_CACHE) >= _GEOMETRY_CACHE_SIZE:
-            _GEOMETRY_CACHE.pop(next(iter(_GEOMETRY_CACHE)))  # the oldest entry
-        _GEOMETRY_CACHE[key] = (obstacles, tuple(bounds), edges, vertices)
-    return edges, vertices
-
-
 _row_sum = functools.partial(np.add.reduce, axis=1)
 """(P, M) -> (P,) row sums, without ndarray.sum's Python-level wrapper."""
-
-
-def _complex(points: np.ndarray) -> np.ndarray:
-    """(..., 2) real points as (...,) complex ``x + iy``."""
-    points = np.asarray(points, dtype=np.float64)
-    return points[..., 0] + 1j * points[..., 1]

@@ -17,7 +17,6 @@ keyword arguments (``ABCPlanner(budget=500, c_team=100)``), and passes them thro
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -40,6 +39,8 @@ from abc_env.agents.search import (
     PROTOCOLS,
     configured,
     headings_box,
+    split_options,
+    take_options,
 )
 from abc_env.scenario import Scenario
 from abc_env.world_view import WorldView
@@ -127,24 +128,6 @@ class PlannerConfig:
             object.__setattr__(self, "iterations", iterations)
 
 
-def _split(kinds: tuple[type, ...], options: dict[str, Any]) -> list[dict[str, Any]]:
-    """Share keyword ``options`` out among the config types whose field each one names.
-
-    Raises:
-        ValueError: naming an option that is a field of none of ``kinds``.
-    """
-    parts: list[dict[str, Any]] = [{} for _ in kinds]
-    for name, value in options.items():
-        for part, kind in zip(parts, kinds, strict=True):
-            if name in {f.name for f in dataclasses.fields(kind)}:
-                part[name] = value
-                break
-        else:
-            known = sorted(f.name for kind in kinds for f in dataclasses.fields(kind))
-            raise ValueError(f"{name}: not a planner option (options: {', '.join(known)})")
-    return parts
-
-
 class SwarmPlanner:
     """A :class:`~abc_env.policy.Policy` that optimizes all headings at once each step.
 
@@ -211,7 +194,7 @@ class SwarmPlanner:
         planner: PlannerConfig | None = None,
         **options: Any,
     ) -> None:
-        objective_options, planner_options, deadlock_options = _split(
+        objective_options, planner_options, deadlock_options = split_options(
             (ObjectiveConfig, PlannerConfig, DeadlockConfig), options
         )
         self.objective_config = configured(ObjectiveConfig, objective, objective_options)
@@ -366,6 +349,7 @@ class SwarmPlanner:
             field = None
             if self.goal_metric == "geodesic":
                 field = geodesic_field(view.scenario, self.objective_config.field_spacing)
+            assert self._deadlock is not None  # made by reset, which act requires
             escaping, field = self._deadlock.update(objective, field)
             step = decomposed_headings(
                 self, objective, field, self._previous_headings(objective), escaping=escaping,
@@ -404,7 +388,7 @@ class ABCPlanner(SwarmPlanner):
     config_types = (ABCConfig, *SwarmPlanner.config_types)
 
     def __init__(self, abc: ABCConfig | None = None, **options: Any) -> None:
-        own, rest = _take(ABCConfig, options)
+        own, rest = take_options(ABCConfig, options)
         super().__init__(ArtificialBeeColony(abc, **own), **rest)
 
 
@@ -422,7 +406,7 @@ class DEPlanner(SwarmPlanner):
     config_types = (DEConfig, *SwarmPlanner.config_types)
 
     def __init__(self, de: DEConfig | None = None, **options: Any) -> None:
-        own, rest = _take(DEConfig, options)
+        own, rest = take_options(DEConfig, options)
         super().__init__(DifferentialEvolution(de, **own), **rest)
 
 
@@ -441,12 +425,5 @@ class PSOPlanner(SwarmPlanner):
     config_types = (PSOConfig, *SwarmPlanner.config_types)
 
     def __init__(self, pso: PSOConfig | None = None, **options: Any) -> None:
-        own, rest = _take(PSOConfig, options)
+        own, rest = take_options(PSOConfig, options)
         super().__init__(ParticleSwarm(pso, **own), **rest)
-
-
-def _take(kind: type, options: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Split ``options`` into the fields of ``kind`` and the rest."""
-    names = {f.name for f in dataclasses.fields(kind)}
-    own = {k: v for k, v in options.items() if k in names}
-    return own, {k: v for k, v in options.items() if k not in names}

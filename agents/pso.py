@@ -157,7 +157,7 @@ class ParticleSwarm:
         compiled = None if kernels is None else optimizer_kernels.box_constants(box)
         for iteration in range(iterations):
             count = min(n, counter.remaining)
-            if compiled is not None:  # the same arithmetic, compiled
+            if kernels is not None and compiled is not None:  # the same arithmetic, compiled
                 kernels.pso_move(positions, velocities, best_positions, best_costs,
                                  pulls[iteration, 0], pulls[iteration, 1], self.inertia, clamp,
                                  *compiled)  # fmt: skip

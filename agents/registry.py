@@ -210,12 +210,17 @@ def agent_options(name: str) -> dict[str, tuple[Any, Any]]:
     """The options of built-in agent ``name``: option -> (type, default).
 
     External agents (``module:Class``, entry points) take none: they are built with no
-    arguments. Options the table fixes (``rl-shield``'s ``shield``) are not offered.
+    arguments. Options the table fixes (``rl-shield``'s ``shield``) are not offered, nor
+    any of an agent whose module needs a package that is not installed here.
     """
     spec = AGENTS.get(name)
     if spec is None:
         return {}
-    options = _config_hints(_load(spec.target))
+    try:
+        target = _load(spec.target)
+    except ImportError:  # its module needs a package not installed here (orca: pyrvo)
+        return {}
+    options = _config_hints(target)
     return {k: v for k, v in options.items() if k not in spec.fixed}
 
 

@@ -31,6 +31,8 @@ __all__ = [
     "configured",
     "headings_box",
     "initial_population",
+    "split_options",
+    "take_options",
 ]
 
 POPULATION = 50
@@ -100,6 +102,31 @@ def configured(
 
 Objective = Callable[[np.ndarray], np.ndarray]
 """A population objective: ``(P, D)`` float64 decision vectors -> ``(P,)`` costs."""
+
+
+def split_options(kinds: tuple[type, ...], options: dict[str, Any]) -> list[dict[str, Any]]:
+    """Share keyword ``options`` out among the config types whose field each one names.
+
+    Raises:
+        ValueError: naming an option that is a field of none of ``kinds``.
+    """
+    parts: list[dict[str, Any]] = [{} for _ in kinds]
+    for name, value in options.items():
+        for part, kind in zip(parts, kinds, strict=True):
+            if name in {f.name for f in dataclasses.fields(kind)}:
+                part[name] = value
+                break
+        else:
+            known = sorted(f.name for kind in kinds for f in dataclasses.fields(kind))
+            raise ValueError(f"{name}: not a planner option (options: {', '.join(known)})")
+    return parts
+
+
+def take_options(kind: type, options: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Split ``options`` into the fields of ``kind`` and the rest."""
+    names = {f.name for f in dataclasses.fields(kind)}
+    own = {k: v for k, v in options.items() if k in names}
+    return own, {k: v for k, v in options.items() if k not in names}
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 ``abc_env/`` (the environment, metrics, rendering, the agent-agnostic evaluator) never
 imports ``abc_env.agents`` or ``abc_env.train``; ``agents/`` never imports ``train``;
 pymunk lives in ``abc_env/physics.py``, pygame and matplotlib in ``abc_env/render/``,
-torch and stable-baselines3 in ``agents/rl.py`` and ``train/``. Read from the source
+torch and stable-baselines3 in ``agents/rl.py``, ``agents/rl_actor.py`` and ``train/``. Read from the source
 with :mod:`ast`, so a lazy import inside a function counts too.
 """
 
@@ -89,8 +89,8 @@ def test_no_relative_imports():
         ("pymunk", ("abc_env/physics.py",)),
         ("pygame", ("abc_env/render/",)),
         ("matplotlib", ("abc_env/render/",)),
-        ("torch", ("agents/rl.py", "train/")),
-        ("stable_baselines3", ("agents/rl.py", "train/")),
+        ("torch", ("agents/rl.py", "agents/rl_actor.py", "train/")),
+        ("stable_baselines3", ("agents/rl.py", "agents/rl_actor.py", "train/")),
     ],
 )
 def test_one_owner_per_foreign_library(library, owners):

@@ -9,10 +9,10 @@ from abc_env.agents.abc import (
     LIMIT,
     ABCConfig,
     ArtificialBeeColony,
-    _Colony,
     abc_fitness,
     rank_fitness,
 )
+from abc_env.agents.abc_colony import Colony
 from abc_env.agents.de import MUTATIONS, DifferentialEvolution
 from abc_env.agents.pso import ParticleSwarm
 from abc_env.agents.search import Budget, SearchBox, headings_box
@@ -165,7 +165,7 @@ def test_abc_scouts_replace_worn_sources():
 def _worn_colony(fitness=abc_fitness):
     """A 6-source colony in which sources 1, 3 and 4 exceed limit 5 (trials 6, 9, 7)."""
     sources = np.random.default_rng(3).uniform(-5.0, 5.0, size=(6, DIM))
-    colony = _Colony(sources.copy(), Budget(sphere, 1000), fitness)
+    colony = Colony(sources.copy(), Budget(sphere, 1000), fitness)
     colony.trials[:] = [0, 6, 5, 9, 7, 2]
     return colony, sources
 

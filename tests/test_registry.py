@@ -204,9 +204,9 @@ def test_rl_shield_and_model(tiny, tmp_path, capsys):
 NO_VIZ = textwrap.dedent("""
     import sys
 
-    class Refuse:  # torch and SB3 do not import, as in a core install
+    class Refuse:  # torch, SB3 and pyrvo do not import, as in a core install
         def find_spec(self, name, path=None, target=None):
-            if name.split(".")[0] in ("torch", "stable_baselines3"):
+            if name.split(".")[0] in ("torch", "stable_baselines3", "pyrvo"):
                 raise ModuleNotFoundError(f"No module named {name!r}", name=name)
 
     sys.meta_path.insert(0, Refuse())
@@ -214,6 +214,14 @@ NO_VIZ = textwrap.dedent("""
     from abc_env.agents.evaluate_cli import main
     sys.exit(main(sys.argv[1:]))
 """)
+
+
+def test_help_lists_agents_whose_extra_is_missing():
+    done = subprocess.run([sys.executable, "-c", NO_VIZ, "--help"],
+                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "orca       ORCA (RVO2)" in done.stdout
+    assert "(its extra is not installed here)" in done.stdout
 
 
 def test_core_install_finishes_without_matplotlib_or_torch(tiny, tmp_path):

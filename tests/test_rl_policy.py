@@ -226,9 +226,9 @@ def test_shielded_policy_plays_an_episode():
 def test_numpy_actor_matches_the_torch_policy():
     import torch
 
-    from abc_env.agents.rl import _load_torch_policy
+    from abc_env.agents.rl_actor import load_torch_policy
 
-    policy = _load_torch_policy(DEFAULT_MODEL, "cpu")
+    policy = load_torch_policy(DEFAULT_MODEL, "cpu")
     batch = np.random.default_rng(0).normal(size=(7, policy.observation_space.shape[0]))
     with torch.no_grad():
         expected = policy._predict(torch.as_tensor(batch, dtype=torch.float32), True).numpy()

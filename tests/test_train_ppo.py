@@ -8,7 +8,7 @@ import pytest
 import abc_env
 from abc_env.agents.rl import RLPolicy
 from abc_env.train import config as config_module
-from abc_env.train import ppo
+from abc_env.train import ppo, run_files
 from abc_env.train.ppo import TrainConfig, main, parse_args
 
 TINY_RUN = [
@@ -50,9 +50,9 @@ def test_atomic_write_keeps_the_old_file_when_interrupted(tmp_path, monkeypatch)
             self.handle.write("half a ro")
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(ppo.csv, "writer", Crash)
+    monkeypatch.setattr(run_files.csv, "writer", Crash)
     with pytest.raises(KeyboardInterrupt):
-        ppo._write_episodes(target, [(1, 0.5, 3, 1, 0, 2)])
+        run_files.write_episodes(target, [(1, 0.5, 3, 1, 0, 2)])
     assert target.read_text() == "old"
     assert list(tmp_path.iterdir()) == [target]
 

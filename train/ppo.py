@@ -37,7 +37,6 @@ resumed from the first with proximity shaping switched on (36 + 10 min on 2 shar
 
 from __future__ import annotations
 
-import csv
 import importlib.util
 import io
 import json
@@ -52,98 +51,26 @@ import numpy as np
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
-from stable_baselines3.common.running_mean_std import RunningMeanStd
 from tqdm import tqdm
 
 from abc_env.agents.rl import (
-    SIDECAR_FORMAT,
     EgocentricFeatures,
-    ObservationNormalizer,
     sidecar_path,
 )
-from abc_env.files import atomic_open, atomic_write_bytes, atomic_write_text
+from abc_env.files import atomic_open, atomic_write_bytes
 from abc_env.train.algorithms import ALGORITHMS
 from abc_env.train.config import TrainConfig, jsonable, parse_args, parse_runs
 from abc_env.train.masking import MaskedVecNormalize
+from abc_env.train.run_files import (
+    read_episodes,
+    sidecar,
+    write_episodes,
+    write_json,
+    write_learning_curve,
+)
 from abc_env.train.vec_env import ProximityShaping, SlotVecEnv
 
 __all__ = ["TrainConfig", "cli", "main", "parse_args", "train", "write_learning_curve"]
-
-EPISODE_COLUMNS = ("timesteps", "return", "length", "success", "contacts", "n_robots")
-
-
-# -- files ---------------------------------------------------------------------------
-
-
-def _write_json(path: Path, data: dict[str, Any]) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
-
-
-def _write_episodes(path: Path, episodes: list[tuple]) -> None:
-    with atomic_open(path, "w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(EPISODE_COLUMNS)
-        writer.writerows(episodes)
-
-
-def _read_episodes(path: Path) -> list[tuple]:
-    with open(path, newline="") as handle:
-        rows = list(csv.reader(handle))[1:]
-    return [(int(t), float(r), int(n), int(s), int(c), int(k)) for t, r, n, s, c, k in rows]
-
-
-def _sidecar(config: TrainConfig, vec_normalize: MaskedVecNormalize, timesteps: int,
-             history: list[dict] | None = None) -> dict:  # fmt: skip
-    rms = vec_normalize.obs_rms
-    if not isinstance(rms, RunningMeanStd):  # SB3 keeps one per key for dict observations
-        raise ValueError(f"vec_normalize: expected one array observation, got {type(rms)}")
-    normalizer = ObservationNormalizer(
-        np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64),
-        float(vec_normalize.clip_obs), float(vec_normalize.epsilon),
-    )  # fmt: skip
-    import stable_baselines3
-
-    return {
-        "format": SIDECAR_FORMAT,
-        "algorithm": ALGORITHMS[config.algo].name,
-        "timesteps": int(timesteps),
-        "features": config.features,
-        "env_kwargs": config.env_kwargs,
-        "action": "heading = wrap(goal_bearing + pi * clip(a, -1, 1))",
-        "normalization": normalizer.to_dict(),
-        "train_config": jsonable(config),
-        "history": history or [],
-        "versions": {
-            "stable_baselines3": stable_baselines3.__version__,
-            "torch": torch.__version__,
-        },
-    }
-
-
-def write_learning_curve(
-    episodes: list[tuple], path: Path, window: int = 500,
-    title: str = "PPO, shared policy (per robot episode)",
-) -> None:  # fmt: skip
-    """Plot episode return and success rate against timesteps (rolling means).
-
-    Args:
-        episodes: rows of :data:`EPISODE_COLUMNS`, one per robot episode.
-        path: the PNG to write.
-        window: robot episodes per rolling mean.
-        title: the figure's title.
-    """
-    from abc_env.render.learning import write_learning_curve as draw
-
-    data = np.asarray(episodes, dtype=np.float64).reshape(-1, len(EPISODE_COLUMNS))
-    draw(
-        path,
-        data[:, 0],
-        data[:, 1],
-        {"arrived": data[:, 3], "touched anything": np.minimum(data[:, 4], 1.0)},
-        title=title,
-        window=window,
-    )
-
 
 # -- callbacks -----------------------------------------------------------------------
 
@@ -250,7 +177,7 @@ def _resume(
     model = ALGORITHMS[config.algo].model_class.load(
         out_dir / manifest["model"], env=env, device="cpu"
     )
-    episodes = _read_episodes(out_dir / manifest["episodes"])
+    episodes = read_episodes(out_dir / manifest["episodes"])
     history = [*manifest.get("history", [])]
     history.append({
         "from": history[-1]["to"] if history else 0,
@@ -295,7 +222,7 @@ def _save_state(
     """Write the model, VecNormalize state and episode log under ``names`` in ``out_dir``."""
     _save_model(out_dir / names["model"], model)
     atomic_write_bytes(out_dir / names["vecnormalize"], _pickled(env))
-    _write_episodes(out_dir / names["episodes"], episodes)
+    write_episodes(out_dir / names["episodes"], episodes)
 
 
 def _checkpointer(
@@ -316,7 +243,7 @@ def _checkpointer(
             "episodes": f"checkpoint-{t}-episodes.csv",
         }
         _save_state(out_dir, names, model, env, episodes)
-        _write_json(
+        write_json(
             out_dir / "checkpoint.json",
             {"timesteps": t, **names, "config": jsonable(config), "history": history},
         )
@@ -345,9 +272,9 @@ def _write_outputs(
         "checkpoint": out_dir / "checkpoint.json",
     }
     _save_model(paths["model"], model)
-    _write_json(paths["sidecar"], _sidecar(config, env, model.num_timesteps, history))
+    write_json(paths["sidecar"], sidecar(config, env, model.num_timesteps, history))
     atomic_write_bytes(paths["vecnormalize"], _pickled(env))
-    _write_episodes(paths["episodes"], episodes)
+    write_episodes(paths["episodes"], episodes)
     title = f"{ALGORITHMS[config.algo].name}, shared policy (per robot episode)"
     write_learning_curve(episodes, paths["curve"], title=title)
     return paths

@@ -26,7 +26,7 @@ def _defaults(kind: type) -> str:
     return ", ".join(f"{f.name}={f.default!r}" for f in dataclasses.fields(kind))
 
 
-def reconstructed(plan: SuitePlan, descriptions: Mapping[str, str] = ()) -> list[str]:
+def reconstructed(plan: SuitePlan, descriptions: Mapping[str, str] | None = None) -> list[str]:
     """The **[recon]** settings of the suite, each with its value.
 
     Args:

@@ -155,8 +155,8 @@ def _mean_of(records: Sequence[dict[str, Any]], key: str, digits: int) -> str:
 
     ``digits`` >= 0 are decimals, < 0 significant digits.
     """
-    values = [r.get(key, (r.get("step_stats") or {}).get(key)) for r in records]
-    values = [v for v in values if v is not None]
+    found = [r.get(key, (r.get("step_stats") or {}).get(key)) for r in records]
+    values = [float(v) for v in found if v is not None]
     if not values:
         return "-"
     return f"{np.mean(values):.{digits}f}" if digits >= 0 else f"{np.mean(values):.{-digits}g}"
