@@ -20,11 +20,10 @@ least disturbed sample). Lines printed:
 from __future__ import annotations
 
 import argparse
-import math
 import time
-from collections.abc import Callable
 
 import numpy as np
+from timing import best_time
 
 import abc_env
 from abc_env.agents.objective import HeadingObjective
@@ -34,17 +33,6 @@ SCENARIO = "paper_o8"
 N_ROBOTS = 10
 WARMUP_STEPS = 15
 BUDGET = 2000
-
-
-def best_time(function: Callable[[], object], number: int, repeats: int) -> float:
-    """Seconds per call of ``function``: the minimum over ``repeats`` of ``number`` calls."""
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(number):
-            function()
-        best = min(best, (time.perf_counter() - start) / number)
-    return best
 
 
 def mid_episode_view() -> tuple[dict, abc_env.WorldView]:

@@ -36,6 +36,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from timing import best_time
 
 import abc_env
 from abc_env.agents.geodesic import geodesic_field
@@ -62,17 +63,6 @@ def scenario(n: int, seed: int) -> abc_env.Scenario:
     width, height = world(n)
     return abc_env.random_scenario(n, OBSTACLES, seed, width=width, height=height,
                                    max_steps=MAX_STEPS)  # fmt: skip
-
-
-def best_time(function: Callable[[], object], number: int, repeats: int) -> float:
-    """Seconds per call of ``function``: the minimum over ``repeats`` of ``number`` calls."""
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(number):
-            function()
-        best = min(best, (time.perf_counter() - start) / number)
-    return best
 
 
 def to_goal(view: abc_env.WorldView) -> dict[str, np.ndarray]:
