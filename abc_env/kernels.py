@@ -23,13 +23,8 @@ Kernel: TypeAlias = Callable[..., Any]
 """A numba-compiled function (numba has no type information)."""
 
 
-def _load() -> tuple[Kernel, Kernel] | None:
-    if os.environ.get("ABC_ENV_NO_NUMBA"):
-        return None
-    try:
-        import numba
-    except ImportError:
-        return None
+def _compile_lidar(numba: Any) -> Kernel:
+    """The lidar kernel: every robot's rays against obstacle edges, walls and robots."""
 
     @numba.njit(cache=True, fastmath=False)
     def lidar(
@@ -74,6 +69,12 @@ def _load() -> tuple[Kernel, Kernel] | None:
                 out[i, k] = min(max(out[i, k] - radius, 0.0), lidar_range)
         return out
 
+    return lidar
+
+
+def _compile_neighbours(numba: Any) -> Kernel:
+    """The nearest-robots kernel: the K nearest robots' block and their indices."""
+
     @numba.njit(cache=True, fastmath=False)
     def neighbours(positions, velocities, k, length_scale, speed_scale):
         # The k nearest other robots of each robot, nearest first, ties to the lower
@@ -109,7 +110,18 @@ def _load() -> tuple[Kernel, Kernel] | None:
                 out[i, 4 * m + 3] = (velocities[j, 1] - velocities[i, 1]) / speed_scale
         return out, nearest
 
-    return lidar, neighbours
+    return neighbours
+
+
+def _load() -> tuple[Kernel, Kernel] | None:
+    if os.environ.get("ABC_ENV_NO_NUMBA"):
+        return None
+    try:
+        import numba
+    except ImportError:
+        return None
+
+    return _compile_lidar(numba), _compile_neighbours(numba)
 
 
 compiled_lidar: Kernel | None

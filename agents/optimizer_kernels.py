@@ -88,8 +88,8 @@ def _elements(numba: Any) -> tuple[Any, Any, Any]:
     return bring_in, arc, eq9
 
 
-def _abc(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
-    """The ABC phases: make the candidates, then greedy selection."""
+def _abc_employed(numba: Any, eq9: Any) -> tuple[Any, Any]:
+    """The employed bees' phase: make the candidates, then greedy selection."""
     jit = numba.njit(cache=True, fastmath=False)
 
     @jit
@@ -116,6 +116,13 @@ def _abc(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
                 trials[i] = 0
             else:
                 trials[i] += 1
+
+    return abc_employed, abc_select_employed
+
+
+def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
+    """The onlookers' phase: roulette and candidates, then each picked source's best."""
+    jit = numba.njit(cache=True, fastmath=False)
 
     @jit
     def abc_onlookers(sources, costs, candidates, chosen, fitness, paper, spin, draw, column,
@@ -173,7 +180,14 @@ def _abc(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
                 trials[c] = 0
         return trials.max()
 
-    return abc_employed, abc_onlookers, abc_select_employed, abc_select_onlookers
+    return abc_onlookers, abc_select_onlookers
+
+
+def _abc(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
+    """The ABC kernels in :class:`Kernels` order."""
+    employed, select_employed = _abc_employed(numba, eq9)
+    onlookers, select_onlookers = _abc_onlookers(numba, eq9)
+    return employed, onlookers, select_employed, select_onlookers
 
 
 def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
