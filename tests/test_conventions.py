@@ -7,21 +7,11 @@ import gymnasium
 import numpy as np
 import pettingzoo
 import pytest
+from time_limit_scenarios import K, last_step_arrival
 
 import abc_env
-from abc_env import Scenario
 from abc_env.infos import FLAT_INFO_KEYS
 from abc_env.wrappers import IgnoreArrivedActions
-
-K = 4  # steps of the last-step-arrival scenario
-
-
-def last_step_arrival(max_steps=K):
-    """robot_0 is exactly speed * K from its goal (arrives on step K); robot_1 never arrives."""
-    return Scenario(width=200.0, height=120.0, starts=[[20.0, 30.0], [20.0, 90.0]],
-                    goals=[[20.0 + 12.0 * K, 30.0], [180.0, 90.0]], speed=12.0,
-                    max_steps=max_steps)
-
 
 EAST = np.array([0.0], dtype=np.float32)
 

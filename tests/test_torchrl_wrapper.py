@@ -11,21 +11,13 @@ import pettingzoo
 import pytest
 
 import abc_env
-from abc_env import Scenario
 from abc_env.wrappers import IgnoreArrivedActions
 
 torch = pytest.importorskip("torch")
 pytest.importorskip("torchrl")
 
+from time_limit_scenarios import K, last_step_arrival  # noqa: E402
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper  # noqa: E402
-
-K = 4  # robot_0 is exactly speed * K from its goal
-
-
-def last_step_arrival(max_steps=K):
-    return Scenario(width=200.0, height=120.0, starts=[[20.0, 30.0], [20.0, 90.0]],
-                    goals=[[20.0 + 12.0 * K, 30.0], [180.0, 90.0]], speed=12.0,
-                    max_steps=max_steps)
 
 
 def torchrl_env(parallel):
