@@ -8,7 +8,7 @@ import shapely
 from abc_env import geometry
 from abc_env.scenario import Scenario
 
-__all__ = ["random_scenario"]
+__all__ = ["place_obstacles", "random_scenario"]
 
 
 def _random_polygon(rng: np.random.Generator, center: np.ndarray, size: float) -> np.ndarray:
@@ -28,7 +28,7 @@ def _random_polygon(rng: np.random.Generator, center: np.ndarray, size: float) -
     return center + local @ rotation.T
 
 
-def _place_obstacles(
+def place_obstacles(
     rng: np.random.Generator,
     n_obstacles: int,
     width: float,
@@ -151,7 +151,7 @@ def random_scenario(
     if n_obstacles < 0:
         raise ValueError(f"n_obstacles: must be >= 0, got {n_obstacles}")
     rng = np.random.default_rng(seed)
-    polygons = _place_obstacles(rng, n_obstacles, width, height, 6.0 * robot_radius,
+    polygons = place_obstacles(rng, n_obstacles, width, height, 6.0 * robot_radius,
                                 obstacle_size)  # fmt: skip
     starts, goals = _place_robots(rng, n_robots, polygons, width, height, robot_radius,
                                   min_start_goal_distance)  # fmt: skip

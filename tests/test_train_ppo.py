@@ -138,3 +138,32 @@ def test_an_interrupted_run_keeps_a_checkpoint_to_resume_from(tmp_path, monkeypa
 def test_resume_without_a_checkpoint_fails(tmp_path):
     with pytest.raises(FileNotFoundError, match="no checkpoint"):
         main([*TINY_RUN, "--out-dir", str(tmp_path), "--resume"])
+
+
+def test_init_from_starts_from_a_models_weights_and_statistics(tmp_path):
+    (source,) = main([*TINY_RUN, "--total-timesteps", "500", "--out-dir", str(tmp_path / "a")])
+    config = parse_args([*TINY_RUN, "--init-from", str(source["model"]),
+                         "--out-dir", str(tmp_path / "b")])  # fmt: skip
+    from abc_env.train.algorithms import ALGORITHMS
+    from abc_env.train.masking import MaskedVecNormalize
+    from abc_env.train.vec_env import SlotVecEnv
+
+    vec_env = SlotVecEnv(config.curriculum, n_copies=1, max_robots=3, n_workers=0)
+    try:
+        env = MaskedVecNormalize(vec_env)
+        model = ALGORITHMS["ppo"].build(config, env, None)
+        trained = ALGORITHMS["ppo"].model_class.load(source["model"], device="cpu")
+        before = next(iter(model.policy.parameters())).detach().clone()
+        run_files.initialize_from(str(source["model"]), config, model, env)
+        for mine, theirs in zip(model.policy.parameters(), trained.policy.parameters(), strict=True):
+            assert np.array_equal(mine.detach().numpy(), theirs.detach().numpy())
+        after = next(iter(model.policy.parameters())).detach().numpy()
+        assert not np.array_equal(before.numpy(), after)
+        sidecar = json.loads(source["sidecar"].read_text())
+        assert np.allclose(env.obs_rms.mean, sidecar["normalization"]["mean"])
+        assert env.obs_rms.count == sidecar["timesteps"]
+        other = parse_args([*TINY_RUN, "--observation", "neighbour_goals"])
+        with pytest.raises(ValueError, match="features"):
+            run_files.initialize_from(str(source["model"]), other, model, env)
+    finally:
+        vec_env.close()

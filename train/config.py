@@ -52,6 +52,8 @@ class TrainConfig:
     """Directory for the model, sidecar, checkpoints, curves and logs."""
     resume: bool = False
     """Continue from ``<out_dir>/checkpoint.json`` instead of starting afresh."""
+    init_from: str = ""
+    """Fine-tune: start from this model.zip's weights and observation statistics ('': off)."""
 
     n_copies: int = 8
     """World copies stepped side by side; the VecEnv has ``n_copies * robots_max`` slots."""

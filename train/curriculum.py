@@ -17,6 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
+from abc_env.crossing_scenarios import CROSSING_LAYOUTS, crossing_scenario
 from abc_env.random_scenarios import random_scenario
 from abc_env.scenario import Scenario
 
@@ -78,6 +79,8 @@ class Curriculum:
     """Scenario seeds are drawn from [seed_offset, seed_offset + 2**30) (held-out: below)."""
     max_steps: int = 300
     """Episode length limit of the training scenarios, steps."""
+    crossing_share: float = 0.0
+    """Share of episodes drawn as crossings (antipodal swaps, two groups changing sides)."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.robots_min <= self.robots_max:
@@ -90,6 +93,8 @@ class Curriculum:
             )
         if not 0.0 <= self.warmup <= 1.0:
             raise ValueError(f"warmup: must be in [0, 1], got {self.warmup}")
+        if not 0.0 <= self.crossing_share <= 1.0:
+            raise ValueError(f"crossing_share: must be in [0, 1], got {self.crossing_share}")
 
     def bounds(self, progress: float) -> tuple[int, int]:
         """Current upper bounds (robots, obstacles) at training progress in [0, 1]."""
@@ -105,14 +110,25 @@ class Curriculum:
         )
 
     def __call__(self, rng: np.random.Generator, progress: float) -> Scenario:
-        """Draw a random scenario; retries with a new seed if one cannot be placed."""
+        """Draw a random scenario; retries with a new seed if one cannot be placed.
+
+        With ``crossing_share`` > 0 a share of the episodes are
+        :func:`abc_env.crossing_scenarios.crossing_scenario` layouts, drawn uniformly; at 0
+        the generator is consumed exactly as before the option existed.
+        """
         robots_high, obstacles_high = self.bounds(progress)
         for _ in range(100):
             n_robots = int(rng.integers(self.robots_min, robots_high + 1))
             n_obstacles = int(rng.integers(self.obstacles_min, obstacles_high + 1))
             seed = self.seed_offset + int(rng.integers(2**30))
+            layout = None
+            if self.crossing_share > 0 and rng.random() < self.crossing_share:
+                layout = CROSSING_LAYOUTS[int(rng.integers(len(CROSSING_LAYOUTS)))]
             try:
-                return random_scenario(n_robots, n_obstacles, seed, max_steps=self.max_steps)
+                if layout is None:
+                    return random_scenario(n_robots, n_obstacles, seed, max_steps=self.max_steps)
+                return crossing_scenario(layout, n_robots, n_obstacles, seed,
+                                         max_steps=self.max_steps)  # fmt: skip
             except ValueError:
                 continue
         raise RuntimeError("Curriculum: 100 random scenarios in a row could not be placed")

@@ -62,6 +62,7 @@ from abc_env.train.algorithms import ALGORITHMS
 from abc_env.train.config import TrainConfig, jsonable, parse_args, parse_runs
 from abc_env.train.masking import MaskedVecNormalize
 from abc_env.train.run_files import (
+    initialize_from,
     read_episodes,
     sidecar,
     write_episodes,
@@ -203,7 +204,11 @@ def _start(
         clip_obs=config.clip_obs,
         gamma=config.gamma,
     )
-    return env, _build_model(config, env, out_dir)
+    model = _build_model(config, env, out_dir)
+    if config.init_from:
+        initialize_from(config.init_from, config, model, env)
+        print(f"train-rl: starting from {config.init_from}")
+    return env, model
 
 
 def _save_model(path: Path, model: BaseAlgorithm) -> None:

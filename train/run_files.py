@@ -26,6 +26,7 @@ from abc_env.train.masking import MaskedVecNormalize
 
 __all__ = [
     "EPISODE_COLUMNS",
+    "initialize_from",
     "read_episodes",
     "sidecar",
     "write_episodes",
@@ -34,6 +35,38 @@ __all__ = [
 ]
 
 EPISODE_COLUMNS = ("timesteps", "return", "length", "success", "contacts", "n_robots")
+
+
+def initialize_from(model_path: str, config: TrainConfig, model: Any,
+                    env: MaskedVecNormalize) -> None:  # fmt: skip
+    """Start ``model`` and ``env`` from a trained model's weights and observation statistics.
+
+    Fine-tuning (``--init-from``): the policy, value network and optimizer state come from
+    ``model_path`` (a ``model.zip``), the observation mean and variance from its sidecar,
+    with their sample count kept (so the normalization the weights were trained under
+    moves only slowly). The return statistics start afresh.
+
+    Raises:
+        ValueError: naming the file and field when the algorithm or the feature layout of
+            the model differs from ``config``'s.
+    """
+    from abc_env.agents.rl import sidecar_path
+
+    meta_path = sidecar_path(model_path)
+    meta = json.loads(meta_path.read_text())
+    if meta.get("algorithm") != ALGORITHMS[config.algo].name:
+        raise ValueError(f"{meta_path}: algorithm: {meta.get('algorithm')!r} is not "
+                         f"{ALGORITHMS[config.algo].name!r} (--algo {config.algo})")  # fmt: skip
+    if {"neighbour_goals": False, **meta.get("features", {})} != config.features:
+        raise ValueError(f"{meta_path}: features: {meta.get('features')} differ from this "
+                         f"run's {config.features}")  # fmt: skip
+    normalizer = ObservationNormalizer.from_dict(meta["normalization"])
+    model.set_parameters(model_path, exact_match=True, device="cpu")
+    rms = env.obs_rms
+    if not isinstance(rms, RunningMeanStd) or rms.mean.shape != normalizer.mean.shape:
+        raise ValueError(f"{meta_path}: normalization: {normalizer.mean.shape} does not fit")
+    rms.mean, rms.var = normalizer.mean.copy(), normalizer.var.copy()
+    rms.count = float(meta.get("timesteps", 1))
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
