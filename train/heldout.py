@@ -1,11 +1,21 @@
 """Held-out comparison of the RL policy with the planners, through the project's evaluator.
 
-The held-out set is ``random_scenario(n_robots, n_obstacles, seed)`` for ``seed`` in
-``first_seed .. first_seed + count - 1`` (default 50 scenarios with 6 robots and 4
-obstacles, seeds 0..49). Training draws its scenario seeds from 10**6 upwards
-(:data:`train.curriculum.TRAINING_SEED_OFFSET`), so none of these was seen in training.
-Each scenario is played ``runs`` times by every agent with :func:`abc_env.evaluation.evaluate`
-(paired seeds) and the table averages the evaluator's per-scenario aggregates:
+Three scenario sets (``--maps``), none of which training sees:
+
+* ``heldout`` (default): ``random_scenario(n_robots, n_obstacles, seed)`` for ``seed`` in
+  ``first_seed .. first_seed + count - 1`` (default 50 scenarios with 6 robots and 4
+  obstacles, seeds 0..49). Training draws its scenario seeds from 10**6 upwards
+  (:data:`train.curriculum.TRAINING_SEED_OFFSET`), so none of these was seen in training;
+* ``paper``: every built-in ``paper_o*`` map with each of ``--paper-robots`` (6 and 10),
+  one table row per agent and map (the maps are never training scenarios);
+* ``swarm``: ``random_scenario(50, 12, seed, width=960, height=720, max_steps=400)`` for
+  the first ``--count`` seeds from ``--first-seed`` (the issue's 50-robot set: 20 seeds).
+
+An agent is a registry name, optionally with options after ``@``:
+``abc@protocol=equal-iterations`` is ABC under the equal-iterations protocol (the table
+labels it so). Each scenario is played ``runs`` times by every agent with
+:func:`abc_env.evaluation.evaluate` (paired seeds) and the table averages the evaluator's
+per-scenario aggregates:
 
 * success: share of episodes in which every robot arrived;
 * steps: steps until every robot arrived (a failed episode counts its full length, as in
@@ -38,7 +48,16 @@ from abc_env.random_scenarios import random_scenario
 from abc_env.scenario import Scenario
 from abc_env.train.curriculum import TRAINING_SEED_OFFSET
 
-__all__ = ["evaluate_heldout", "heldout_scenarios", "main", "summarize"]
+__all__ = [
+    "agent_from_spec",
+    "evaluate_heldout",
+    "heldout_scenarios",
+    "main",
+    "paper_scenarios",
+    "summarize",
+    "swarm_scenarios",
+    "with_atpd_ratios",
+]
 
 
 def heldout_scenarios(
@@ -55,13 +74,47 @@ def heldout_scenarios(
     return {f"heldout_{s}": random_scenario(n_robots, n_obstacles, s) for s in seeds}
 
 
-def _factory(name: str, model: str | None) -> Any:
-    """The agent as ``evaluate-agents`` builds it (``rl``, ``rl-shield`` from ``model``)."""
-    from abc_env.agents.registry import agent_factory
+def paper_scenarios(robot_counts: Sequence[int] = (6, 10)) -> dict[str, Scenario]:
+    """Every built-in ``paper_o*`` map with each robot count, labelled ``paper_o4_n6``..."""
+    from abc_env.scenario_files import BUILTIN_SCENARIOS, load_scenario
 
+    names = [name for name in BUILTIN_SCENARIOS if name.startswith("paper_")]
+    return {f"{name}_n{n}": load_scenario(name, n) for n in robot_counts for name in names}
+
+
+def swarm_scenarios(count: int = 20, first_seed: int = 0) -> dict[str, Scenario]:
+    """50 robots, 12 obstacles on 960 x 720 (400 steps), labelled ``swarm50_<seed>``."""
+    if first_seed + count > TRAINING_SEED_OFFSET:
+        raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
+    return {
+        f"swarm50_{s}": random_scenario(50, 12, s, width=960.0, height=720.0, max_steps=400)
+        for s in range(first_seed, first_seed + count)
+    }
+
+
+def agent_from_spec(spec: str, model: str | None) -> Any:
+    """The agent of ``spec`` (``name`` or ``name@option=value,...``) as evaluate-agents does.
+
+    ``rl`` and ``rl-shield`` load ``model``.
+
+    Raises:
+        ValueError: naming the spec for a malformed option, or the registry's message.
+    """
+    from abc_env.agents.registry import agent_factory, agent_options, parse_option
+
+    name, _, option_text = spec.partition("@")
+    hints = agent_options(name.strip().lower())
+    options: dict[str, Any] = {}
+    for item in filter(None, option_text.split(",")):
+        key, equals, value = item.partition("=")
+        key = key.strip()
+        if not equals or key not in hints:
+            raise ValueError(f"--agents {spec!r}: expected option=value with an option of "
+                             f"{name!r} ({', '.join(hints)}), got {item!r}")  # fmt: skip
+        options[key] = parse_option(key, value, hints[key][0])
     if name in ("rl", "rl-shield"):
-        return agent_factory(name, model_path=model)
-    return agent_factory(name)
+        options.setdefault("model_path", model)
+    return agent_factory(name, **options)
 
 
 def _model_env_kwargs(model: str | None) -> dict[str, Any]:
@@ -72,14 +125,24 @@ def _model_env_kwargs(model: str | None) -> dict[str, Any]:
     return dict(json.loads(sidecar.read_text()).get("env_kwargs", {}))
 
 
-def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str]) -> list[dict]:
-    """Average the evaluator's per-scenario aggregates over the scenarios, per policy."""
+def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str],
+              by_scenario: bool = False) -> list[dict]:  # fmt: skip
+    """Average the evaluator's per-scenario aggregates over the scenarios, per policy.
+
+    With ``by_scenario`` one row per policy and scenario (its ``scenario`` field set).
+    """
+    groups: list[tuple[str, str | None]] = [(p, None) for p in policies]
+    if by_scenario:
+        names = list(dict.fromkeys(a["scenario"] for a in aggregates))
+        groups = [(p, name) for name in names for p in policies]
     rows = []
-    for policy in policies:
-        mine = [a for a in aggregates if a["policy"] == policy]
+    for policy, scenario in groups:
+        mine = [a for a in aggregates if a["policy"] == policy
+                and (scenario is None or a["scenario"] == scenario)]  # fmt: skip
         contacts = [a["contacts_robot"] + a["contacts_obstacle"] + a["contacts_wall"] for a in mine]
         rows.append({
             "agent": policy,
+            "scenario": scenario,
             "scenarios": len(mine),
             "success": float(np.mean([a["success_rate"] for a in mine])),
             "steps": float(np.mean([a["steps"] for a in mine])),
@@ -93,7 +156,7 @@ def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str]) -> list
 def evaluate_heldout(
     policies: dict[str, Any], scenarios: dict[str, Scenario],
     env_kwargs: dict[str, Any] | None = None, *, runs: int = 1, seed: int = 0,
-    workers: int = 1, progress: bool = False,
+    workers: int = 1, progress: bool = False, by_scenario: bool = False,
 ) -> list[dict]:  # fmt: skip
     """Play ``policies`` on ``scenarios`` and return :func:`summarize`'s rows.
 
@@ -102,20 +165,36 @@ def evaluate_heldout(
     """
     results = evaluate(policies, scenarios, runs=runs, seed=seed, workers=workers,
                        progress=progress, env_kwargs=env_kwargs)  # fmt: skip
-    return summarize(results.aggregates(), list(policies))
+    return summarize(results.aggregates(), list(policies), by_scenario)
+
+
+def with_atpd_ratios(rows: list[dict], reference: str = "abc") -> list[dict]:
+    """Add ``atpd_ratio``: each row's ATPD over ``reference``'s on the same scenario set.
+
+    Rows without a ``reference`` row beside them get None.
+    """
+    base = {r["scenario"]: r["atpd"] for r in rows if r["agent"] == reference}
+    return [
+        {**r, "atpd_ratio": r["atpd"] / base[r["scenario"]] if base.get(r["scenario"]) else None}
+        for r in rows
+    ]
 
 
 def markdown(rows: list[dict]) -> str:
-    """The summary as a Markdown table."""
-    lines = [
-        "| agent | success | steps | ATPD | contacts / episode | ms / step |",
-        "|---|---:|---:|---:|---:|---:|",
-    ]
+    """The summary as a Markdown table (a scenario column and ATPD ratio when present)."""
+    per_map = any(r.get("scenario") for r in rows)
+    ratio = any(r.get("atpd_ratio") is not None for r in rows)
+    head = ["map"] * per_map + ["agent", "success", "steps", "ATPD"] + ["ATPD / abc"] * ratio
+    head += ["contacts / episode", "ms / step"]
+    rule = "|" + "---|" * (per_map + 1) + "---:|" * (len(head) - 1 - per_map)
+    lines = ["| " + " | ".join(head) + " |", rule]
     for r in rows:
-        lines.append(
-            f"| {r['agent']} | {100 * r['success']:.0f}% | {r['steps']:.1f} | {r['atpd']:.1f} "
-            f"| {r['contacts']:.2f} | {r['ms_per_step']:.2f} |"
-        )
+        cells = [str(r["scenario"])] * per_map
+        cells += [r["agent"], f"{100 * r['success']:.0f}%", f"{r['steps']:.1f}", f"{r['atpd']:.1f}"]
+        if ratio:
+            cells.append("" if r.get("atpd_ratio") is None else f"{r['atpd_ratio']:.2f}")
+        cells += [f"{r['contacts']:.2f}", f"{r['ms_per_step']:.2f}"]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -130,6 +209,10 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
                         help="agent names of agents.registry to compare (rl-shield is "
                         "RLPolicy(shield=True))")  # fmt: skip
     parser.add_argument("--model", default=None, help="RL model .zip (default: shipped)")
+    parser.add_argument("--maps", choices=("heldout", "paper", "swarm"), default="heldout",
+                        help="scenario set (see above)")  # fmt: skip
+    parser.add_argument("--paper-robots", type=int, nargs="+", default=[6, 10],
+                        help="--maps paper: robot counts")  # fmt: skip
     parser.add_argument("--count", type=int, default=50, help="held-out scenarios")
     parser.add_argument("--robots", type=int, default=6, help="robots per scenario")
     parser.add_argument("--obstacles", type=int, default=4, help="obstacles per scenario")
@@ -139,12 +222,20 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
     parser.add_argument("--workers", type=int, default=1, help="evaluator processes")
     parser.add_argument("--out", type=Path, default=None, help="write the summary as JSON")
     options = parser.parse_args(args)
-    scenarios = heldout_scenarios(options.count, options.robots, options.obstacles,
-                                  options.first_seed)  # fmt: skip
-    policies = {name: _factory(name, options.model) for name in options.agents}
-    env_kwargs = _model_env_kwargs(options.model) if {"rl", "rl-shield"} & set(policies) else None
+    if options.maps == "paper":
+        scenarios = paper_scenarios(options.paper_robots)
+    elif options.maps == "swarm":
+        scenarios = swarm_scenarios(options.count, options.first_seed)
+    else:
+        scenarios = heldout_scenarios(options.count, options.robots, options.obstacles,
+                                      options.first_seed)  # fmt: skip
+    policies = {spec: agent_from_spec(spec, options.model) for spec in options.agents}
+    uses_rl = any(spec.partition("@")[0] in ("rl", "rl-shield") for spec in policies)
+    env_kwargs = _model_env_kwargs(options.model) if uses_rl else None
     rows = evaluate_heldout(policies, scenarios, env_kwargs, runs=options.runs,
-                            seed=options.seed, workers=options.workers, progress=True)  # fmt: skip
+                            seed=options.seed, workers=options.workers, progress=True,
+                            by_scenario=options.maps == "paper")  # fmt: skip
+    rows = with_atpd_ratios(rows)
     print(markdown(rows))
     if options.out is not None:
         record = {"args": {**vars(options), "out": str(options.out)}, "summary": rows}
