@@ -167,3 +167,34 @@ def test_init_from_starts_from_a_models_weights_and_statistics(tmp_path):
             run_files.initialize_from(str(source["model"]), other, model, env)
     finally:
         vec_env.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["sigterm", "sigint-in-background"])
+def test_a_killed_background_run_writes_its_checkpoint_and_outputs(tmp_path, how):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    ignore_sigint = how == "sigint-in-background"  # what `nohup train-rl ... &` inherits
+
+    def background() -> None:
+        if ignore_sigint:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    command = [sys.executable, "-c", "from abc_env.train.ppo import cli; cli()", *TINY_RUN,
+               "--total-timesteps", "10000000", "--out-dir", str(out)]  # fmt: skip
+    process = subprocess.Popen(command, preexec_fn=background, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not (out / "checkpoint.json").is_file() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT if ignore_sigint else signal.SIGTERM)
+    output, _ = process.communicate(timeout=120)
+    assert process.returncode == 0, output
+    assert "train-rl: interrupted" in output
+    sidecar = json.loads((out / "model.json").read_text())
+    manifest = json.loads((out / "checkpoint.json").read_text())
+    assert 1000 <= manifest["timesteps"] == sidecar["timesteps"] < 10000000

@@ -37,13 +37,16 @@ resumed from the first with proximity shaping switched on (36 + 10 min on 2 shar
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import io
 import json
+import signal
 import sys
+import threading
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -285,12 +288,37 @@ def _write_outputs(
     return paths
 
 
+@contextlib.contextmanager
+def _stop_on_sigterm() -> Iterator[None]:
+    """While inside, SIGTERM (``kill``, batch schedulers) and SIGINT stop like Ctrl-C.
+
+    A run started in the background (``nohup train-rl ... &``) inherits an ignored SIGINT,
+    and schedulers end jobs with SIGTERM; inside this block both raise KeyboardInterrupt
+    in the main thread, so the run still writes its checkpoint and outputs. The previous
+    handlers are restored on the way out.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def train(config: TrainConfig) -> dict[str, Path]:
     """Train (or resume) one run and write every output; returns the paths written.
 
     Prints the samples per second at the end: slot steps (SB3's timesteps, idle slots
     included) and acted samples (the transitions learned from). Ctrl-C stops training
-    and still writes a checkpoint and the outputs.
+    and still writes a checkpoint and the outputs; so do SIGTERM and a SIGINT sent to a
+    run in the background.
 
     Returns:
         ``{"model", "sidecar", "vecnormalize", "episodes", "curve", "checkpoint"}`` paths.
@@ -331,8 +359,9 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
         interrupted = False
         started, first = time.perf_counter(), model.num_timesteps
         try:
-            model.learn(remaining, callback=CallbackList(callbacks),
-                        reset_num_timesteps=not config.resume, tb_log_name=config.algo)  # fmt: skip
+            with _stop_on_sigterm():
+                model.learn(remaining, callback=CallbackList(callbacks),
+                            reset_num_timesteps=not config.resume, tb_log_name=config.algo)  # fmt: skip
         except KeyboardInterrupt:
             interrupted = True
             print("train-rl: interrupted; saving a checkpoint", file=sys.stderr)
