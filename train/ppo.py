@@ -360,8 +360,12 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
         started, first = time.perf_counter(), model.num_timesteps
         try:
             with _stop_on_sigterm():
-                model.learn(remaining, callback=CallbackList(callbacks),
-                            reset_num_timesteps=not config.resume, tb_log_name=config.algo)  # fmt: skip
+                model.learn(
+                    remaining,
+                    callback=CallbackList(callbacks),
+                    reset_num_timesteps=not config.resume,
+                    tb_log_name=config.algo,
+                )
         except KeyboardInterrupt:
             interrupted = True
             print("train-rl: interrupted; saving a checkpoint", file=sys.stderr)
