@@ -115,7 +115,8 @@ class ArtificialBeeColony:
     3. Scouts: every source whose trial count exceeds ``limit`` is replaced by a
        uniform random one (``scouts="all"``, the paper's loop; ``scouts="one"``: only
        the most-tried one, as in Karaboga's code) [recon: the rule option and the
-       default ``limit``, :data:`LIMIT`]. Each scout costs one evaluation.
+       default ``limit``, :data:`LIMIT`]. Each scout costs one evaluation; its row is
+       scored in the same objective call as the next cycle's employed bees.
 
     After each run :attr:`last_stats` holds ``scouts_per_step`` (scouts flown),
     ``selection_pressure`` (the best-to-worst onlooker fitness ratio across the colony,
@@ -205,36 +206,9 @@ class ArtificialBeeColony:
         counter = Budget(objective, evaluations, track_best=False)
         colony = Colony(initial_population(box, n, rng, initial), counter, FITNESS[self.fitness],
                          box)  # fmt: skip
-        # Every cycle's random numbers at once (an upper bound of cycles), so a cycle
-        # costs few numpy calls (or compiled ones, agents.optimizer_kernels); scouts draw
-        # theirs when they fly. Eq. 9 changes one element x_ij per bee: the numpy path
-        # works on flat indices i * D + j into the sources.
+        # Every cycle's random numbers are drawn at once (an upper bound of cycles), so a
+        # cycle costs few numpy calls (or compiled ones, agents.optimizer_kernels).
         cycles = -(-counter.remaining // (2 * n)) if iterations is None else iterations
-        partner = rng.integers(n - 1, size=(cycles, 2, n))
-        column = rng.integers(dim, size=(cycles, 2, n))
-        u = rng.uniform(-1.0, 1.0, size=(cycles, 2, n))
-        spin = rng.random((cycles, n))
-        rows = np.arange(n)
-        employed_k = partner[:, 0] + (partner[:, 0] >= rows)  # (cycles, n): partner k != i
-        if colony.compiled is None:
-            target = rows * dim + column  # (cycles, 2, n): where each bee's x_ij goes
-            employed_k = employed_k * dim + column[:, 0]
-        for cycle in range(cycles):
-            if colony.compiled is None:
-                colony.employed(box, target[cycle, 0], employed_k[cycle], u[cycle, 0],
-                                column[cycle, 0])  # fmt: skip
-            else:
-                colony.employed_compiled(employed_k[cycle], column[cycle, 0], u[cycle, 0])
-            if counter.remaining == 0:
-                break
-            if colony.compiled is None:
-                colony.onlookers(box, spin[cycle], partner[cycle, 1], column[cycle, 1],
-                                 u[cycle, 1], target[cycle, 1])  # fmt: skip
-            else:
-                colony.onlookers_compiled(spin[cycle], partner[cycle, 1], column[cycle, 1],
-                                          u[cycle, 1])  # fmt: skip
-            colony.scout(box, rng, limit, every=self.scouts == "all")
-            if counter.remaining == 0:
-                break
+        colony.run(box, rng, cycles, limit, every=self.scouts == "all")
         self.last_stats = colony.stats()
         return colony.result()

@@ -85,19 +85,23 @@ def eq9_step(
 class Colony:
     """The food sources of one ABC run (``ArtificialBeeColony.minimize``) and its phases.
 
-    The phases run on numpy (:meth:`employed`, :meth:`onlookers`) or, when numba is
-    installed and the box is one the kernels cover, on the compiled kernels of
-    :mod:`agents.optimizer_kernels` (:meth:`employed_compiled`,
-    :meth:`onlookers_compiled`), with bit-identical results.
+    :meth:`run` drives the cycles with one objective call per phase: the scouts a
+    cycle flies are scored in the same call as the next cycle's employed bees (their
+    rows first; the objective scores each row on its own, so the costs are those of
+    separate calls). Between two calls one step does the work: :meth:`employed_done`
+    (selection, then the onlookers' roulette and candidates) and :meth:`onlookers_done`
+    (selection, the scouts' choice, then the next employed candidates). The steps run on
+    numpy or, when numba is installed and the box is one the kernels cover, on the
+    compiled kernels of :mod:`agents.optimizer_kernels`, with bit-identical results.
 
     Args:
         sources: (n, D) initial sources (modified in place as the colony improves).
         counter: the run's evaluation budget (scores the initial sources now).
         fitness: ``(n,) costs -> (n,)`` onlooker fitness (eq. 8 or ranking).
-        box: the search box (decides whether the compiled phases apply; None: numpy).
+        box: the search box (decides whether the compiled steps apply; None: numpy).
 
     Attributes:
-        compiled: the box's constants for the kernels, or None for the numpy phases.
+        compiled: the box's constants for the kernels, or None for the numpy steps.
     """
 
     def __init__(
@@ -108,133 +112,204 @@ class Colony:
         box: SearchBox | None = None,
     ) -> None:
         self.n = n = len(sources)
-        self.dim = sources.shape[1]
+        self.dim = dim = sources.shape[1]
         self.counter = counter
         self.sources = sources
-        self.flat = sources.reshape(-1)
         self.costs = counter(sources)
         self.trials = np.zeros(n, dtype=np.int64)
-        self.candidates = np.empty_like(sources)
-        self.candidate_flat = self.candidates.reshape(-1)
-        self.best_of = np.empty(n)
-        self.kept: tuple[float, np.ndarray | None] = (np.inf, None)  # best scouted-out source
+        self.batch = np.empty((2 * n, dim))  # a call's rows: scouts, then candidates
+        self.chosen = np.empty(n, dtype=np.int64)
+        self.worn = np.empty(n, dtype=np.int64)  # the scouts of the last cycle
+        self.kept_cost = np.full(1, np.inf)  # the best source a scout threw away
+        self.kept_x = np.zeros(dim)
         self.fitness = fitness
         self.scouted = 0
-        self.wheels: list[np.ndarray] = []  # the fitness of every onlooker phase
+        self.wheels = np.empty((0, n))  # the fitness of every onlooker phase
+        self.phases = 0
         kernels = optimizer_kernels.KERNELS
         self.compiled = None
-        if kernels is not None and box is not None:
+        if kernels is not None and box is not None and fitness in (abc_fitness, rank_fitness):
             self.compiled = optimizer_kernels.box_constants(box)
-        self.chosen = np.empty(n, dtype=np.int64)
-        self.most_trials: int | None = None  # the compiled phases' largest trial count
+        self._draws: tuple[np.ndarray, ...] = ()
+        self._box = box
 
-    def employed_compiled(self, partner: np.ndarray, column: np.ndarray, u: np.ndarray) -> None:
-        """:meth:`employed` on the compiled kernels.
-
-        Args:
-            partner: (n,) each bee's partner source k != i.
-            column: (n,) the dimension j.
-            u: (n,) eq. 9 factors.
-        """
-        kernels = optimizer_kernels.KERNELS
-        assert kernels is not None  # only called when compiled
-        assert self.compiled is not None
-        count = min(self.n, self.counter.remaining)
-        kernels.abc_employed(self.sources, self.candidates, count, partner, column, u,
-                             *self.compiled)  # fmt: skip
-        candidate_costs = self.counter(self.candidates[:count])
-        kernels.abc_select_employed(self.sources, self.costs, self.trials, self.candidates,
-                                    candidate_costs, count)  # fmt: skip
-
-    def onlookers_compiled(
-        self, spin: np.ndarray, draw: np.ndarray, j: np.ndarray, u: np.ndarray
-    ) -> None:
-        """:meth:`onlookers` on the compiled kernels (arguments as there, no ``target``)."""
-        kernels = optimizer_kernels.KERNELS
-        assert kernels is not None  # only called when compiled
-        assert self.compiled is not None
-        count = min(self.n, self.counter.remaining)
-        paper = self.fitness is abc_fitness  # eq. 8 is computed in the kernel
-        fitness = np.empty(self.n) if paper else self.fitness(self.costs)
-        self.wheels.append(fitness)
-        kernels.abc_onlookers(self.sources, self.costs, self.candidates, self.chosen, fitness,
-                              paper, spin, draw, j, u, count, *self.compiled)  # fmt: skip
-        candidate_costs = self.counter(self.candidates[:count])
-        self.most_trials = kernels.abc_select_onlookers(
-            self.sources, self.costs, self.trials, self.candidates, candidate_costs,
-            self.chosen, count,
-        )  # fmt: skip
-
-    def employed(
+    def run(
         self,
         box: SearchBox,
-        target: np.ndarray,
-        partner: np.ndarray,
-        u: np.ndarray,
-        column: np.ndarray,
+        rng: np.random.Generator,
+        cycles: int,
+        limit: int,
+        every: bool,
     ) -> None:
-        """Employed bees (a cut-short phase: the first ``count`` bees only).
+        """Run up to ``cycles`` cycles, or until the budget is spent.
+
+        Every cycle's random numbers are drawn first (partners, dimensions, eq. 9
+        factors, roulette spins); scouts draw their rows when they fly.
 
         Args:
             box: the search box.
-            target: (n,) flat index i * D + j of each bee's changed element.
-            partner: (n,) flat index k * D + j of its partner's element.
-            u: (n,) eq. 9 factors.
-            column: (n,) the dimension j.
+            rng: the only source of randomness.
+            cycles: cycles to run at most.
+            limit: the trial count a source must exceed to be abandoned.
+            every: replace every such source (the paper's loop); else only the
+                most-tried one (Karaboga's code).
         """
-        count = min(self.n, self.counter.remaining)
+        n, counter, batch, worn = self.n, self.counter, self.batch, self.worn
+        self._box = box
+        self._draw(rng, cycles)
+        self.wheels = np.empty((cycles, n))
+        count = min(n, counter.remaining) if cycles else 0
+        self.build_employed(batch, count, 0)
+        scouts = 0  # rows of scouts at the head of the next call
+        for cycle in range(cycles):
+            scored = counter(batch[: scouts + count])
+            if scouts:
+                self.costs[worn[:scouts]] = scored[:scouts]
+            onlook = min(n, counter.remaining)
+            self.employed_done(batch[scouts : scouts + count], scored[scouts:], count, onlook,
+                               cycle)  # fmt: skip
+            if onlook == 0:
+                break
+            scored = counter(batch[:onlook])
+            room = counter.remaining
+            following = cycle + 1 < cycles
+            scouts = self.onlookers_done(scored, onlook, limit, every, room, following, cycle + 1)
+            count = min(n, room - scouts) if following else 0
+            if scouts:
+                batch[:scouts] = box.uniform(rng, scouts)
+                self.sources[worn[:scouts]] = batch[:scouts]
+                self.scouted += scouts
+                if count == 0:
+                    self.costs[worn[:scouts]] = counter(batch[:scouts])
+                    break
+                self.build_employed(batch[scouts:], count, cycle + 1)
+            elif count == 0:
+                break
+
+    def _draw(self, rng: np.random.Generator, cycles: int) -> None:
+        """Every cycle's random numbers; on numpy, eq. 9's flat indices i * D + j."""
+        n, dim = self.n, self.dim
+        partner = rng.integers(n - 1, size=(cycles, 2, n))
+        column = rng.integers(dim, size=(cycles, 2, n))
+        u = rng.uniform(-1.0, 1.0, size=(cycles, 2, n))
+        spin = rng.random((cycles, n))
+        rows = np.arange(n)
+        employed_k = partner[:, 0] + (partner[:, 0] >= rows)  # (cycles, n): partner k != i
+        if self.compiled is None:
+            target = rows * dim + column  # (cycles, 2, n): where each bee's x_ij goes
+            employed_k = employed_k * dim + column[:, 0]
+            self._draws = (employed_k, column, u, spin, partner, target)
+        else:
+            self._draws = (employed_k, column, u, spin, partner)
+
+    def build_employed(self, out: np.ndarray, count: int, cycle: int) -> None:
+        """Rows [:count] of ``out``: the employed bees' eq. 9 neighbours of ``cycle``."""
+        if count == 0:
+            return
+        employed_k, column, u = self._draws[:3]
+        if self.compiled is not None:
+            kernels = optimizer_kernels.KERNELS
+            assert kernels is not None  # compiled is set only with the kernels
+            kernels.abc_employed(self.sources, out, count, employed_k[cycle], column[cycle, 0],
+                                 u[cycle, 0], *self.compiled)  # fmt: skip
+            return
+        target = self._draws[5][cycle, 0, :count]
+        step = eq9_step(self._box, self.sources.reshape(-1)[target],
+                        self.sources.reshape(-1)[employed_k[cycle, :count]], u[cycle, 0, :count],
+                        column[cycle, 0, :count])  # fmt: skip
+        np.copyto(out[:count], self.sources[:count])
+        out.reshape(-1)[target] = step
+
+    def employed_done(
+        self, candidates: np.ndarray, candidate_costs: np.ndarray, count: int, onlook: int,
+        cycle: int,
+    ) -> None:  # fmt: skip
+        """Employed selection of the first ``count`` bees, then ``onlook`` onlookers' rows.
+
+        Args:
+            candidates: (count, D) the employed bees' neighbours.
+            candidate_costs: (count,) their costs.
+            count: employed bees that acted (a cut-short phase: the first only).
+            onlook: onlookers to send out next (0: none, the budget is spent).
+            cycle: the cycle, which picks the onlookers' draws.
+        """
+        if onlook:
+            self.phases += 1
         sources, costs, trials = self.sources, self.costs, self.trials
-        step = eq9_step(box, self.flat[target[:count]],
-                                         self.flat[partner[:count]], u[:count],
-                                         column[:count])  # fmt: skip
-        np.copyto(self.candidates, sources)
-        self.candidate_flat[target[:count]] = step
-        candidate_costs = self.counter(self.candidates[:count])
+        if self.compiled is not None:
+            kernels = optimizer_kernels.KERNELS
+            assert kernels is not None  # compiled is set only with the kernels
+            column, u, spin, partner = self._draws[1:]
+            kernels.abc_employed_done(
+                sources, costs, trials, candidates, candidate_costs, count, onlook,
+                self.wheels[cycle], self.fitness is rank_fitness, spin[cycle],
+                partner[cycle, 1], column[cycle, 1], u[cycle, 1], self.chosen, self.batch,
+                *self.compiled,
+            )  # fmt: skip
+            return
         better = candidate_costs < costs[:count]
-        np.copyto(sources[:count], self.candidates[:count], where=better[:, None])
+        np.copyto(sources[:count], candidates, where=better[:, None])
         np.copyto(costs[:count], candidate_costs, where=better)
         trials[:count] += 1
         np.putmask(trials[:count], better, 0)
+        if onlook:
+            self._onlookers(onlook, cycle)
 
-    def onlookers(
-        self,
-        box: SearchBox,
-        spin: np.ndarray,
-        draw: np.ndarray,
-        j: np.ndarray,
-        u: np.ndarray,
-        target: np.ndarray,
-    ) -> None:
-        """Onlookers: roulette on eq. 8 fitness, all picks from the post-employed state.
+    def _onlookers(self, count: int, cycle: int) -> None:
+        """Rows [:count] of the batch: roulette on the fitness, eq. 9 (numpy)."""
+        n, dim, sources = self.n, self.dim, self.sources
+        column, u, spin, partner, target = self._draws[1:]
+        flat = sources.reshape(-1)
+        fitness = self.fitness(self.costs)
+        self.wheels[cycle] = fitness
+        wheel = np.cumsum(fitness)
+        chosen = np.searchsorted(wheel, spin[cycle, :count] * wheel[-1], side="right")
+        np.minimum(chosen, n - 1, out=chosen)
+        draw, j = partner[cycle, 1, :count], column[cycle, 1, :count]
+        x_ij = flat[chosen * dim + j]
+        step = eq9_step(self._box, x_ij, flat[(draw + (draw >= chosen)) * dim + j],
+                        u[cycle, 1, :count], j)  # fmt: skip
+        np.take(sources, chosen, axis=0, out=self.batch[:count])
+        self.batch.reshape(-1)[target[cycle, 1, :count]] = step
+        self.chosen[:count] = chosen
+
+    def onlookers_done(
+        self, candidate_costs: np.ndarray, count: int, limit: int, every: bool, room: int,
+        following: bool, cycle: int,
+    ) -> int:  # fmt: skip
+        """Onlooker selection, the scouts' choice, then the next cycle's employed rows.
+
+        Each picked source keeps its best neighbour if that beats it; the trial count
+        grows by the onlookers that picked it (then resets for a winner). The scouts
+        chosen (:meth:`_choose_scouts`) land in ``worn``; without scouts and with a
+        ``following`` cycle, the batch gets that cycle's employed candidates.
 
         Args:
-            box: the search box.
-            spin: (n,) uniform draws of the roulette.
-            draw: (n,) partner draws in [0, n - 1) (mapped past the chosen source).
-            j: (n,) the dimension changed.
-            u: (n,) eq. 9 factors.
-            target: (n,) flat index bee * D + j where each onlooker's element goes.
+            candidate_costs: (count,) the costs of the onlookers' rows of the batch.
+            count: onlookers that acted.
+            limit: the trial count a source must exceed to be abandoned.
+            every: every such source (the paper's loop), else the most-tried one.
+            room: evaluations left in the budget.
+            following: whether another cycle follows.
+            cycle: the following cycle.
+
+        Returns:
+            The scouts chosen (their rows are drawn and scored by :meth:`run`).
         """
-        n, dim = self.n, self.dim
-        sources, costs, trials, flat = self.sources, self.costs, self.trials, self.flat
-        count = min(n, self.counter.remaining)
-        fitness = self.fitness(costs)
-        self.wheels.append(fitness)
-        wheel = np.cumsum(fitness)
-        chosen = np.searchsorted(wheel, spin[:count] * wheel[-1], side="right")
-        np.minimum(chosen, n - 1, out=chosen)
-        draw, j = draw[:count], j[:count]
-        x_ij = flat[chosen * dim + j]
-        step = eq9_step(box, x_ij, flat[(draw + (draw >= chosen)) * dim + j],
-                                         u[:count], j)  # fmt: skip
-        candidates = self.candidates
-        np.take(sources, chosen, axis=0, out=candidates[:count])
-        self.candidate_flat[target[:count]] = step
-        candidate_costs = self.counter(candidates[:count])
-        # Each picked source keeps its best neighbour if that beats it; the trial
-        # count grows by the onlookers that picked it (then resets for a winner).
-        best_of = self.best_of
-        np.copyto(best_of, costs)
+        n, sources, costs, trials = self.n, self.sources, self.costs, self.trials
+        if self.compiled is not None:
+            kernels = optimizer_kernels.KERNELS
+            assert kernels is not None  # compiled is set only with the kernels
+            employed_k, column, u = self._draws[:3]
+            following_cycle = min(cycle, len(u) - 1)  # any valid row when none follows
+            return int(kernels.abc_onlookers_done(
+                sources, costs, trials, self.batch, candidate_costs, self.chosen, count, limit,
+                every, room, self.worn, self.kept_cost, self.kept_x, following,
+                employed_k[following_cycle], column[following_cycle, 0], u[following_cycle, 0],
+                *self.compiled,
+            ))  # fmt: skip
+        chosen, candidates = self.chosen[:count], self.batch[:count]
+        best_of = costs.copy()
         np.minimum.at(best_of, chosen, candidate_costs)
         won = best_of < costs
         trials += np.bincount(chosen, minlength=n)
@@ -245,9 +320,35 @@ class Colony:
             sources[chosen[bees]] = candidates[bees]
             costs[chosen[bees]] = candidate_costs[bees]
             np.putmask(trials, won, 0)
+        scouts = self._choose_scouts(limit, every, room)
+        if scouts == 0 and following:
+            self.build_employed(self.batch, min(n, room), cycle)
+        return scouts
+
+    def _choose_scouts(self, limit: int, every: bool, room: int) -> int:
+        """Sources over ``limit`` trials (most-tried first, at most ``room``) to ``worn``.
+
+        The best of them is kept (:meth:`result` may return it) and their trial counts
+        reset. Returns how many.
+        """
+        trials = self.trials
+        if every:
+            worn = np.flatnonzero(trials > limit)
+            worn = worn[np.argsort(-trials[worn], kind="stable")]
+        else:
+            most = int(trials.argmax())
+            worn = np.array([most] if trials[most] > limit else [], dtype=np.int64)
+        worn = worn[:room]
+        for index in worn.tolist():  # the best source thrown away, before any is replaced
+            if self.costs[index] < self.kept_cost[0]:
+                self.kept_cost[0] = self.costs[index]
+                self.kept_x[:] = self.sources[index]
+        trials[worn] = 0
+        self.worn[: len(worn)] = worn
+        return len(worn)
 
     def scout(self, box: SearchBox, rng: np.random.Generator, limit: int, every: bool) -> None:
-        """Scouts: sources over ``limit`` trials replaced uniformly at random.
+        """Scouts on their own: sources over ``limit`` replaced uniformly, then scored.
 
         Args:
             box: the search box.
@@ -257,33 +358,18 @@ class Colony:
                 most-tried one (Karaboga's code). A budget running out stops the
                 scouts early (most-tried first).
         """
-        if self.most_trials is not None and self.most_trials <= limit:
-            return  # known from the compiled onlooker phase: no source is exhausted
-        if every:
-            worn = np.flatnonzero(self.trials > limit)
-            worn = worn[np.argsort(-self.trials[worn], kind="stable")]
-        else:
-            most = int(self.trials.argmax())
-            worn = np.array([most] if self.trials[most] > limit else [], dtype=np.int64)
-        worn = worn[: self.counter.remaining]
-        if not len(worn):
-            return
-        for index in worn.tolist():  # the best source thrown away, before any is replaced
-            if self.costs[index] < self.kept[0]:
-                self.kept = (float(self.costs[index]), self.sources[index].copy())
-        # One row each, most-tried first: the same draws as one call per scout, and the
-        # objective scores each row on its own, so one call scores them all.
-        self.sources[worn] = box.uniform(rng, len(worn))
-        self.costs[worn] = self.counter(self.sources[worn])
-        self.trials[worn] = 0
-        self.scouted += len(worn)
-        self.most_trials = None
+        scouts = self._choose_scouts(limit, every, self.counter.remaining)
+        if scouts:
+            worn = self.worn[:scouts]
+            self.sources[worn] = box.uniform(rng, scouts)
+            self.costs[worn] = self.counter(self.sources[worn])
+            self.scouted += scouts
 
     def stats(self) -> dict[str, float]:
         """Scouts flown; the best-to-worst and best-to-median fitness ratios (medians)."""
         worst = median = np.nan
-        if self.wheels:
-            wheels = np.array(self.wheels)  # (phases, n)
+        if self.phases:
+            wheels = self.wheels[: self.phases]  # (phases, n)
             best = wheels.max(axis=1)
             pressure = np.stack([best / wheels.min(axis=1), best / np.median(wheels, axis=1)])
             worst, median = np.median(pressure, axis=1)
@@ -296,9 +382,9 @@ class Colony:
     def result(self) -> OptimizeResult:
         """The best source, or the best one a scout threw away if that was better."""
         best = int(self.costs.argmin())
-        cost, x = self.kept
-        if x is not None and cost < self.costs[best]:
-            return OptimizeResult(x=x, cost=cost, evaluations=self.counter.used)
+        if self.kept_cost[0] < self.costs[best]:
+            return OptimizeResult(x=self.kept_x.copy(), cost=float(self.kept_cost[0]),
+                                  evaluations=self.counter.used)  # fmt: skip
         return OptimizeResult(
             x=self.sources[best].copy(), cost=float(self.costs[best]),
             evaluations=self.counter.used,

@@ -28,9 +28,8 @@ class Kernels(NamedTuple):
     """The compiled functions (see :func:`_load` for each one's contract)."""
 
     abc_employed: Any
-    abc_onlookers: Any
-    abc_select_employed: Any
-    abc_select_onlookers: Any
+    abc_employed_done: Any
+    abc_onlookers_done: Any
     de_rand_1: Any
     de_select: Any
     de_distinct: Any
@@ -88,11 +87,10 @@ def _elements(numba: Any) -> tuple[Any, Any, Any]:
     return bring_in, arc, eq9
 
 
-def _abc_employed(numba: Any, eq9: Any) -> tuple[Any, Any]:
-    """The employed bees' phase: make the candidates, then greedy selection."""
-    jit = numba.njit(cache=True, fastmath=False)
+def _abc_employed(numba: Any, eq9: Any) -> Any:
+    """The employed bees' candidates."""
 
-    @jit
+    @numba.njit(cache=True, fastmath=False)
     def abc_employed(sources, candidates, count, partner, column, u, periodic, lower,
                      upper, width, inverse):  # fmt: skip
         # Rows [:count] of candidates: source i with element column[i] moved by eq. 9
@@ -105,10 +103,22 @@ def _abc_employed(numba: Any, eq9: Any) -> tuple[Any, Any]:
             candidates[i, j] = eq9(sources[i, j], sources[partner[i], j], u[i], periodic,
                                    lower, upper, width, inverse)  # fmt: skip
 
-    @jit
-    def abc_select_employed(sources, costs, trials, candidates, candidate_costs, count):
-        # Greedy selection of the employed phase: a strictly better neighbour replaces
-        # its source (trials reset), otherwise the trial count grows by one.
+    return abc_employed
+
+
+def _abc_employed_done(numba: Any, eq9: Any) -> Any:
+    """The employed phase's selection, then the onlookers' roulette and candidates."""
+
+    @numba.njit(cache=True, fastmath=False)
+    def abc_employed_done(sources, costs, trials, candidates, candidate_costs, count, onlook,
+                          fitness, rank, spin, draw, column, u, chosen, out, periodic, lower,
+                          upper, width, inverse):  # fmt: skip
+        # Greedy selection of the first count bees: a strictly better neighbour replaces
+        # its source (trials reset), otherwise the trial count grows by one. Then, for
+        # onlook > 0 onlookers: fitness filled with agents.abc_colony.abc_fitness(costs)
+        # (eq. 8) or rank_fitness (rank), the roulette on its cumulative sum (np.cumsum,
+        # np.searchsorted side="right"), and rows [:onlook] of out made by eq. 9 on the
+        # chosen source with partner draw (mapped past it).
         for i in range(count):
             if candidate_costs[i] < costs[i]:
                 sources[i, :] = candidates[i, :]
@@ -116,22 +126,14 @@ def _abc_employed(numba: Any, eq9: Any) -> tuple[Any, Any]:
                 trials[i] = 0
             else:
                 trials[i] += 1
-
-    return abc_employed, abc_select_employed
-
-
-def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
-    """The onlookers' phase: roulette and candidates, then each picked source's best."""
-    jit = numba.njit(cache=True, fastmath=False)
-
-    @jit
-    def abc_onlookers(sources, costs, candidates, chosen, fitness, paper, spin, draw, column,
-                      u, count, periodic, lower, upper, width, inverse):  # fmt: skip
-        # Roulette on the cumulative fitness (np.cumsum, np.searchsorted side="right"),
-        # then eq. 9 on the chosen source with partner draw (mapped past it). With
-        # paper, fitness is first filled with agents.abc.abc_fitness(costs) (eq. 8).
+        if onlook == 0:
+            return
         n, dim = sources.shape
-        if paper:
+        if rank:
+            order = np.argsort(costs, kind="mergesort")  # stable, as kind="stable"
+            for r in range(n):
+                fitness[order[r]] = (n - r) / n
+        else:
             for i in range(n):
                 c = costs[i]
                 fitness[i] = 1.0 / (1.0 + c) if c >= 0.0 else 1.0 + abs(c)
@@ -140,7 +142,7 @@ def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
         for i in range(n):
             total += fitness[i]
             wheel[i] = total
-        for b in range(count):
+        for b in range(onlook):
             value = spin[b] * wheel[n - 1]
             low, high = 0, n  # the first index whose wheel exceeds value
             while low < high:
@@ -153,17 +155,29 @@ def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
             chosen[b] = c
             k = draw[b] + (draw[b] >= c)
             for d in range(dim):
-                candidates[b, d] = sources[c, d]
+                out[b, d] = sources[c, d]
             j = column[b]
-            candidates[b, j] = eq9(sources[c, j], sources[k, j], u[b], periodic, lower,
-                                   upper, width, inverse)  # fmt: skip
+            out[b, j] = eq9(sources[c, j], sources[k, j], u[b], periodic, lower, upper,
+                            width, inverse)  # fmt: skip
 
-    @jit
-    def abc_select_onlookers(sources, costs, trials, candidates, candidate_costs, chosen,
-                             count):  # fmt: skip
+    return abc_employed_done
+
+
+def _abc_onlookers_done(numba: Any, employed: Any) -> Any:
+    """The onlookers' selection, the scouts' choice, then the next employed candidates."""
+
+    @numba.njit(cache=True, fastmath=False)
+    def abc_onlookers_done(sources, costs, trials, candidates, candidate_costs, chosen,
+                           count, limit, every, room, worn, kept_cost, kept_x, following,
+                           partner, column, u, periodic, lower, upper, width,
+                           inverse):  # fmt: skip
         # Each picked source keeps its best onlooker (the first bee on a tie) if that
         # beats it (trials reset); else its trials grow by the onlookers that picked it.
-        # Returns the largest trial count after the phase.
+        # Scouts: the sources over limit trials (every: all, most-tried first, ties by
+        # index; else the first most-tried one), at most room, go to worn[:w]; the best
+        # of them (cost below kept_cost[0]) to kept_cost/kept_x; their trials reset.
+        # Without scouts and with a following cycle, candidates[:min(n, room)] become
+        # its employed bees' (partner, column, u). Returns w.
         n = len(costs)
         best = costs.copy()
         winner = np.full(n, -1)
@@ -173,21 +187,48 @@ def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
             if candidate_costs[b] < best[c]:
                 best[c] = candidate_costs[b]
                 winner[c] = b
+        most = 0
         for c in range(n):
             if winner[c] >= 0:
                 sources[c, :] = candidates[winner[c], :]
                 costs[c] = best[c]
                 trials[c] = 0
-        return trials.max()
+            if trials[c] > trials[most]:
+                most = c
+        w = 0
+        if trials[most] > limit:
+            if every:
+                for c in range(n):
+                    if trials[c] > limit:
+                        slot = w  # insertion keeping trials descending, ties in order
+                        while slot > 0 and trials[worn[slot - 1]] < trials[c]:
+                            worn[slot] = worn[slot - 1]
+                            slot -= 1
+                        worn[slot] = c
+                        w += 1
+            else:
+                worn[0] = most
+                w = 1
+            w = min(w, room)
+            for a in range(w):
+                c = worn[a]
+                if costs[c] < kept_cost[0]:
+                    kept_cost[0] = costs[c]
+                    kept_x[:] = sources[c, :]
+            for a in range(w):
+                trials[worn[a]] = 0
+        if w == 0 and following:
+            employed(sources, candidates, min(n, room), partner, column, u, periodic, lower,
+                     upper, width, inverse)  # fmt: skip
+        return w
 
-    return abc_onlookers, abc_select_onlookers
+    return abc_onlookers_done
 
 
 def _abc(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
     """The ABC kernels in :class:`Kernels` order."""
-    employed, select_employed = _abc_employed(numba, eq9)
-    onlookers, select_onlookers = _abc_onlookers(numba, eq9)
-    return employed, onlookers, select_employed, select_onlookers
+    employed = _abc_employed(numba, eq9)
+    return employed, _abc_employed_done(numba, eq9), _abc_onlookers_done(numba, employed)
 
 
 def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:

@@ -92,7 +92,8 @@ def test_uses_exactly_the_budget(index, budget):
 
     result = optimizers(budget)[index].minimize(counted, BOX, np.random.default_rng(1))
     assert result.evaluations == sum(calls) == budget
-    assert max(calls) <= 20  # the population per call, never more
+    # The population per call; ABC's scouts ride with the next employed bees' call.
+    assert max(calls) <= (2 * 20 if index == 0 else 20)
 
 
 @pytest.mark.parametrize("index", [0, 1, 2], ids=["abc", "de", "pso"])
