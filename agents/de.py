@@ -229,24 +229,61 @@ class DifferentialEvolution:
         # Every generation's random numbers at once, so a generation costs few calls.
         generations = -(-counter.remaining // n) if iterations is None else iterations
         others = _distinct_others(rng, generations, n, picks)
-        cross = rng.random((generations, n, dim)) < self.crossover
+        uniform = rng.random((generations, n, dim))  # crossover where < CR
         forced = rng.integers(dim, size=(generations, n))  # one gene from the mutant
+        folds = reach * self.factor <= 2.0 or not box.periodic
+        kernels = optimizer_kernels.KERNELS
+        compiled = None if kernels is None else optimizer_kernels.box_constants(box)
+        if kernels is not None and compiled is not None and mutate is _rand_1 and folds:
+            # The same arithmetic, compiled: one call between two objective calls.
+            trials = np.empty_like(members)
+            for generation in range(generations + 1 if generations else 0):
+                count = min(n, counter.remaining) if generation else 0
+                trial_costs = counter(trials[:count]) if generation else costs
+                g = min(generation, generations - 1)
+                kernels.de_generation(members, costs, trials, trial_costs, count,
+                                      generation < generations, others[g], uniform[g],
+                                      forced[g], self.crossover, self.factor,
+                                      *compiled)  # fmt: skip
+        else:
+            self._generations(members, costs, counter, box, others, uniform, forced)
+        # Members only ever improve, so the best member is the best row seen.
+        best = int(costs.argmin())
+        return OptimizeResult(
+            x=members[best].copy(), cost=float(costs[best]), evaluations=counter.used
+        )
+
+    def _generations(
+        self,
+        members: np.ndarray,
+        costs: np.ndarray,
+        counter: Budget,
+        box: SearchBox,
+        others: np.ndarray,
+        uniform: np.ndarray,
+        forced: np.ndarray,
+    ) -> None:
+        """The generations on numpy (any strategy and box), ``members``/``costs`` in place.
+
+        Args:
+            members: (n, D) the population.
+            costs: (n,) its costs.
+            counter: the run's budget.
+            box: the search box.
+            others: (G, n, k) distinct member indices != i per generation.
+            uniform: (G, n, D) crossover draws (crossover where < CR).
+            forced: (G, n) the gene each trial takes from its mutant.
+        """
+        mutate, _, reach = MUTATIONS[self.strategy]
+        n = len(members)
+        generations = len(others)
+        cross = uniform < self.crossover
         cross[np.arange(generations)[:, None], np.arange(n)[None, :], forced] = True
         parent = ~cross  # where a trial keeps its target's gene
         folds = reach * self.factor <= 2.0 or not box.periodic
         bring_in = box.fold if folds else box.project
-        kernels = optimizer_kernels.KERNELS
-        compiled = None if kernels is None else optimizer_kernels.box_constants(box)
-        if mutate is not _rand_1 or not folds:
-            compiled = None  # the kernels cover rand/1 brought in by one fold
-        trials = np.empty_like(members)
         for generation in range(generations):
             count = min(n, counter.remaining)
-            if kernels is not None and compiled is not None:  # the same arithmetic, compiled
-                kernels.de_rand_1(members, others[generation], parent[generation], self.factor,
-                                  trials, *compiled)  # fmt: skip
-                kernels.de_select(members, costs, trials, counter(trials[:count]), count)
-                continue
             trials = mutate(members, costs, self.factor, box, others[generation])
             np.copyto(trials, members, where=parent[generation])
             trials = bring_in(trials)
@@ -255,8 +292,3 @@ class DifferentialEvolution:
             keep = trial_costs <= costs[:count]
             np.copyto(members[:count], trials[:count], where=keep[:, None])
             np.copyto(costs[:count], trial_costs, where=keep)
-        # Members only ever improve, so the best member is the best row seen.
-        best = int(costs.argmin())
-        return OptimizeResult(
-            x=members[best].copy(), cost=float(costs[best]), evaluations=counter.used
-        )

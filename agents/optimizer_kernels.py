@@ -30,11 +30,9 @@ class Kernels(NamedTuple):
     abc_employed: Any
     abc_employed_done: Any
     abc_onlookers_done: Any
-    de_rand_1: Any
-    de_select: Any
+    de_generation: Any
     de_distinct: Any
-    pso_move: Any
-    pso_select: Any
+    pso_generation: Any
 
 
 def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
@@ -236,28 +234,29 @@ def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
     jit = numba.njit(cache=True, fastmath=False)
 
     @jit
-    def de_rand_1(members, others, parent, factor, trials, periodic, lower, upper, width,
-                  inverse):  # fmt: skip
-        # DE/rand/1 with binomial crossover: the mutant x_r1 + F (x_r2 - x_r3) where
-        # parent is False, the target's gene where it is True; every gene brought in.
-        n, dim = members.shape
-        for i in range(n):
-            r1, r2, r3 = others[i, 0], others[i, 1], others[i, 2]
-            for d in range(dim):
-                if parent[i, d]:
-                    value = members[i, d]
-                else:
-                    value = arc(members[r2, d], members[r3, d], periodic, width, inverse)
-                    value = value * factor + members[r1, d]
-                trials[i, d] = bring_in(value, periodic, lower, upper, width, inverse)
-
-    @jit
-    def de_select(members, costs, trials, trial_costs, count):
-        # Greedy one-to-one selection; a trial as good as its target replaces it.
+    def de_generation(members, costs, trials, trial_costs, count, build, others, uniform,
+                      forced, crossover, factor, periodic, lower, upper, width,
+                      inverse):  # fmt: skip
+        # Greedy one-to-one selection of the first count trials (a trial as good as its
+        # target replaces it); then, with build, the next trials by DE/rand/1/bin: the
+        # mutant x_r1 + F (x_r2 - x_r3) where uniform < crossover or at the forced
+        # gene, the target's gene elsewhere; every gene brought in.
         for i in range(count):
             if trial_costs[i] <= costs[i]:
                 members[i, :] = trials[i, :]
                 costs[i] = trial_costs[i]
+        if not build:
+            return
+        n, dim = members.shape
+        for i in range(n):
+            r1, r2, r3 = others[i, 0], others[i, 1], others[i, 2]
+            for d in range(dim):
+                if uniform[i, d] < crossover or d == forced[i]:
+                    value = arc(members[r2, d], members[r3, d], periodic, width, inverse)
+                    value = value * factor + members[r1, d]
+                else:
+                    value = members[i, d]
+                trials[i, d] = bring_in(value, periodic, lower, upper, width, inverse)
 
     @jit
     def de_distinct(draws, picks):
@@ -281,7 +280,7 @@ def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
                         slot -= 1
                     excluded[slot] = pick
 
-    return de_rand_1, de_select, de_distinct
+    return de_generation, de_distinct
 
 
 def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
@@ -289,10 +288,19 @@ def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
     jit = numba.njit(cache=True, fastmath=False)
 
     @jit
-    def pso_move(positions, velocities, best_positions, best_costs, cognitive, social,
-                 inertia, clamp, periodic, lower, upper, width, inverse):  # fmt: skip
-        # v = w v + r1 c1 arc(pbest, x) + r2 c2 arc(gbest, x), clamped; x += v, brought in.
-        # gbest is the first particle of least best cost (argmin).
+    def pso_generation(positions, velocities, best_positions, best_costs, costs, count, move,
+                       pulls, cognitive, social, inertia, clamp, periodic, lower, upper, width,
+                       inverse):  # fmt: skip
+        # A particle's personal best moves to its position where that is strictly better
+        # (the first count particles); then, with move, v = w v + (r1 c1) arc(pbest, x)
+        # + (r2 c2) arc(gbest, x), clamped, and x += v brought in; r1, r2 = pulls[0],
+        # pulls[1]; gbest is the first particle of least best cost (argmin).
+        for i in range(count):
+            if costs[i] < best_costs[i]:
+                best_positions[i, :] = positions[i, :]
+                best_costs[i] = costs[i]
+        if not move:
+            return
         n, dim = positions.shape
         leader = 0
         for i in range(1, n):
@@ -302,21 +310,15 @@ def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
             for d in range(dim):
                 x = positions[i, d]
                 v = velocities[i, d] * inertia
-                v = v + arc(best_positions[i, d], x, periodic, width, inverse) * cognitive[i, d]
-                v = v + arc(best_positions[leader, d], x, periodic, width, inverse) * social[i, d]
+                pull = pulls[0, i, d] * cognitive
+                v = v + arc(best_positions[i, d], x, periodic, width, inverse) * pull
+                pull = pulls[1, i, d] * social
+                v = v + arc(best_positions[leader, d], x, periodic, width, inverse) * pull
                 v = max(min(v, clamp[d]), -clamp[d])
                 velocities[i, d] = v
                 positions[i, d] = bring_in(x + v, periodic, lower, upper, width, inverse)
 
-    @jit
-    def pso_select(positions, costs, best_positions, best_costs, count):
-        # A particle's personal best moves to its position where that is strictly better.
-        for i in range(count):
-            if costs[i] < best_costs[i]:
-                best_positions[i, :] = positions[i, :]
-                best_costs[i] = costs[i]
-
-    return pso_move, pso_select
+    return (pso_generation,)
 
 
 KERNELS: Kernels | None = _load()

@@ -151,19 +151,54 @@ class ParticleSwarm:
         if iterations is None:
             iterations = -(-counter.remaining // n)
         pulls = rng.random((iterations, 2, n, dim))  # r1, r2 of every iteration at once
-        pulls[:, 0] *= self.cognitive
-        pulls[:, 1] *= self.social
         kernels = optimizer_kernels.KERNELS
         compiled = None if kernels is None else optimizer_kernels.box_constants(box)
-        for iteration in range(iterations):
+        if kernels is not None and compiled is not None:
+            # The same arithmetic, compiled: one call between two objective calls.
+            for iteration in range(iterations + 1 if iterations else 0):
+                count = min(n, counter.remaining) if iteration else 0
+                scored = counter(positions[:count]) if iteration else costs
+                i = min(iteration, iterations - 1)
+                kernels.pso_generation(positions, velocities, best_positions, best_costs, scored,
+                                       count, iteration < iterations, pulls[i], self.cognitive,
+                                       self.social, self.inertia, clamp, *compiled)  # fmt: skip
+        else:
+            self._iterations(positions, velocities, best_positions, best_costs, counter, box,
+                             pulls, clamp)  # fmt: skip
+        # Personal bests only ever improve, so the best of them is the best row seen.
+        best = int(best_costs.argmin())
+        return OptimizeResult(
+            x=best_positions[best].copy(), cost=float(best_costs[best]), evaluations=counter.used
+        )
+
+    def _iterations(
+        self,
+        positions: np.ndarray,
+        velocities: np.ndarray,
+        best_positions: np.ndarray,
+        best_costs: np.ndarray,
+        counter: Budget,
+        box: SearchBox,
+        pulls: np.ndarray,
+        clamp: np.ndarray,
+    ) -> None:
+        """The iterations on numpy (any box); the swarm's arrays updated in place.
+
+        Args:
+            positions: (n, D) particles.
+            velocities: (n, D) their velocities.
+            best_positions: (n, D) personal bests.
+            best_costs: (n,) their costs.
+            counter: the run's budget.
+            box: the search box.
+            pulls: (iterations, 2, n, D) r1, r2 draws in [0, 1).
+            clamp: (D,) the velocity bound.
+        """
+        n = len(positions)
+        pulls[:, 0] *= self.cognitive
+        pulls[:, 1] *= self.social
+        for iteration in range(len(pulls)):
             count = min(n, counter.remaining)
-            if kernels is not None and compiled is not None:  # the same arithmetic, compiled
-                kernels.pso_move(positions, velocities, best_positions, best_costs,
-                                 pulls[iteration, 0], pulls[iteration, 1], self.inertia, clamp,
-                                 *compiled)  # fmt: skip
-                kernels.pso_select(positions, counter(positions[:count]), best_positions,
-                                   best_costs, count)  # fmt: skip
-                continue
             leader = best_positions[int(best_costs.argmin())]
             velocities *= self.inertia
             pull = box.arc(best_positions, positions)
@@ -180,8 +215,3 @@ class ParticleSwarm:
             improved = costs < best_costs[:count]
             np.copyto(best_positions[:count], positions[:count], where=improved[:, None])
             np.copyto(best_costs[:count], costs, where=improved)
-        # Personal bests only ever improve, so the best of them is the best row seen.
-        best = int(best_costs.argmin())
-        return OptimizeResult(
-            x=best_positions[best].copy(), cost=float(best_costs[best]), evaluations=counter.used
-        )
