@@ -19,7 +19,7 @@ import numpy as np
 from abc_env import geometry
 from abc_env.agents.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
-from abc_env.agents.objective_geometry import as_complex, ragged, static_geometry
+from abc_env.agents.objective_geometry import as_complex, pairs, ragged, static_tables
 from abc_env.agents.search import configured
 from abc_env.world_view import WorldView
 
@@ -160,7 +160,8 @@ class HeadingObjective:
     ) -> None:
         """Keep, per robot, the edges, vertices and parked discs it can reach this step."""
         d = self.dim
-        edges, vertices = static_geometry(view.obstacles, view.bounds)
+        tables = static_tables(view.obstacles, view.bounds, parked, a, r)
+        edges, vertices = tables.edges, tables.vertices
         reach = self.obstacle_range + a  # an edge farther than s + reach leaves d_obs capped
         if d:
             edge_distance = geometry.point_segment_distance(
@@ -168,41 +169,34 @@ class HeadingObjective:
             )  # (D, E)
         else:
             edge_distance = np.zeros((0, len(edges)))
-        disc_distance = np.linalg.norm(p[:, None, :] - parked[None, :, :], axis=-1)  # (D, K)
-        vertex_distance = np.linalg.norm(p[:, None, :] - vertices[None, :, :], axis=-1)
+        disc_distance = _norm(p[:, None, :] - parked[None, :, :])  # (D, K)
+        vertex_distance = _norm(p[:, None, :] - vertices[None, :, :])
         origin = as_complex(p)
         # Clearance block: per robot, the edges and parked discs within reach and a far
         # dummy. A disc is a zero-length edge whose distance is offset by its radius.
-        segments = np.concatenate([edges, np.repeat(parked[:, None, :], 2, axis=1)])
-        offsets = np.concatenate([np.zeros(len(edges)), np.full(len(parked), a)])
-        keep = np.concatenate([edge_distance, disc_distance], axis=1) - offsets - s[:, None]
+        keep = np.concatenate([edge_distance, disc_distance], axis=1) - tables.offset[:-1]
+        keep -= s[:, None]
         keep = keep <= reach + _SLACK
         robot, item, self._edge_starts = ragged(keep)
         real = item >= 0
-        tail = np.where(real, as_complex(segments[item, 0]), origin[robot] + _FAR)
-        along = np.where(real, as_complex(segments[item, 1] - segments[item, 0]), 0.0)
-        length2 = along.real**2 + along.imag**2
         self._edge_robot = robot
-        self._edge_w = tail - origin[robot]
-        self._edge_e = along
-        self._edge_ce = np.conj(along) / np.where(length2 > 0, length2, np.inf)
-        self._edge_offset = np.where(real, offsets[item], 0.0)
-        self._has_discs = bool(np.any(self._edge_offset > 0))
+        self._edge_w = np.where(real, tables.tail[item], origin[robot] + _FAR) - origin[robot]
+        self._edge_e = tables.along[item]
+        self._edge_ce = tables.along_inverse[item]
+        self._edge_offset = tables.offset[item]
+        self._has_discs = bool(len(parked)) and bool(np.any(self._edge_offset > 0))
         # Point block for the segment test: vertices (threshold r) and parked discs
         # (threshold a + r) the segment can come within threshold of, plus dummies.
-        # (The trailing zero row is what a dummy's index -1 reads.)
-        thresholds = np.concatenate([np.full(len(vertices), r), np.full(len(parked), a + r), [0]])
-        points = np.concatenate([vertices, parked, np.zeros((1, 2))])
         point_distance = np.concatenate([vertex_distance, disc_distance], axis=1)
-        near = point_distance <= s[:, None] + thresholds[:-1] + _SLACK
+        near = point_distance <= s[:, None] + tables.threshold[:-1] + _SLACK
         robot, item, self._point_starts = ragged(near)
         real = item >= 0
-        w = np.where(real, as_complex(points[item]) - origin[robot], _FAR)
+        w = np.where(real, tables.point[item] - origin[robot], _FAR)
         s2 = s[robot] ** 2
         self._point_robot = robot
         self._point_w = w
         self._point_cw = np.conj(w) / np.where(s2 > 0, s2, np.inf)  # Re(z cw) = t along
-        self._point_threshold = np.where(real, thresholds[item], 0.0)
+        self._point_threshold = tables.threshold[item]
         self._has_points = bool(real.any())
         # Crossing block: robots whose step can jump an edge unseen by the two tests.
         start_clearance = np.minimum(
@@ -213,16 +207,15 @@ class HeadingObjective:
         cross_robot, cross_edge = np.nonzero(
             needs[:, None] & (edge_distance <= s[:, None] + r + _SLACK)
         )
-        w = edges[cross_edge, 0] - p[cross_robot]
-        e = edges[cross_edge, 1] - edges[cross_edge, 0]
         self._cross_robot = cross_robot
-        self._cross_wx, self._cross_wy = w.T.copy()
-        self._cross_ex, self._cross_ey = e.T.copy()
-        self._cross_we = w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]  # cross(w, e)
+        self._cross_wx = edges[cross_edge, 0, 0] - p[cross_robot, 0]
+        self._cross_wy = edges[cross_edge, 0, 1] - p[cross_robot, 1]
+        self._cross_ex, self._cross_ey = tables.edge_x[cross_edge], tables.edge_y[cross_edge]
+        self._cross_we = self._cross_wx * self._cross_ey - self._cross_wy * self._cross_ex
 
     def _build_team(self, p: np.ndarray, s: np.ndarray, a: float) -> None:
         """Keep the pairs of moving robots that can come within 2a + margin this step."""
-        first, second = np.triu_indices(self.dim, k=1)
+        first, second = pairs(self.dim)
         gap = as_complex(p[first] - p[second])
         near = np.abs(gap) <= s[first] + s[second] + 2.0 * a + self.margin + _SLACK
         self._team_i, self._team_j = first[near], second[near]
@@ -409,6 +402,11 @@ class HeadingObjective:
         """(P, D) each robot's violation depth against obstacles, walls, parked robots."""
         moves = self._moves(self._checked(thetas))
         return self._static_depth(moves, self._clearance(moves))
+
+
+def _norm(vectors: np.ndarray) -> np.ndarray:
+    """(..., 2) -> (...,) lengths, as ``np.linalg.norm(vectors, axis=-1)`` computes them."""
+    return np.sqrt(np.add.reduce(vectors * vectors, axis=-1))
 
 
 _row_sum = functools.partial(np.add.reduce, axis=1)

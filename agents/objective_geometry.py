@@ -8,13 +8,14 @@ turns (..., 2) points into complex numbers, the objective's 2-D vectors.
 
 from __future__ import annotations
 
-from typing import Any
+import functools
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from abc_env import geometry
 
-__all__ = ["as_complex", "ragged", "static_geometry"]
+__all__ = ["StaticTables", "as_complex", "pairs", "ragged", "static_geometry", "static_tables"]
 
 
 def ragged(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -77,3 +78,83 @@ def as_complex(points: np.ndarray) -> np.ndarray:
     """(..., 2) real points as (...,) complex ``x + iy``."""
     points = np.asarray(points, dtype=np.float64)
     return points[..., 0] + 1j * points[..., 1]
+
+
+class StaticTables(NamedTuple):
+    """What a step's culling gathers from, built once per scenario and parked robots.
+
+    Items are the obstacle edges and walls, then the parked discs (zero-length edges),
+    then a dummy that index -1 reads; points are the obstacle vertices, then the parked
+    discs' centres, then a dummy. Every array is read-only.
+
+    Attributes:
+        edges: (E, 2, 2) obstacle edges then walls; vertices: (V, 2) obstacle vertices.
+        tail: (S + 1,) complex start of each item (dummy 0).
+        along: (S + 1,) complex item vector (0 for discs and the dummy).
+        along_inverse: (S + 1,) complex ``conj(along) / |along|^2`` (0 where zero-length).
+        offset: (S + 1,) the radius of a parked disc, 0 for edges and the dummy.
+        point: (V + K + 1,) complex points (dummy 0).
+        threshold: (V + K + 1,) r for vertices, a + r for parked discs, 0 for the dummy.
+        edge_x, edge_y: (E,) each edge's vector.
+    """
+
+    edges: np.ndarray
+    vertices: np.ndarray
+    tail: np.ndarray
+    along: np.ndarray
+    along_inverse: np.ndarray
+    offset: np.ndarray
+    point: np.ndarray
+    threshold: np.ndarray
+    edge_x: np.ndarray
+    edge_y: np.ndarray
+
+
+_TABLES_CACHE: dict[tuple, tuple[Any, StaticTables]] = {}
+
+
+def static_tables(
+    obstacles: tuple[np.ndarray, ...],
+    bounds: tuple[float, float, float, float],
+    parked: np.ndarray,
+    a: float,
+    r: float,
+) -> StaticTables:
+    """The :class:`StaticTables` of a scenario's geometry with ``parked`` (K, 2) discs.
+
+    Cached (like :func:`static_geometry`) per obstacle tuple, bounds, parked positions
+    and radii, so the steps between two arrivals share one table.
+    """
+    edges, vertices = static_geometry(obstacles, bounds)
+    key = (id(edges), parked.tobytes(), a, r)
+    entry = _TABLES_CACHE.get(key)
+    if entry is not None and entry[0] is edges:
+        return entry[1]
+    discs = np.repeat(parked[:, None, :], 2, axis=1)  # zero-length edges
+    segments = np.concatenate([edges, discs, np.zeros((1, 2, 2))])
+    offset = np.concatenate([np.zeros(len(edges)), np.full(len(parked), a), [0.0]])
+    along = as_complex(segments[:, 1] - segments[:, 0])
+    length2 = along.real**2 + along.imag**2
+    points = np.concatenate([vertices, parked, np.zeros((1, 2))])
+    threshold = np.concatenate([np.full(len(vertices), r), np.full(len(parked), a + r), [0]])
+    vectors = edges[:, 1] - edges[:, 0]
+    tables = StaticTables(
+        edges, vertices, as_complex(segments[:, 0]), along,
+        np.conj(along) / np.where(length2 > 0, length2, np.inf), offset, as_complex(points),
+        threshold, vectors[:, 0].copy(), vectors[:, 1].copy(),
+    )  # fmt: skip
+    for array in tables:
+        array.setflags(write=False)
+    if len(_TABLES_CACHE) >= _GEOMETRY_CACHE_SIZE:
+        _TABLES_CACHE.pop(next(iter(_TABLES_CACHE)))  # the oldest entry
+    _TABLES_CACHE[key] = (edges, tables)
+    return tables
+
+
+@functools.lru_cache(maxsize=64)
+def pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.triu_indices(n, k=1)``, read-only, built once per n."""
+    first, second = np.triu_indices(n, k=1)
+    first.setflags(write=False)
+    second.setflags(write=False)
+    return first, second
