@@ -19,7 +19,7 @@ import numpy as np
 from abc_env import geometry
 from abc_env.agents.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
-from abc_env.agents.objective_geometry import as_complex, pairs, ragged, static_tables
+from abc_env.agents.objective_geometry import as_complex, cull, pairs, static_tables
 from abc_env.agents.search import configured
 from abc_env.world_view import WorldView
 
@@ -172,12 +172,11 @@ class HeadingObjective:
         disc_distance = _norm(p[:, None, :] - parked[None, :, :])  # (D, K)
         vertex_distance = _norm(p[:, None, :] - vertices[None, :, :])
         origin = as_complex(p)
+        culled = cull(edge_distance, disc_distance, vertex_distance, s, tables, a, r, reach,
+                      _SLACK)  # fmt: skip
         # Clearance block: per robot, the edges and parked discs within reach and a far
         # dummy. A disc is a zero-length edge whose distance is offset by its radius.
-        keep = np.concatenate([edge_distance, disc_distance], axis=1) - tables.offset[:-1]
-        keep -= s[:, None]
-        keep = keep <= reach + _SLACK
-        robot, item, self._edge_starts = ragged(keep)
+        robot, item, self._edge_starts = culled[:3]
         real = item >= 0
         self._edge_robot = robot
         self._edge_w = np.where(real, tables.tail[item], origin[robot] + _FAR) - origin[robot]
@@ -187,9 +186,7 @@ class HeadingObjective:
         self._has_discs = bool(len(parked)) and bool(np.any(self._edge_offset > 0))
         # Point block for the segment test: vertices (threshold r) and parked discs
         # (threshold a + r) the segment can come within threshold of, plus dummies.
-        point_distance = np.concatenate([vertex_distance, disc_distance], axis=1)
-        near = point_distance <= s[:, None] + tables.threshold[:-1] + _SLACK
-        robot, item, self._point_starts = ragged(near)
+        robot, item, self._point_starts = culled[3:6]
         real = item >= 0
         w = np.where(real, tables.point[item] - origin[robot], _FAR)
         s2 = s[robot] ** 2
@@ -199,14 +196,7 @@ class HeadingObjective:
         self._point_threshold = tables.threshold[item]
         self._has_points = bool(real.any())
         # Crossing block: robots whose step can jump an edge unseen by the two tests.
-        start_clearance = np.minimum(
-            edge_distance.min(axis=1, initial=np.inf),
-            (disc_distance - a).min(axis=1, initial=np.inf),
-        )
-        needs = (s >= 2.0 * r) | (start_clearance < r)
-        cross_robot, cross_edge = np.nonzero(
-            needs[:, None] & (edge_distance <= s[:, None] + r + _SLACK)
-        )
+        cross_robot, cross_edge = culled[6:]
         self._cross_robot = cross_robot
         self._cross_wx = edges[cross_edge, 0, 0] - p[cross_robot, 0]
         self._cross_wy = edges[cross_edge, 0, 1] - p[cross_robot, 1]

@@ -9,13 +9,23 @@ turns (..., 2) points into complex numbers, the objective's 2-D vectors.
 from __future__ import annotations
 
 import functools
+import os
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from abc_env import geometry
 
-__all__ = ["StaticTables", "as_complex", "pairs", "ragged", "static_geometry", "static_tables"]
+__all__ = [
+    "Culled",
+    "StaticTables",
+    "as_complex",
+    "cull",
+    "pairs",
+    "ragged",
+    "static_geometry",
+    "static_tables",
+]
 
 
 def ragged(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -158,3 +168,139 @@ def pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
     first.setflags(write=False)
     second.setflags(write=False)
     return first, second
+
+
+class Culled(NamedTuple):
+    """What one step keeps per robot (see :func:`cull`), each an int64 array.
+
+    Attributes:
+        edge_robot, edge_item, edge_starts: the clearance block, as :func:`ragged` of
+            the items (edges, then parked discs) within reach of each robot.
+        point_robot, point_item, point_starts: the segment test's points (vertices,
+            then parked centres) within reach, as :func:`ragged`.
+        cross_robot, cross_edge: the (robot, edge) pairs of the crossing test.
+    """
+
+    edge_robot: np.ndarray
+    edge_item: np.ndarray
+    edge_starts: np.ndarray
+    point_robot: np.ndarray
+    point_item: np.ndarray
+    point_starts: np.ndarray
+    cross_robot: np.ndarray
+    cross_edge: np.ndarray
+
+
+def cull(
+    edge_distance: np.ndarray,
+    disc_distance: np.ndarray,
+    vertex_distance: np.ndarray,
+    s: np.ndarray,
+    tables: StaticTables,
+    a: float,
+    r: float,
+    reach: float,
+    slack: float,
+) -> Culled:
+    """Per robot, the items, points and crossing edges a step can reach.
+
+    An item (edge at distance d, or parked disc at centre distance d, offset a) is kept
+    when ``d - offset - s <= reach + slack``; a point (vertex or parked centre) when
+    ``d <= s + threshold + slack``; a robot needs the crossing test when ``s >= 2r`` or
+    its start is within r of an edge or disc rim, and then gets every edge with
+    ``d <= s + r + slack``. Compiled with numba when installed (the same comparisons on
+    the same numbers, so the same selections), numpy otherwise.
+
+    Args:
+        edge_distance: (D, E) start-to-edge distances.
+        disc_distance: (D, K) start-to-parked-centre distances.
+        vertex_distance: (D, V) start-to-vertex distances.
+        s: (D,) step lengths.
+        tables: the step's :class:`StaticTables` (offsets and thresholds).
+        a: robot radius, world units.
+        r: clearance a + margin, world units.
+        reach: obstacle range + a, world units.
+        slack: the culling's tolerance, world units.
+    """
+    if _CULL is not None:
+        return Culled(*_CULL(edge_distance, disc_distance, vertex_distance, s, tables.offset,
+                             tables.threshold, a, r, reach + slack, slack))  # fmt: skip
+    keep = np.concatenate([edge_distance, disc_distance], axis=1) - tables.offset[:-1]
+    keep -= s[:, None]
+    edges = ragged(keep <= reach + slack)
+    point_distance = np.concatenate([vertex_distance, disc_distance], axis=1)
+    points = ragged(point_distance <= s[:, None] + tables.threshold[:-1] + slack)
+    start_clearance = np.minimum(
+        edge_distance.min(axis=1, initial=np.inf),
+        (disc_distance - a).min(axis=1, initial=np.inf),
+    )
+    needs = (s >= 2.0 * r) | (start_clearance < r)
+    cross = np.nonzero(needs[:, None] & (edge_distance <= s[:, None] + r + slack))
+    return Culled(*edges, *points, *cross)
+
+
+def _compile_cull(numba: Any) -> Any:
+    """:func:`cull`'s selections as loops (the same comparisons, in the same order)."""
+
+    @numba.njit(cache=True, fastmath=False)
+    def cull_loops(edge_distance, disc_distance, vertex_distance, s, offset, threshold, a, r,
+                   reach_slack, slack):  # fmt: skip
+        d, e, k = edge_distance.shape[0], edge_distance.shape[1], disc_distance.shape[1]
+        v = vertex_distance.shape[1]
+        edge_robot = np.empty(d * (e + k + 1), dtype=np.int64)
+        edge_item = np.empty(d * (e + k + 1), dtype=np.int64)
+        edge_starts = np.empty(d, dtype=np.int64)
+        point_robot = np.empty(d * (v + k + 1), dtype=np.int64)
+        point_item = np.empty(d * (v + k + 1), dtype=np.int64)
+        point_starts = np.empty(d, dtype=np.int64)
+        cross_robot = np.empty(d * e, dtype=np.int64)
+        cross_edge = np.empty(d * e, dtype=np.int64)
+        m = p = c = 0
+        for i in range(d):
+            edge_starts[i], point_starts[i] = m, p
+            clearance = np.inf
+            for j in range(e):
+                clearance = min(clearance, edge_distance[i, j])
+                if edge_distance[i, j] - offset[j] - s[i] <= reach_slack:
+                    edge_robot[m], edge_item[m] = i, j
+                    m += 1
+            for j in range(k):
+                clearance = min(clearance, disc_distance[i, j] - a)
+                if disc_distance[i, j] - offset[e + j] - s[i] <= reach_slack:
+                    edge_robot[m], edge_item[m] = i, e + j
+                    m += 1
+            edge_robot[m], edge_item[m] = i, -1
+            m += 1
+            for j in range(v):
+                if vertex_distance[i, j] <= s[i] + threshold[j] + slack:
+                    point_robot[p], point_item[p] = i, j
+                    p += 1
+            for j in range(k):
+                if disc_distance[i, j] <= s[i] + threshold[v + j] + slack:
+                    point_robot[p], point_item[p] = i, v + j
+                    p += 1
+            point_robot[p], point_item[p] = i, -1
+            p += 1
+            if s[i] >= 2.0 * r or clearance < r:
+                for j in range(e):
+                    if edge_distance[i, j] <= s[i] + r + slack:
+                        cross_robot[c], cross_edge[c] = i, j
+                        c += 1
+        return (edge_robot[:m], edge_item[:m], edge_starts, point_robot[:p], point_item[:p],
+                point_starts, cross_robot[:c], cross_edge[:c])  # fmt: skip
+
+    return cull_loops
+
+
+def _load_cull() -> Any:
+    if os.environ.get("ABC_ENV_NO_NUMBA"):
+        return None
+    try:
+        import numba
+    except ImportError:
+        return None
+    return _compile_cull(numba)
+
+
+_CULL = _load_cull()
+"""The compiled selections of :func:`cull`, or None (numba missing or ABC_ENV_NO_NUMBA)."""
