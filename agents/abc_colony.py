@@ -210,8 +210,8 @@ class Colony:
         if self.compiled is not None:
             kernels = optimizer_kernels.KERNELS
             assert kernels is not None  # compiled is set only with the kernels
-            kernels.abc_employed(self.sources, out, count, employed_k[cycle], column[cycle, 0],
-                                 u[cycle, 0], *self.compiled)  # fmt: skip
+            kernels.abc_employed(self.sources, out, count, employed_k, column, u, cycle,
+                                 *self.compiled)  # fmt: skip
             return
         target = self._draws[5][cycle, 0, :count]
         step = eq9_step(self._box, self.sources.reshape(-1)[target],
@@ -242,9 +242,8 @@ class Colony:
             column, u, spin, partner = self._draws[1:]
             kernels.abc_employed_done(
                 sources, costs, trials, candidates, candidate_costs, count, onlook,
-                self.wheels[cycle], self.fitness is rank_fitness, spin[cycle],
-                partner[cycle, 1], column[cycle, 1], u[cycle, 1], self.chosen, self.batch,
-                *self.compiled,
+                self.wheels, self.fitness is rank_fitness, spin, partner, column, u,
+                self.chosen, self.batch, cycle, *self.compiled,
             )  # fmt: skip
             return
         better = candidate_costs < costs[:count]
@@ -301,12 +300,10 @@ class Colony:
             kernels = optimizer_kernels.KERNELS
             assert kernels is not None  # compiled is set only with the kernels
             employed_k, column, u = self._draws[:3]
-            following_cycle = min(cycle, len(u) - 1)  # any valid row when none follows
             return int(kernels.abc_onlookers_done(
                 sources, costs, trials, self.batch, candidate_costs, self.chosen, count, limit,
-                every, room, self.worn, self.kept_cost, self.kept_x, following,
-                employed_k[following_cycle], column[following_cycle, 0], u[following_cycle, 0],
-                *self.compiled,
+                every, room, self.worn, self.kept_cost, self.kept_x, following, employed_k,
+                column, u, cycle, *self.compiled,
             ))  # fmt: skip
         chosen, candidates = self.chosen[:count], self.batch[:count]
         best_of = costs.copy()

@@ -240,10 +240,9 @@ class DifferentialEvolution:
             for generation in range(generations + 1 if generations else 0):
                 count = min(n, counter.remaining) if generation else 0
                 trial_costs = counter(trials[:count]) if generation else costs
-                g = min(generation, generations - 1)
                 kernels.de_generation(members, costs, trials, trial_costs, count,
-                                      generation < generations, others[g], uniform[g],
-                                      forced[g], self.crossover, self.factor,
+                                      generation < generations, generation, others, uniform,
+                                      forced, self.crossover, self.factor,
                                       *compiled)  # fmt: skip
         else:
             self._generations(members, costs, counter, box, others, uniform, forced)

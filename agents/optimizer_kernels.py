@@ -89,10 +89,13 @@ def _abc_employed(numba: Any, eq9: Any) -> Any:
     """The employed bees' candidates."""
 
     @numba.njit(cache=True, fastmath=False)
-    def abc_employed(sources, candidates, count, partner, column, u, periodic, lower,
-                     upper, width, inverse):  # fmt: skip
+    def abc_employed(sources, candidates, count, partners, columns, factors, cycle, periodic,
+                     lower, upper, width, inverse):  # fmt: skip
         # Rows [:count] of candidates: source i with element column[i] moved by eq. 9
-        # towards/away from source partner[i] (already mapped past i).
+        # towards/away from source partner[i] (already mapped past i); partner, column
+        # and u are the cycle's rows of partners (cycles, n), columns and factors
+        # (cycles, 2, n; the employed bees' half 0).
+        partner, column, u = partners[cycle], columns[cycle, 0], factors[cycle, 0]
         dim = sources.shape[1]
         for i in range(count):
             for d in range(dim):
@@ -109,14 +112,18 @@ def _abc_employed_done(numba: Any, eq9: Any) -> Any:
 
     @numba.njit(cache=True, fastmath=False)
     def abc_employed_done(sources, costs, trials, candidates, candidate_costs, count, onlook,
-                          fitness, rank, spin, draw, column, u, chosen, out, periodic, lower,
-                          upper, width, inverse):  # fmt: skip
+                          wheels, rank, spins, draws, columns, factors, chosen, out, cycle,
+                          periodic, lower, upper, width, inverse):  # fmt: skip
         # Greedy selection of the first count bees: a strictly better neighbour replaces
         # its source (trials reset), otherwise the trial count grows by one. Then, for
         # onlook > 0 onlookers: fitness filled with agents.abc_colony.abc_fitness(costs)
         # (eq. 8) or rank_fitness (rank), the roulette on its cumulative sum (np.cumsum,
         # np.searchsorted side="right"), and rows [:onlook] of out made by eq. 9 on the
-        # chosen source with partner draw (mapped past it).
+        # chosen source with partner draw (mapped past it). fitness, spin, draw, column
+        # and u are the cycle's rows of wheels, spins (cycles, n), draws, columns and
+        # factors (cycles, 2, n; the onlookers' half 1).
+        fitness, spin, draw = wheels[cycle], spins[cycle], draws[cycle, 1]
+        column, u = columns[cycle, 1], factors[cycle, 1]
         for i in range(count):
             if candidate_costs[i] < costs[i]:
                 sources[i, :] = candidates[i, :]
@@ -167,7 +174,7 @@ def _abc_onlookers_done(numba: Any, employed: Any) -> Any:
     @numba.njit(cache=True, fastmath=False)
     def abc_onlookers_done(sources, costs, trials, candidates, candidate_costs, chosen,
                            count, limit, every, room, worn, kept_cost, kept_x, following,
-                           partner, column, u, periodic, lower, upper, width,
+                           partners, columns, factors, cycle, periodic, lower, upper, width,
                            inverse):  # fmt: skip
         # Each picked source keeps its best onlooker (the first bee on a tie) if that
         # beats it (trials reset); else its trials grow by the onlookers that picked it.
@@ -175,7 +182,7 @@ def _abc_onlookers_done(numba: Any, employed: Any) -> Any:
         # index; else the first most-tried one), at most room, go to worn[:w]; the best
         # of them (cost below kept_cost[0]) to kept_cost/kept_x; their trials reset.
         # Without scouts and with a following cycle, candidates[:min(n, room)] become
-        # its employed bees' (partner, column, u). Returns w.
+        # its employed bees' (abc_employed of that cycle). Returns w.
         n = len(costs)
         best = costs.copy()
         winner = np.full(n, -1)
@@ -216,8 +223,8 @@ def _abc_onlookers_done(numba: Any, employed: Any) -> Any:
             for a in range(w):
                 trials[worn[a]] = 0
         if w == 0 and following:
-            employed(sources, candidates, min(n, room), partner, column, u, periodic, lower,
-                     upper, width, inverse)  # fmt: skip
+            employed(sources, candidates, min(n, room), partners, columns, factors, cycle,
+                     periodic, lower, upper, width, inverse)  # fmt: skip
         return w
 
     return abc_onlookers_done
@@ -234,13 +241,14 @@ def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
     jit = numba.njit(cache=True, fastmath=False)
 
     @jit
-    def de_generation(members, costs, trials, trial_costs, count, build, others, uniform,
-                      forced, crossover, factor, periodic, lower, upper, width,
+    def de_generation(members, costs, trials, trial_costs, count, build, generation, picks,
+                      uniforms, genes, crossover, factor, periodic, lower, upper, width,
                       inverse):  # fmt: skip
         # Greedy one-to-one selection of the first count trials (a trial as good as its
         # target replaces it); then, with build, the next trials by DE/rand/1/bin: the
         # mutant x_r1 + F (x_r2 - x_r3) where uniform < crossover or at the forced
-        # gene, the target's gene elsewhere; every gene brought in.
+        # gene, the target's gene elsewhere; every gene brought in. others, uniform and
+        # forced are the generation's rows of picks, uniforms and genes.
         for i in range(count):
             if trial_costs[i] <= costs[i]:
                 members[i, :] = trials[i, :]
@@ -248,6 +256,7 @@ def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
         if not build:
             return
         n, dim = members.shape
+        others, uniform, forced = picks[generation], uniforms[generation], genes[generation]
         for i in range(n):
             r1, r2, r3 = others[i, 0], others[i, 1], others[i, 2]
             for d in range(dim):
@@ -289,12 +298,13 @@ def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
 
     @jit
     def pso_generation(positions, velocities, best_positions, best_costs, costs, count, move,
-                       pulls, cognitive, social, inertia, clamp, periodic, lower, upper, width,
-                       inverse):  # fmt: skip
+                       iteration, draws, cognitive, social, inertia, clamp, periodic, lower,
+                       upper, width, inverse):  # fmt: skip
         # A particle's personal best moves to its position where that is strictly better
         # (the first count particles); then, with move, v = w v + (r1 c1) arc(pbest, x)
         # + (r2 c2) arc(gbest, x), clamped, and x += v brought in; r1, r2 = pulls[0],
-        # pulls[1]; gbest is the first particle of least best cost (argmin).
+        # pulls[1], pulls = draws[iteration]; gbest is the first particle of least best
+        # cost (argmin).
         for i in range(count):
             if costs[i] < best_costs[i]:
                 best_positions[i, :] = positions[i, :]
@@ -302,6 +312,7 @@ def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
         if not move:
             return
         n, dim = positions.shape
+        pulls = draws[iteration]
         leader = 0
         for i in range(1, n):
             if best_costs[i] < best_costs[leader]:

@@ -158,10 +158,10 @@ class ParticleSwarm:
             for iteration in range(iterations + 1 if iterations else 0):
                 count = min(n, counter.remaining) if iteration else 0
                 scored = counter(positions[:count]) if iteration else costs
-                i = min(iteration, iterations - 1)
                 kernels.pso_generation(positions, velocities, best_positions, best_costs, scored,
-                                       count, iteration < iterations, pulls[i], self.cognitive,
-                                       self.social, self.inertia, clamp, *compiled)  # fmt: skip
+                                       count, iteration < iterations, iteration, pulls,
+                                       self.cognitive, self.social, self.inertia, clamp,
+                                       *compiled)  # fmt: skip
         else:
             self._iterations(positions, velocities, best_positions, best_costs, counter, box,
                              pulls, clamp)  # fmt: skip
