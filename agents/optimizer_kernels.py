@@ -28,14 +28,11 @@ class Kernels(NamedTuple):
     """The compiled functions (see :func:`_load` for each one's contract)."""
 
     abc_employed: Any
-    abc_onlookers: Any
-    abc_select_employed: Any
-    abc_select_onlookers: Any
-    de_rand_1: Any
-    de_select: Any
+    abc_employed_done: Any
+    abc_onlookers_done: Any
+    de_generation: Any
     de_distinct: Any
-    pso_move: Any
-    pso_select: Any
+    pso_generation: Any
 
 
 def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
@@ -88,15 +85,17 @@ def _elements(numba: Any) -> tuple[Any, Any, Any]:
     return bring_in, arc, eq9
 
 
-def _abc_employed(numba: Any, eq9: Any) -> tuple[Any, Any]:
-    """The employed bees' phase: make the candidates, then greedy selection."""
-    jit = numba.njit(cache=True, fastmath=False)
+def _abc_employed(numba: Any, eq9: Any) -> Any:
+    """The employed bees' candidates."""
 
-    @jit
-    def abc_employed(sources, candidates, count, partner, column, u, periodic, lower,
-                     upper, width, inverse):  # fmt: skip
+    @numba.njit(cache=True, fastmath=False)
+    def abc_employed(sources, candidates, count, partners, columns, factors, cycle, periodic,
+                     lower, upper, width, inverse):  # fmt: skip
         # Rows [:count] of candidates: source i with element column[i] moved by eq. 9
-        # towards/away from source partner[i] (already mapped past i).
+        # towards/away from source partner[i] (already mapped past i); partner, column
+        # and u are the cycle's rows of partners (cycles, n), columns and factors
+        # (cycles, 2, n; the employed bees' half 0).
+        partner, column, u = partners[cycle], columns[cycle, 0], factors[cycle, 0]
         dim = sources.shape[1]
         for i in range(count):
             for d in range(dim):
@@ -105,10 +104,26 @@ def _abc_employed(numba: Any, eq9: Any) -> tuple[Any, Any]:
             candidates[i, j] = eq9(sources[i, j], sources[partner[i], j], u[i], periodic,
                                    lower, upper, width, inverse)  # fmt: skip
 
-    @jit
-    def abc_select_employed(sources, costs, trials, candidates, candidate_costs, count):
-        # Greedy selection of the employed phase: a strictly better neighbour replaces
-        # its source (trials reset), otherwise the trial count grows by one.
+    return abc_employed
+
+
+def _abc_employed_done(numba: Any, eq9: Any) -> Any:
+    """The employed phase's selection, then the onlookers' roulette and candidates."""
+
+    @numba.njit(cache=True, fastmath=False)
+    def abc_employed_done(sources, costs, trials, candidates, candidate_costs, count, onlook,
+                          wheels, rank, spins, draws, columns, factors, chosen, out, cycle,
+                          periodic, lower, upper, width, inverse):  # fmt: skip
+        # Greedy selection of the first count bees: a strictly better neighbour replaces
+        # its source (trials reset), otherwise the trial count grows by one. Then, for
+        # onlook > 0 onlookers: fitness filled with agents.abc_colony.abc_fitness(costs)
+        # (eq. 8) or rank_fitness (rank), the roulette on its cumulative sum (np.cumsum,
+        # np.searchsorted side="right"), and rows [:onlook] of out made by eq. 9 on the
+        # chosen source with partner draw (mapped past it). fitness, spin, draw, column
+        # and u are the cycle's rows of wheels, spins (cycles, n), draws, columns and
+        # factors (cycles, 2, n; the onlookers' half 1).
+        fitness, spin, draw = wheels[cycle], spins[cycle], draws[cycle, 1]
+        column, u = columns[cycle, 1], factors[cycle, 1]
         for i in range(count):
             if candidate_costs[i] < costs[i]:
                 sources[i, :] = candidates[i, :]
@@ -116,22 +131,14 @@ def _abc_employed(numba: Any, eq9: Any) -> tuple[Any, Any]:
                 trials[i] = 0
             else:
                 trials[i] += 1
-
-    return abc_employed, abc_select_employed
-
-
-def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
-    """The onlookers' phase: roulette and candidates, then each picked source's best."""
-    jit = numba.njit(cache=True, fastmath=False)
-
-    @jit
-    def abc_onlookers(sources, costs, candidates, chosen, fitness, paper, spin, draw, column,
-                      u, count, periodic, lower, upper, width, inverse):  # fmt: skip
-        # Roulette on the cumulative fitness (np.cumsum, np.searchsorted side="right"),
-        # then eq. 9 on the chosen source with partner draw (mapped past it). With
-        # paper, fitness is first filled with agents.abc.abc_fitness(costs) (eq. 8).
+        if onlook == 0:
+            return
         n, dim = sources.shape
-        if paper:
+        if rank:
+            order = np.argsort(costs, kind="mergesort")  # stable, as kind="stable"
+            for r in range(n):
+                fitness[order[r]] = (n - r) / n
+        else:
             for i in range(n):
                 c = costs[i]
                 fitness[i] = 1.0 / (1.0 + c) if c >= 0.0 else 1.0 + abs(c)
@@ -140,7 +147,7 @@ def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
         for i in range(n):
             total += fitness[i]
             wheel[i] = total
-        for b in range(count):
+        for b in range(onlook):
             value = spin[b] * wheel[n - 1]
             low, high = 0, n  # the first index whose wheel exceeds value
             while low < high:
@@ -153,17 +160,29 @@ def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
             chosen[b] = c
             k = draw[b] + (draw[b] >= c)
             for d in range(dim):
-                candidates[b, d] = sources[c, d]
+                out[b, d] = sources[c, d]
             j = column[b]
-            candidates[b, j] = eq9(sources[c, j], sources[k, j], u[b], periodic, lower,
-                                   upper, width, inverse)  # fmt: skip
+            out[b, j] = eq9(sources[c, j], sources[k, j], u[b], periodic, lower, upper,
+                            width, inverse)  # fmt: skip
 
-    @jit
-    def abc_select_onlookers(sources, costs, trials, candidates, candidate_costs, chosen,
-                             count):  # fmt: skip
+    return abc_employed_done
+
+
+def _abc_onlookers_done(numba: Any, employed: Any) -> Any:
+    """The onlookers' selection, the scouts' choice, then the next employed candidates."""
+
+    @numba.njit(cache=True, fastmath=False)
+    def abc_onlookers_done(sources, costs, trials, candidates, candidate_costs, chosen,
+                           count, limit, every, room, worn, kept_cost, kept_x, following,
+                           partners, columns, factors, cycle, periodic, lower, upper, width,
+                           inverse):  # fmt: skip
         # Each picked source keeps its best onlooker (the first bee on a tie) if that
         # beats it (trials reset); else its trials grow by the onlookers that picked it.
-        # Returns the largest trial count after the phase.
+        # Scouts: the sources over limit trials (every: all, most-tried first, ties by
+        # index; else the first most-tried one), at most room, go to worn[:w]; the best
+        # of them (cost below kept_cost[0]) to kept_cost/kept_x; their trials reset.
+        # Without scouts and with a following cycle, candidates[:min(n, room)] become
+        # its employed bees' (abc_employed of that cycle). Returns w.
         n = len(costs)
         best = costs.copy()
         winner = np.full(n, -1)
@@ -173,21 +192,48 @@ def _abc_onlookers(numba: Any, eq9: Any) -> tuple[Any, Any]:
             if candidate_costs[b] < best[c]:
                 best[c] = candidate_costs[b]
                 winner[c] = b
+        most = 0
         for c in range(n):
             if winner[c] >= 0:
                 sources[c, :] = candidates[winner[c], :]
                 costs[c] = best[c]
                 trials[c] = 0
-        return trials.max()
+            if trials[c] > trials[most]:
+                most = c
+        w = 0
+        if trials[most] > limit:
+            if every:
+                for c in range(n):
+                    if trials[c] > limit:
+                        slot = w  # insertion keeping trials descending, ties in order
+                        while slot > 0 and trials[worn[slot - 1]] < trials[c]:
+                            worn[slot] = worn[slot - 1]
+                            slot -= 1
+                        worn[slot] = c
+                        w += 1
+            else:
+                worn[0] = most
+                w = 1
+            w = min(w, room)
+            for a in range(w):
+                c = worn[a]
+                if costs[c] < kept_cost[0]:
+                    kept_cost[0] = costs[c]
+                    kept_x[:] = sources[c, :]
+            for a in range(w):
+                trials[worn[a]] = 0
+        if w == 0 and following:
+            employed(sources, candidates, min(n, room), partners, columns, factors, cycle,
+                     periodic, lower, upper, width, inverse)  # fmt: skip
+        return w
 
-    return abc_onlookers, abc_select_onlookers
+    return abc_onlookers_done
 
 
 def _abc(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
     """The ABC kernels in :class:`Kernels` order."""
-    employed, select_employed = _abc_employed(numba, eq9)
-    onlookers, select_onlookers = _abc_onlookers(numba, eq9)
-    return employed, onlookers, select_employed, select_onlookers
+    employed = _abc_employed(numba, eq9)
+    return employed, _abc_employed_done(numba, eq9), _abc_onlookers_done(numba, employed)
 
 
 def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
@@ -195,28 +241,31 @@ def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
     jit = numba.njit(cache=True, fastmath=False)
 
     @jit
-    def de_rand_1(members, others, parent, factor, trials, periodic, lower, upper, width,
-                  inverse):  # fmt: skip
-        # DE/rand/1 with binomial crossover: the mutant x_r1 + F (x_r2 - x_r3) where
-        # parent is False, the target's gene where it is True; every gene brought in.
-        n, dim = members.shape
-        for i in range(n):
-            r1, r2, r3 = others[i, 0], others[i, 1], others[i, 2]
-            for d in range(dim):
-                if parent[i, d]:
-                    value = members[i, d]
-                else:
-                    value = arc(members[r2, d], members[r3, d], periodic, width, inverse)
-                    value = value * factor + members[r1, d]
-                trials[i, d] = bring_in(value, periodic, lower, upper, width, inverse)
-
-    @jit
-    def de_select(members, costs, trials, trial_costs, count):
-        # Greedy one-to-one selection; a trial as good as its target replaces it.
+    def de_generation(members, costs, trials, trial_costs, count, build, generation, picks,
+                      uniforms, genes, crossover, factor, periodic, lower, upper, width,
+                      inverse):  # fmt: skip
+        # Greedy one-to-one selection of the first count trials (a trial as good as its
+        # target replaces it); then, with build, the next trials by DE/rand/1/bin: the
+        # mutant x_r1 + F (x_r2 - x_r3) where uniform < crossover or at the forced
+        # gene, the target's gene elsewhere; every gene brought in. others, uniform and
+        # forced are the generation's rows of picks, uniforms and genes.
         for i in range(count):
             if trial_costs[i] <= costs[i]:
                 members[i, :] = trials[i, :]
                 costs[i] = trial_costs[i]
+        if not build:
+            return
+        n, dim = members.shape
+        others, uniform, forced = picks[generation], uniforms[generation], genes[generation]
+        for i in range(n):
+            r1, r2, r3 = others[i, 0], others[i, 1], others[i, 2]
+            for d in range(dim):
+                if uniform[i, d] < crossover or d == forced[i]:
+                    value = arc(members[r2, d], members[r3, d], periodic, width, inverse)
+                    value = value * factor + members[r1, d]
+                else:
+                    value = members[i, d]
+                trials[i, d] = bring_in(value, periodic, lower, upper, width, inverse)
 
     @jit
     def de_distinct(draws, picks):
@@ -240,7 +289,7 @@ def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
                         slot -= 1
                     excluded[slot] = pick
 
-    return de_rand_1, de_select, de_distinct
+    return de_generation, de_distinct
 
 
 def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
@@ -248,11 +297,22 @@ def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
     jit = numba.njit(cache=True, fastmath=False)
 
     @jit
-    def pso_move(positions, velocities, best_positions, best_costs, cognitive, social,
-                 inertia, clamp, periodic, lower, upper, width, inverse):  # fmt: skip
-        # v = w v + r1 c1 arc(pbest, x) + r2 c2 arc(gbest, x), clamped; x += v, brought in.
-        # gbest is the first particle of least best cost (argmin).
+    def pso_generation(positions, velocities, best_positions, best_costs, costs, count, move,
+                       iteration, draws, cognitive, social, inertia, clamp, periodic, lower,
+                       upper, width, inverse):  # fmt: skip
+        # A particle's personal best moves to its position where that is strictly better
+        # (the first count particles); then, with move, v = w v + (r1 c1) arc(pbest, x)
+        # + (r2 c2) arc(gbest, x), clamped, and x += v brought in; r1, r2 = pulls[0],
+        # pulls[1], pulls = draws[iteration]; gbest is the first particle of least best
+        # cost (argmin).
+        for i in range(count):
+            if costs[i] < best_costs[i]:
+                best_positions[i, :] = positions[i, :]
+                best_costs[i] = costs[i]
+        if not move:
+            return
         n, dim = positions.shape
+        pulls = draws[iteration]
         leader = 0
         for i in range(1, n):
             if best_costs[i] < best_costs[leader]:
@@ -261,21 +321,15 @@ def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
             for d in range(dim):
                 x = positions[i, d]
                 v = velocities[i, d] * inertia
-                v = v + arc(best_positions[i, d], x, periodic, width, inverse) * cognitive[i, d]
-                v = v + arc(best_positions[leader, d], x, periodic, width, inverse) * social[i, d]
+                pull = pulls[0, i, d] * cognitive
+                v = v + arc(best_positions[i, d], x, periodic, width, inverse) * pull
+                pull = pulls[1, i, d] * social
+                v = v + arc(best_positions[leader, d], x, periodic, width, inverse) * pull
                 v = max(min(v, clamp[d]), -clamp[d])
                 velocities[i, d] = v
                 positions[i, d] = bring_in(x + v, periodic, lower, upper, width, inverse)
 
-    @jit
-    def pso_select(positions, costs, best_positions, best_costs, count):
-        # A particle's personal best moves to its position where that is strictly better.
-        for i in range(count):
-            if costs[i] < best_costs[i]:
-                best_positions[i, :] = positions[i, :]
-                best_costs[i] = costs[i]
-
-    return pso_move, pso_select
+    return (pso_generation,)
 
 
 KERNELS: Kernels | None = _load()
