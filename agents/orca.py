@@ -2,9 +2,10 @@
 
 Beyond the paper: van den Berg, Guy, Lin, Manocha, "Reciprocal n-body collision avoidance",
 ISRR 2009, through ``pyrvo`` (Python bindings of the RVO2 library; ``pip install
-'abc_env[orca]'``). Every step a fresh ``pyrvo.RVOSimulator`` is built from the
-:class:`~abc_env.world_view.WorldView` (the env's physics stays the truth; RVO2 never
-integrates a position that the env uses):
+'abc_env[orca]'``). One ``pyrvo.RVOSimulator`` per episode
+(:class:`~abc_env.agents.rvo_simulator.EpisodeSimulator`, built at :meth:`ORCAPolicy.reset`),
+kept in step with the :class:`~abc_env.world_view.WorldView` (the env's physics stays the
+truth; RVO2 never integrates a position that the env uses):
 
 - every moving robot is an RVO2 agent at its position, with its velocity over the last
   step (the displacement between the last two views / dt), its own maximum speed, radius
@@ -13,7 +14,8 @@ integrates a position that the env uses):
 - every obstacle is an RVO2 polygon in counter-clockwise order (RVO2 handles concave
   polygons itself: each vertex carries its own convexity); the world's walls are four
   boxes around it; a robot parked on its goal is a static octagon circumscribing its disc
-  (RVO2 agents would expect it to take half of every avoidance);
+  (RVO2 agents would expect it to take half of every avoidance); RVO2's obstacle tree is
+  built at reset and again only on steps where some robot parked;
 - one ``do_step`` gives every robot its new velocity.
 
 **Preferred velocity** (``preferred_velocity``): ``"euclidean"`` heads straight at the
@@ -35,14 +37,11 @@ heads at its preferred direction), so it keeps ORCA's directions but not its spe
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
-import pyrvo
 
-from abc_env import geometry
 from abc_env.agents.checks import check_int, check_real
 from abc_env.agents.geodesic import GeodesicField, geodesic_field
+from abc_env.agents.rvo_simulator import AgentSettings, EpisodeSimulator
 from abc_env.scenario import Scenario
 from abc_env.world_view import WorldView
 
@@ -51,7 +50,6 @@ __all__ = ["PREFERRED_VELOCITIES", "ORCAHeadingPolicy", "ORCAPolicy"]
 PREFERRED_VELOCITIES: tuple[str, ...] = ("euclidean", "geodesic")
 """Sources of every robot's preferred velocity."""
 
-_WALL_THICKNESS = 50.0  # world units; the walls are boxes this thick around the world
 _STILL = 1e-9  # world units per second: a new velocity shorter than this is no direction
 
 
@@ -107,6 +105,7 @@ class ORCAPolicy:
         self.last_velocities = np.zeros((0, 2))
         self._field: GeodesicField | None = None
         self._previous: np.ndarray | None = None
+        self.simulator: EpisodeSimulator | None = None
 
     def __repr__(self) -> str:
         return (
@@ -118,7 +117,7 @@ class ORCAPolicy:
         )
 
     def reset(self, scenario: Scenario, seed: int | None) -> None:
-        """Start an episode; builds (or takes from the cache) the geodesic field.
+        """Start an episode: build its RVO2 simulator and take (or build) the geodesic field.
 
         ORCA is deterministic: ``seed`` is accepted and unused.
         """
@@ -128,6 +127,12 @@ class ORCAPolicy:
         if self.preferred_velocity == "geodesic":
             self._field = geodesic_field(scenario, self.field_spacing)
         self._previous = None
+        settings = AgentSettings(
+            neighbour_distance=self.neighbour_distance, max_neighbours=self.max_neighbours,
+            time_horizon=self.time_horizon, obstacle_time_horizon=self.obstacle_time_horizon,
+            radius=scenario.robot_radius + self.radius_margin,
+        )  # fmt: skip
+        self.simulator = EpisodeSimulator(scenario, settings)
 
     def act(self, observations: dict[str, np.ndarray], view: WorldView) -> dict[str, np.ndarray]:
         """Return ``{agent: array([theta, fraction], float32)}`` for every moving robot.
@@ -153,41 +158,35 @@ class ORCAPolicy:
         """(n, 2) RVO2's new velocities and (n, 2) preferred velocities (0 when parked)."""
         if not isinstance(view, WorldView):
             raise ValueError(f"view: expected a WorldView, got {type(view).__name__}")
-        if self._previous is None or len(self._previous) != view.n_robots:
+        simulator = self.simulator
+        if simulator is None:
+            raise RuntimeError(f"{type(self).__name__}.act: call reset(scenario, seed) first")
+        if simulator.n_robots != view.n_robots:
+            raise ValueError(
+                f"view: {view.n_robots} robots, but the policy was reset on a scenario "
+                f"with {simulator.n_robots}"
+            )
+        if self._previous is None:
             self._previous = np.array(view.positions)
         current = (view.positions - self._previous) / view.dt
         self._previous = np.array(view.positions)
+        newly_parked = np.flatnonzero(view.arrived & ~simulator.parked)
+        simulator.park(newly_parked, view.goals[newly_parked])
         moving = view.moving
         preferred = np.zeros((view.n_robots, 2))
         preferred[moving] = self._preferred(view, moving)
-        simulator = self._simulator(view)
-        for i in moving.tolist():
-            agent = simulator.add_agent(
-                (float(view.positions[i, 0]), float(view.positions[i, 1])),
-                self.neighbour_distance, self.max_neighbours, self.time_horizon,
-                self.obstacle_time_horizon, view.radius + self.radius_margin,
-                float(view.speeds[i]), (float(current[i, 0]), float(current[i, 1])),
-            )  # fmt: skip
-            simulator.set_agent_pref_velocity(
-                agent, (float(preferred[i, 0]), float(preferred[i, 1]))
-            )
-        simulator.do_step()
         velocities = np.zeros((view.n_robots, 2))
-        for agent, i in enumerate(moving.tolist()):
-            new = simulator.get_agent_velocity(agent)
-            velocities[i] = (new.x, new.y)
+        velocities[moving] = simulator.new_velocities(
+            moving, view.positions[moving], current[moving], preferred[moving],
+            self._max_speeds(view, moving), view.dt,
+        )  # fmt: skip
         self.last_velocities = velocities
         self.last_evaluations = 0
         return velocities, preferred
 
-    def _simulator(self, view: WorldView) -> Any:
-        """A fresh RVO2 simulator holding the obstacles, the walls and the parked robots."""
-        simulator = pyrvo.RVOSimulator()
-        simulator.set_time_step(float(view.dt))
-        for polygon in _obstacle_polygons(view):
-            simulator.add_obstacle([(float(x), float(y)) for x, y in polygon])
-        simulator.process_obstacles()
-        return simulator
+    def _max_speeds(self, view: WorldView, moving: np.ndarray) -> np.ndarray:
+        """(D,) RVO2's speed limit of each moving robot this step, world units per second."""
+        return view.speeds[moving]
 
     def _preferred(self, view: WorldView, moving: np.ndarray) -> np.ndarray:
         """(D, 2) preferred velocities of the moving robots, world units per second."""
@@ -247,27 +246,3 @@ def _descent(
         descent = -gradient / norm[:, None]
     descent[norm < 1e-6] = np.nan
     return descent
-
-
-def _octagon(centre: np.ndarray, radius: float) -> np.ndarray:
-    """(8, 2) counter-clockwise octagon circumscribing the disc of ``radius`` at ``centre``."""
-    angles = np.pi / 8 + np.arange(8) * np.pi / 4
-    outer = radius / np.cos(np.pi / 8)
-    return centre + outer * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-
-
-def _obstacle_polygons(view: WorldView) -> list[np.ndarray]:
-    """Every polygon RVO2 must avoid, counter-clockwise: obstacles, walls, parked robots."""
-    polygons = []
-    for polygon in view.obstacles:
-        vertices = np.asarray(polygon, dtype=np.float64)
-        polygons.append(vertices if geometry.signed_area(vertices) > 0 else vertices[::-1])
-    xmin, ymin, xmax, ymax = view.bounds
-    t = _WALL_THICKNESS
-    walls = ((xmin - t, ymin - t, xmax + t, ymin), (xmin - t, ymax, xmax + t, ymax + t),
-             (xmin - t, ymin, xmin, ymax), (xmax, ymin, xmax + t, ymax))  # fmt: skip
-    for x0, y0, x1, y1 in walls:
-        polygons.append(np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)]))
-    for i in np.flatnonzero(view.arrived).tolist():
-        polygons.append(_octagon(view.goals[i], view.radius))
-    return polygons
