@@ -2,10 +2,11 @@
 
 Beyond the paper: van den Berg, Guy, Lin, Manocha, "Reciprocal n-body collision avoidance",
 ISRR 2009, through ``pyrvo`` (Python bindings of the RVO2 library; ``pip install
-'abc_env[orca]'``). One ``pyrvo.RVOSimulator`` per episode
-(:class:`~abc_env.agents.rvo_simulator.EpisodeSimulator`, built at :meth:`ORCAPolicy.reset`),
-kept in step with the :class:`~abc_env.world_view.WorldView` (the env's physics stays the
-truth; RVO2 never integrates a position that the env uses):
+'abc_env[orca]'``). One ``pyrvo.RVOSimulator`` kept across steps
+(:class:`~abc_env.agents.rvo_simulator.EpisodeSimulator`, built at :meth:`ORCAPolicy.reset`
+and again only on steps where robots park), kept in step with the
+:class:`~abc_env.world_view.WorldView` (the env's physics stays the truth; RVO2 never
+integrates a position that the env uses):
 
 - every moving robot is an RVO2 agent at its position, with its velocity over the last
   step (the displacement between the last two views / dt), its own maximum speed, radius
@@ -14,8 +15,8 @@ truth; RVO2 never integrates a position that the env uses):
 - every obstacle is an RVO2 polygon in counter-clockwise order (RVO2 handles concave
   polygons itself: each vertex carries its own convexity); the world's walls are four
   boxes around it; a robot parked on its goal is a static octagon circumscribing its disc
-  (RVO2 agents would expect it to take half of every avoidance); RVO2's obstacle tree is
-  built at reset and again only on steps where some robot parked;
+  (RVO2 agents would expect it to take half of every avoidance); the simulator and its
+  obstacle tree are built at reset and again only on steps where some robot parked;
 - one ``do_step`` gives every robot its new velocity.
 
 **Preferred velocity** (``preferred_velocity``): ``"euclidean"`` heads straight at the
@@ -171,7 +172,7 @@ class ORCAPolicy:
         current = (view.positions - self._previous) / view.dt
         self._previous = np.array(view.positions)
         newly_parked = np.flatnonzero(view.arrived & ~simulator.parked)
-        simulator.park(newly_parked, view.goals[newly_parked])
+        simulator.park(newly_parked, view.positions)
         moving = view.moving
         preferred = np.zeros((view.n_robots, 2))
         preferred[moving] = self._preferred(view, moving)

@@ -1,29 +1,33 @@
-"""One RVO2 simulator per episode, kept in step with the env (the ORCA agent's engine).
+"""RVO2 simulators kept across steps, in step with the env (the ORCA agent's engine).
 
-:class:`EpisodeSimulator` holds one ``pyrvo.RVOSimulator`` for a whole episode:
+:class:`EpisodeSimulator` keeps one ``pyrvo.RVOSimulator`` from one change of the obstacle
+set to the next, instead of building one every step:
 
 - at construction (the policy's ``reset``) the scenario's obstacles and the four walls are
-  added as counter-clockwise polygons and RVO2's obstacle tree is built once
-  (``process_obstacles``); every robot becomes RVO2 agent ``i``;
+  added as counter-clockwise polygons, RVO2's obstacle tree is built (``process_obstacles``)
+  and every robot becomes an RVO2 agent;
 - every step the moving robots' positions, velocities (the env's, measured by the policy),
   preferred velocities and maximum speeds are written into their agents, one ``do_step``
   gives their new velocities, and RVO2's own integration of the positions is overwritten
   on the next step (the env's physics stays the truth);
 - a robot that parks on its goal becomes a static octagon circumscribing its disc (an RVO2
-  agent would expect it to take half of every avoidance), appended to the obstacles; the
-  tree is built again only on the steps where some robot parked. Its agent is moved far
-  outside the world with maximum speed 0 and no neighbours, so no moving agent sees it
-  (RVO2 cannot remove an agent).
+  agent would expect it to take half of every avoidance). RVO2 cannot take an obstacle
+  once its tree is built (``processObstacles`` splits edges in place and appends the
+  pieces to the obstacle list, and RVO2 documents obstacles added afterwards as not
+  accounted for), nor remove an agent, so on a step where robots parked the simulator is
+  built again: obstacles, walls, every parked robot's octagon in index order, one agent
+  per moving robot. Those are the only steps that pay for RVO2's obstacle tree
+  (quadratic in the number of obstacle edges, ~0.37 s for 2327 vertices here).
 
-Equivalence to a simulator built afresh for the same state (the moving robots as agents,
-the same polygons in the same order, see :attr:`EpisodeSimulator.polygons`): RVO2 keeps no
-state between steps that enters ``computeNewVelocity`` other than what is written here
-(position, velocity, preferred velocity, maximum speed; neighbours and ORCA lines are
-recomputed each step). What it does keep is the order of its agent k-d tree, which is
-re-sorted in place every step; the neighbour query is exact and its result is sorted by
-distance, so the neighbours, hence the ORCA lines and the new velocities, are the same
-unless two neighbours are at exactly the same single-precision distance
-(tests/test_orca_simulator.py checks equality step by step).
+Equivalence to a simulator built afresh for the same state (what the agent did before:
+the moving robots as agents in index order, the same polygons in the same order, see
+:attr:`EpisodeSimulator.polygons`): RVO2 keeps no state between steps that enters
+``computeNewVelocity`` other than what is written here (position, velocity, preferred
+velocity, maximum speed; neighbours and ORCA lines are recomputed every step). What it
+does keep is the order of its agent k-d tree, re-sorted in place every step; the neighbour
+query is exact and its result sorted by distance, so the neighbours, hence the ORCA lines
+and the new velocities, are the same unless two neighbours are at exactly the same
+single-precision distance (tests/test_orca_simulator.py checks equality step by step).
 """
 
 from __future__ import annotations
@@ -71,61 +75,54 @@ class AgentSettings:
 
 
 class EpisodeSimulator:
-    """One ``pyrvo.RVOSimulator`` holding one episode of ``scenario``.
+    """The RVO2 simulator of one episode of ``scenario``, rebuilt when robots park.
 
     Args:
-        scenario: the scenario being played (obstacles, bounds, starts, speeds).
+        scenario: the scenario being played (obstacles, bounds, starts, goals, speeds).
         settings: RVO2's agent settings.
 
     Attributes:
-        polygons: every polygon given to RVO2 so far, in the order given (obstacles,
-            walls, then parked robots' octagons in parking order), (k, 2) float64 each,
-            counter-clockwise.
         parked: (n,) bool, robots whose octagon is among :attr:`polygons`.
+        builds: simulators built so far this episode (1 + steps on which robots parked).
     """
 
     def __init__(self, scenario: Scenario, settings: AgentSettings) -> None:
         self.settings = settings
         self.radius = float(scenario.robot_radius)
-        self.polygons = obstacle_polygons(scenario.obstacles, scenario.bounds)
-        self._simulator = pyrvo.RVOSimulator()
-        self._simulator.set_time_step(1.0)
-        for polygon in self.polygons:
-            self._add_polygon(polygon)
-        self._simulator.process_obstacles()
-        for start, speed in zip(scenario.starts, scenario.speeds, strict=True):
-            settings.add_agent(self._simulator, start, float(speed))
+        self._static = obstacle_polygons(scenario.obstacles, scenario.bounds)
+        self._goals = np.array(scenario.goals, dtype=np.float64)
+        self._speeds = np.array(scenario.speeds, dtype=np.float64)
         self.parked = np.zeros(scenario.n_robots, dtype=bool)
-        xmin, ymin, xmax, ymax = scenario.bounds
-        # Far enough that no moving agent's neighbour query (neighbour_distance) reaches.
-        self._away = np.array([xmin, ymin]) - 10.0 * (
-            settings.neighbour_distance + np.hypot(xmax - xmin, ymax - ymin)
-        )
+        self.builds = 0
+        self._build(np.array(scenario.starts, dtype=np.float64))
 
     @property
     def n_robots(self) -> int:
-        """Number of robots n (one RVO2 agent each)."""
+        """Number of robots n."""
         return len(self.parked)
 
-    def park(self, robots: np.ndarray, goals: np.ndarray) -> None:
-        """Turn ``robots`` ((k,) int, not yet parked) into octagons at ``goals`` ((k, 2)).
+    @property
+    def polygons(self) -> list[np.ndarray]:
+        """Every polygon RVO2 avoids, in the order given, counter-clockwise.
 
-        Rebuilds RVO2's obstacle tree once if ``robots`` is not empty.
+        Obstacles, walls, then the parked robots' octagons in index order; (k, 2) float64.
+        """
+        parked = np.flatnonzero(self.parked).tolist()
+        return [*self._static, *(octagon(self._goals[i], self.radius) for i in parked)]
+
+    def park(self, robots: np.ndarray, positions: np.ndarray) -> None:
+        """Turn ``robots`` ((k,) int, not yet parked) into octagons on their goals.
+
+        Builds the simulator again (once) if ``robots`` is not empty; ``positions``
+        ((n, 2) world units) are every robot's current positions.
         """
         robots = np.asarray(robots, dtype=np.intp)
         if robots.size == 0:
             return
-        for i, goal in zip(robots.tolist(), np.asarray(goals), strict=True):
-            polygon = octagon(goal, self.radius)
-            self.polygons.append(polygon)
-            self._add_polygon(polygon)
-            self._simulator.set_agent_position(i, (float(self._away[0]), float(self._away[1])))
-            self._simulator.set_agent_velocity(i, (0.0, 0.0))
-            self._simulator.set_agent_pref_velocity(i, (0.0, 0.0))
-            self._simulator.set_agent_max_speed(i, 0.0)
-            self._simulator.set_agent_max_neighbors(i, 0)
-            self.parked[i] = True
-        self._simulator.process_obstacles()
+        if self.parked[robots].any():
+            raise ValueError(f"robots: {robots[self.parked[robots]].tolist()} already parked")
+        self.parked[robots] = True
+        self._build(positions)
 
     def new_velocities(
         self,
@@ -139,7 +136,7 @@ class EpisodeSimulator:
         """RVO2's new velocity of every moving robot after one ``do_step``.
 
         Args:
-            moving: (D,) int indices of the moving (not parked) robots.
+            moving: (D,) int indices of the moving robots: every robot not parked.
             positions: (D, 2) their positions, world units.
             velocities: (D, 2) their velocities over the last step, world units per second.
             preferred: (D, 2) their preferred velocities, world units per second.
@@ -149,26 +146,36 @@ class EpisodeSimulator:
         Returns:
             (D, 2) float64 new velocities, world units per second.
         """
-        if self.parked[moving].any():
-            raise ValueError("moving: contains parked robots")
+        if not np.array_equal(moving, self._agents):
+            raise ValueError("moving: must be exactly the robots not parked, ascending")
         simulator = self._simulator
         simulator.set_time_step(float(dt))
-        rows = zip(moving.tolist(), positions.tolist(), velocities.tolist(),
-                   preferred.tolist(), max_speeds.tolist(), strict=True)  # fmt: skip
-        for i, position, velocity, wish, limit in rows:
-            simulator.set_agent_position(i, tuple(position))
-            simulator.set_agent_velocity(i, tuple(velocity))
-            simulator.set_agent_pref_velocity(i, tuple(wish))
-            simulator.set_agent_max_speed(i, limit)
+        rows = zip(positions.tolist(), velocities.tolist(), preferred.tolist(),
+                   max_speeds.tolist(), strict=True)  # fmt: skip
+        for agent, (position, velocity, wish, limit) in enumerate(rows):
+            simulator.set_agent_position(agent, tuple(position))
+            simulator.set_agent_velocity(agent, tuple(velocity))
+            simulator.set_agent_pref_velocity(agent, tuple(wish))
+            simulator.set_agent_max_speed(agent, limit)
         simulator.do_step()
         new = np.zeros((len(moving), 2))
-        for row, i in enumerate(moving.tolist()):
-            velocity = simulator.get_agent_velocity(i)
-            new[row] = (velocity.x, velocity.y)
+        for agent in range(len(moving)):
+            velocity = simulator.get_agent_velocity(agent)
+            new[agent] = (velocity.x, velocity.y)
         return new
 
-    def _add_polygon(self, polygon: np.ndarray) -> None:
-        self._simulator.add_obstacle([(float(x), float(y)) for x, y in polygon])
+    def _build(self, positions: np.ndarray) -> None:
+        """A fresh simulator: every polygon, one agent per moving robot (at rest)."""
+        simulator = pyrvo.RVOSimulator()
+        simulator.set_time_step(1.0)
+        for polygon in self.polygons:
+            simulator.add_obstacle([(float(x), float(y)) for x, y in polygon])
+        simulator.process_obstacles()
+        self._agents = np.flatnonzero(~self.parked)
+        for i in self._agents.tolist():
+            self.settings.add_agent(simulator, positions[i], self._speeds[i])
+        self._simulator = simulator
+        self.builds += 1
 
 
 def octagon(centre: np.ndarray, radius: float) -> np.ndarray:

@@ -17,7 +17,7 @@ def fresh_velocities(policy, view, current):
     """RVO2's new velocities from a simulator built for this state alone (the old way).
 
     The polygons are the episode simulator's, in its order (obstacles, walls, octagons of
-    the parked robots in parking order); only the moving robots are agents.
+    the parked robots in index order); only the moving robots are agents.
     """
     settings = policy.simulator.settings
     simulator = pyrvo.RVOSimulator()
@@ -68,14 +68,14 @@ def test_episode_simulator_gives_the_velocities_of_a_fresh_simulator_every_step(
     assert policy.simulator.parked.sum() == max(parked_counts)
 
 
-def test_obstacle_tree_is_built_at_reset_and_on_parking_steps_only(monkeypatch):
+def test_simulator_is_built_at_reset_and_on_parking_steps_only(monkeypatch):
     scenario = abc_env.random_scenario(8, 3, 2, max_steps=200)
     builds = []
     original = pyrvo.RVOSimulator.process_obstacles
 
     class Counting(pyrvo.RVOSimulator):
         def process_obstacles(self):
-            builds.append(1)
+            builds.append(self)  # kept alive, so their ids stay distinct
             return original(self)
 
     monkeypatch.setattr("abc_env.agents.rvo_simulator.pyrvo.RVOSimulator", Counting)
@@ -93,7 +93,9 @@ def test_obstacle_tree_is_built_at_reset_and_on_parking_steps_only(monkeypatch):
         parked_before = parked_now
         observations, *_ = env.step(policy.act(observations, view))
     assert parking_steps >= 1
-    assert len(builds) == 1 + parking_steps
+    assert len(builds) == 1 + parking_steps == policy.simulator.builds
+    # RVO2 splits edges in place when it builds its tree: never twice on one simulator.
+    assert len({id(simulator) for simulator in builds}) == len(builds)
     expected = len(obstacle_polygons(scenario.obstacles, scenario.bounds)) + parked_before
     assert len(policy.simulator.polygons) == expected
 
