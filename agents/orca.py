@@ -9,9 +9,12 @@ and again only on steps where robots park), kept in step with the
 integrates a position that the env uses):
 
 - every moving robot is an RVO2 agent at its position, with its velocity over the last
-  step (the displacement between the last two views / dt), its own maximum speed, radius
-  ``a + radius_margin`` and a preferred velocity toward its goal of length
-  ``min(v, distance / dt)`` (so the last step stops on the goal);
+  step (the displacement between the last two views / dt), radius ``a + radius_margin``,
+  a preferred velocity toward its goal of length ``min(v, distance / dt)`` (so the last
+  step stops on the goal) and the maximum speed ``min(v, distance / dt)`` too: the env
+  moves ``min(f v dt, distance to goal)``, so without that limit a robot within one step
+  of its goal and pushed aside by ORCA would move less than RVO2 planned, breaking its
+  neighbours' reciprocal avoidance (at 100 robots that was most of ORCA's contacts);
 - every obstacle is an RVO2 polygon in counter-clockwise order (RVO2 handles concave
   polygons itself: each vertex carries its own convexity); the world's walls are four
   boxes around it; a robot parked on its goal is a static octagon circumscribing its disc
@@ -63,8 +66,12 @@ class ORCAPolicy:
         neighbour_distance: robots farther than this are not considered, world units, > 0.
         max_neighbours: robots considered per robot, >= 1.
         preferred_velocity: ``"geodesic"`` (default) or ``"euclidean"`` (see the module).
-        radius_margin: added to the robot radius in RVO2, world units, >= 0 (absorbs
-            RVO2's single-precision arithmetic; **[recon]**).
+        radius_margin: added to the robot radius in RVO2, world units, >= 0: a safety
+            margin for the steps where ORCA's reciprocity fails (RVO2's linear programme
+            infeasible in a crowd, or a robot within one step of its goal unable to take
+            its half of an avoidance); 2.0 kept 20 robots crossing at one point apart
+            where 0.5 touched, and cut contacts on 8 random 100-robot maps from 37 to 12
+            (README, "Swarm scale") **[recon]**.
         field_spacing: grid step of the geodesic field, world units, > 0.
 
     Attributes:
@@ -83,7 +90,7 @@ class ORCAPolicy:
         neighbour_distance: float = 100.0,
         max_neighbours: int = 10,
         preferred_velocity: str = "geodesic",
-        radius_margin: float = 0.5,
+        radius_margin: float = 2.0,
         field_spacing: float = 2.0,
     ) -> None:
         self.time_horizon = check_real("time_horizon", time_horizon, low=0.0, low_open=True)
@@ -186,8 +193,15 @@ class ORCAPolicy:
         return velocities, preferred
 
     def _max_speeds(self, view: WorldView, moving: np.ndarray) -> np.ndarray:
-        """(D,) RVO2's speed limit of each moving robot this step, world units per second."""
-        return view.speeds[moving]
+        """(D,) RVO2's speed limit of each moving robot this step, world units per second.
+
+        ``min(v, distance to goal / dt)``: the env moves a robot ``min(f v dt, distance to
+        goal)`` along its heading, so a longer velocity would be cut short by the env and
+        the robot would not be where its neighbours' reciprocal avoidance assumed.
+        """
+        offset = view.goals[moving] - view.positions[moving]
+        distance = np.hypot(offset[:, 0], offset[:, 1])
+        return np.minimum(view.speeds[moving], distance / view.dt)
 
     def _preferred(self, view: WorldView, moving: np.ndarray) -> np.ndarray:
         """(D, 2) preferred velocities of the moving robots, world units per second."""

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -150,11 +151,20 @@ def outcomes(n: int, episodes: int, geodesic: bool) -> dict[str, dict[str, float
     return rows
 
 
+def load_average() -> str:
+    """The 1-, 5- and 15-minute load averages, for the lines (the machine may be shared)."""
+    return "load average " + " ".join(f"{value:.2f}" for value in os.getloadavg())
+
+
 def measure(n: int, episodes: int, geodesic: bool, repeats: int) -> dict[str, float]:
     """Every cost at n robots, printed as it is measured; returns them by name."""
     map_ = scenario(n, 0)
     width, height = world(n)
     costs: dict[str, float] = {}
+    start = time.perf_counter()
+    print(f"n={n:4d} size      {width:.0f} x {height:.0f}, {OBSTACLES} obstacles, max_steps "
+          f"{MAX_STEPS}, {episodes} episode(s) per agent (seeds 0..{episodes - 1}); "
+          f"{load_average()}", flush=True)  # fmt: skip
     env_seconds, view = time_env_and_view(map_, repeats)
     costs["env ms/step"] = 1e3 * env_seconds
     print(f"n={n:4d} env       {width:.0f} x {height:.0f}: {1e3 * env_seconds:8.2f} ms/step",
@@ -177,6 +187,8 @@ def measure(n: int, episodes: int, geodesic: bool, repeats: int) -> dict[str, fl
         print(f"n={n:4d} planner   {name:16s} {1e3 * seconds:8.2f} ms/step", flush=True)
     for label, row in outcomes(n, episodes, geodesic).items():
         costs[f"{label} s/episode"] = row["seconds"]
+    print(f"n={n:4d} done      {time.perf_counter() - start:.0f} s for this size; "
+          f"{load_average()}", flush=True)  # fmt: skip
     return costs
 
 

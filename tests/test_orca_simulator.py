@@ -11,6 +11,8 @@ import abc_env
 from abc_env import geometry
 from abc_env.agents.orca import ORCAPolicy
 from abc_env.agents.rvo_simulator import EpisodeSimulator, obstacle_polygons, octagon
+from abc_env.evaluation import play_episode
+from abc_env.scenario import Scenario
 
 
 def fresh_velocities(policy, view, current):
@@ -123,3 +125,44 @@ def test_act_needs_reset_and_a_matching_scenario():
     with pytest.raises(ValueError, match="view: 4 robots"):
         policy.act(observations, env.world_view())
     assert isinstance(policy.simulator, EpisodeSimulator)
+
+
+def swap_circle(k: int, radius: float) -> Scenario:
+    """k robots on a circle, each bound for the point opposite (all cross at the centre)."""
+    angles = 2.0 * np.pi * np.arange(k) / k + 0.05
+    centre = np.array([320.0, 240.0])
+    starts = centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    goals = centre - 0.999 * (starts - centre)
+    return Scenario(width=640.0, height=480.0, starts=starts, goals=goals, obstacles=(),
+                    max_steps=300, name=f"swap{k}")  # fmt: skip
+
+
+def test_default_margin_keeps_twenty_robots_crossing_at_one_point_apart():
+    scenario = swap_circle(20, 200.0)
+    episode = play_episode(ORCAPolicy(preferred_velocity="euclidean"), scenario, 0)
+    assert episode.arrived[-1].all()
+    assert sum(int(v.sum()) for v in episode.contacts.values()) == 0
+    # With RVO2's disc only 0.5 wider than the robot, the crossing touches (54 here).
+    thin = play_episode(ORCAPolicy(preferred_velocity="euclidean", radius_margin=0.5),
+                        scenario, 0)  # fmt: skip
+    assert sum(int(v.sum()) for v in thin.contacts.values()) > 0
+
+
+def test_velocity_never_longer_than_the_way_left_to_the_goal():
+    # 30 robots, seed 1: without the limit a robot near its goal was given a velocity up to
+    # 7.3 units per second longer than the env would move it.
+    scenario = abc_env.random_scenario(30, 12, 1, width=896.0, height=672.0, max_steps=400)
+    env = abc_env.parallel_env(scenario, action_mode="velocity")
+    observations, _ = env.reset(seed=1)
+    policy = ORCAPolicy()
+    policy.reset(scenario, 1)
+    near_goal_steps = 0
+    while env.agents:
+        view = env.world_view()
+        observations, *_ = env.step(policy.act(observations, view))
+        moving = view.moving
+        left = np.linalg.norm(view.goals[moving] - view.positions[moving], axis=1) / view.dt
+        speed = np.linalg.norm(policy.last_velocities[moving], axis=1)
+        assert (speed <= left + 1e-4).all()
+        near_goal_steps += int((left < view.speeds[moving]).sum())
+    assert near_goal_steps > 20  # every robot's last step at least
