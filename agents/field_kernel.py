@@ -14,6 +14,11 @@ agree to floating-point rounding (a test compares them). The compiled solver rea
 grid implicitly (no sparse matrix), writes the residual ``F - ||node - goal||``
 directly and runs goals in parallel threads (numba's ``prange``).
 
+The kernels are module-level functions, not closures of a loader: numba keys its disk
+cache on a hash of a function's closure variables, and a closure holding another
+dispatcher hashes differently in every process, so the closure kernel of the first
+release was recompiled (about 2 s) at the first field build of every run.
+
 Install with ``pip install -e ".[fast]"``; ``ABC_ENV_NO_NUMBA=1`` selects scipy.
 """
 
@@ -26,16 +31,25 @@ import numpy as np
 __all__ = ["compiled_fields"]
 
 
-def _load():
+def _import_numba():
+    """Numba, or None when it is missing or ``ABC_ENV_NO_NUMBA`` is set."""
     if os.environ.get("ABC_ENV_NO_NUMBA"):
         return None
     try:
         import numba
     except ImportError:
         return None
+    return numba
 
-    @numba.njit(cache=True, fastmath=False)
-    def settle(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
+
+_numba = _import_numba()
+compiled_fields = None
+"""The compiled field solver, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
+
+if _numba is not None:
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _settle(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
                distance):  # fmt: skip
         # One goal: bucket-queue Dijkstra over the implicit grid graph. ``distance`` is
         # (ny * nx,), filled with inf on entry and with path lengths on return.
@@ -131,17 +145,17 @@ def _load():
                         slot[v] = nb
             current += 1
 
-    @numba.njit(cache=True, fastmath=False, parallel=True)
-    def fields(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
+    @_numba.njit(cache=True, fastmath=False, parallel=True)
+    def _fields(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
                source_starts, goals, xs, ys, far):  # fmt: skip
-        # (n, ny, nx) residuals F - ||node - goal||, one settle() per goal in parallel.
+        # (n, ny, nx) residuals F - ||node - goal||, one _settle() per goal in parallel.
         ny, nx = blocked.shape
         n = len(goals)
         out = np.empty((n, ny, nx))
-        for g in numba.prange(n):
+        for g in _numba.prange(n):
             distance = np.full(ny * nx, np.inf)
             lo, hi = source_starts[g], source_starts[g + 1]
-            settle(blocked, di, dj, weights, blocked_factor, width, sources[lo:hi],
+            _settle(blocked, di, dj, weights, blocked_factor, width, sources[lo:hi],
                    source_distances[lo:hi], distance)  # fmt: skip
             for i in range(ny):
                 for j in range(nx):
@@ -152,8 +166,4 @@ def _load():
                     out[g, i, j] = d - np.sqrt(dx * dx + dy * dy)
         return out
 
-    return fields
-
-
-compiled_fields = _load()
-"""The compiled field solver, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
+    compiled_fields = _fields

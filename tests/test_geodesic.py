@@ -46,3 +46,30 @@ def test_solver_is_validated():
     scenario = abc_env.load_scenario("paper_o2")
     with pytest.raises(ValueError, match="solver"):
         GeodesicField(scenario, solver="fast")
+
+
+_CACHE_PROBE = """
+import abc_env
+from abc_env.agents.field_kernel import compiled_fields
+from abc_env.agents.geodesic import GeodesicField
+GeodesicField(abc_env.load_scenario("paper_o2"), spacing=8.0, solver="compiled")
+print(sum(compiled_fields.stats.cache_hits.values()),
+      sum(compiled_fields.stats.cache_misses.values()))
+"""
+
+
+@needs_numba
+def test_compiled_solver_is_loaded_from_numba_s_disk_cache_in_a_new_process():
+    # The first release's kernel was a closure over another dispatcher, which numba
+    # cannot key in its disk cache: every process recompiled it (~2 s). The second of
+    # two fresh processes must load it from the cache.
+    import subprocess
+    import sys
+
+    runs = [
+        subprocess.run([sys.executable, "-c", _CACHE_PROBE], capture_output=True, text=True,
+                       check=True).stdout.split()
+        for _ in range(2)
+    ]  # fmt: skip
+    hits, misses = map(int, runs[1])
+    assert (hits, misses) == (1, 0), runs
