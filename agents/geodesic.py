@@ -122,7 +122,7 @@ class GeodesicField:
         self.shape = (ny, nx)
         gx, gy = np.meshgrid(self.xs, self.ys)  # (ny, nx)
         nodes = np.stack([gx.ravel(), gy.ravel()], axis=1)
-        self.blocked = self._blocked(scenario, nodes).reshape(ny, nx)
+        self.blocked = self._blocked(scenario, self.xs, self.ys)
         self.solver = _solver(solver)
         sources, source_distances, source_starts = self._sources(nodes)
         xmin, ymin = self.xs[0], self.ys[0]
@@ -145,15 +145,27 @@ class GeodesicField:
         self._flat = np.ascontiguousarray(self.residual_grids.ravel())
 
     @staticmethod
-    def _blocked(scenario: Scenario, nodes: np.ndarray) -> np.ndarray:
+    def _blocked(scenario: Scenario, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """(ny, nx) bool: the nodes closer than the robot radius to an obstacle or a wall.
+
+        Each polygon is tested on the nodes of its grown bounding box only, found by
+        ``searchsorted`` on the sorted node coordinates (the same ``>=`` / ``<=`` tests
+        as a scan of every node, without the scan: an escape field of
+        :mod:`agents.deadlock` has a polygon per parked robot).
+        """
         a = scenario.robot_radius
         xmin, ymin, xmax, ymax = scenario.bounds
-        x, y = nodes[:, 0], nodes[:, 1]
+        x, y = np.meshgrid(xs, ys)  # (ny, nx)
         blocked = (x < xmin + a) | (x > xmax - a) | (y < ymin + a) | (y > ymax - a)
         for polygon in scenario.obstacles:
             lo, hi = polygon.min(axis=0) - a, polygon.max(axis=0) + a
-            near = np.flatnonzero(np.all((nodes >= lo) & (nodes <= hi), axis=1))
-            blocked[near] |= geometry.point_polygon_distance(nodes[near], polygon) < a
+            j0, j1 = np.searchsorted(xs, lo[0], "left"), np.searchsorted(xs, hi[0], "right")
+            i0, i1 = np.searchsorted(ys, lo[1], "left"), np.searchsorted(ys, hi[1], "right")
+            if j0 >= j1 or i0 >= i1:
+                continue
+            window = np.stack([x[i0:i1, j0:j1].ravel(), y[i0:i1, j0:j1].ravel()], axis=1)
+            near = geometry.point_polygon_distance(window, polygon) < a
+            blocked[i0:i1, j0:j1] |= near.reshape(i1 - i0, j1 - j0)
         return blocked
 
     def _sources(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -73,3 +73,40 @@ def test_compiled_solver_is_loaded_from_numba_s_disk_cache_in_a_new_process():
     ]  # fmt: skip
     hits, misses = map(int, runs[1])
     assert (hits, misses) == (1, 0), runs
+
+
+def _blocked_by_scan(scenario, xs, ys):
+    # The first release's mask: every node tested against every grown bounding box.
+    from abc_env import geometry
+
+    a = scenario.robot_radius
+    xmin, ymin, xmax, ymax = scenario.bounds
+    gx, gy = np.meshgrid(xs, ys)
+    nodes = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    x, y = nodes[:, 0], nodes[:, 1]
+    blocked = (x < xmin + a) | (x > xmax - a) | (y < ymin + a) | (y > ymax - a)
+    for polygon in scenario.obstacles:
+        lo, hi = polygon.min(axis=0) - a, polygon.max(axis=0) + a
+        near = np.flatnonzero(np.all((nodes >= lo) & (nodes <= hi), axis=1))
+        blocked[near] |= geometry.point_polygon_distance(nodes[near], polygon) < a
+    return blocked.reshape(gy.shape)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("spacing", [2.0, 3.0, 4.5])
+def test_windowed_blocked_mask_equals_a_scan_of_every_node(seed, spacing):
+    from abc_env.agents.deadlock import parked_field
+
+    scenario = random_scenario(40, 8, seed, width=640, height=480)
+    field = GeodesicField(scenario, spacing=spacing)
+    assert field.blocked.any()
+    np.testing.assert_array_equal(field.blocked, _blocked_by_scan(scenario, field.xs, field.ys))
+    # an escape field: a 16-gon per parked robot, some touching the walls' margin
+    parked = np.concatenate([scenario.goals[1:], [[3.0, 3.0], [637.0, 240.0]]])
+    escape = parked_field(scenario, 0, parked, spacing)
+    one = scenario.replace(starts=scenario.goals[:1], goals=scenario.goals[:1],
+                           speed=scenario.speeds[0])  # fmt: skip
+    angles = 2.0 * np.pi * np.arange(16) / 16
+    disc = scenario.robot_radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    one = one.replace(obstacles=(*scenario.obstacles, *(c + disc for c in parked)))
+    np.testing.assert_array_equal(escape.blocked, _blocked_by_scan(one, escape.xs, escape.ys))
