@@ -19,6 +19,11 @@ cache on a hash of a function's closure variables, and a closure holding another
 dispatcher hashes differently in every process, so the closure kernel of the first
 release was recompiled (about 2 s) at the first field build of every run.
 
+:data:`compiled_bilinear` is the fields' reader: the bilinear residual read of
+``GeodesicField`` lookups as one loop (the numpy reader is ~15 array calls, ~30 us per
+call on a (25, 6) population against ~3 us compiled), with the numpy reader's
+operations in the same order, so the same values (a test compares them).
+
 Install with ``pip install -e ".[fast]"``; ``ABC_ENV_NO_NUMBA=1`` selects scipy.
 """
 
@@ -28,7 +33,7 @@ import os
 
 import numpy as np
 
-__all__ = ["compiled_fields"]
+__all__ = ["compiled_bilinear", "compiled_fields"]
 
 
 def _import_numba():
@@ -45,6 +50,8 @@ def _import_numba():
 _numba = _import_numba()
 compiled_fields = None
 """The compiled field solver, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
+compiled_bilinear = None
+"""The compiled residual reader of :class:`agents.geodesic.GeodesicField` lookups, or None."""
 
 if _numba is not None:
 
@@ -166,4 +173,27 @@ if _numba is not None:
                     out[g, i, j] = d - np.sqrt(dx * dx + dy * dy)
         return out
 
+    @_numba.njit(cache=True, fastmath=False)
+    def _bilinear(flat, nx, scale, base_x, base_y, offset, top_x, top_y, dx, dy, out):
+        # out[p, d] = the bilinear read of grid offset[d] at base + (dx, dy) * scale, in
+        # grid units clipped to [0, top]: the numpy reader's operations, element by
+        # element in the same order (no fast-math, so the same float64 results).
+        rows, columns = dx.shape
+        for p in range(rows):
+            for d in range(columns):
+                gx = min(max(dx[p, d] * scale + base_x[d], 0.0), top_x)
+                gy = min(max(dy[p, d] * scale + base_y[d], 0.0), top_y)
+                ix, iy = int(gx), int(gy)
+                fx, fy = gx - ix, gy - iy
+                index = iy * nx + ix + offset[d]
+                r00, r10 = flat[index], flat[index + 1]
+                r01, r11 = flat[index + nx], flat[index + nx + 1]
+                r10 -= r00
+                r11 -= r01
+                r01 -= r00
+                r11 -= r10
+                out[p, d] = r00 + r10 * fx + (r01 + r11 * fx) * fy
+        return out
+
     compiled_fields = _fields
+    compiled_bilinear = _bilinear

@@ -36,7 +36,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from abc_env import geometry
 from abc_env.agents.checks import check_real
-from abc_env.agents.field_kernel import compiled_fields
+from abc_env.agents.field_kernel import compiled_bilinear, compiled_fields
 from abc_env.scenario import Scenario
 
 __all__ = ["NEIGHBOURHOODS", "SOLVERS", "GeodesicField", "GeodesicSource", "geodesic_field"]
@@ -271,9 +271,19 @@ class _Lookup:
         self._offset = robots * (ny * nx)
         self._top_x = nx - 1 - 1e-9  # keep the cell index <= nx - 2
         self._top_y = ny - 1 - 1e-9
+        self._compiled = field.solver == "compiled" and compiled_bilinear is not None
 
     def residual(self, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
-        """(P, D) residual at ``origins + (dx, dy)`` ((P, D) each, world units)."""
+        """(P, D) residual at ``origins + (dx, dy)`` ((P, D) each, world units).
+
+        One compiled loop when the field was built by the compiled solver (numba), else
+        numpy; the two give the same values (a test compares them).
+        """
+        if self._compiled:
+            out = np.empty(np.shape(dx))
+            return compiled_bilinear(self._flat, self._nx, self._scale, self._base_x,
+                                     self._base_y, self._offset, self._top_x, self._top_y,
+                                     dx, dy, out)  # fmt: skip
         gx = dx * self._scale + self._base_x
         gy = dy * self._scale + self._base_y
         np.clip(gx, 0.0, self._top_x, out=gx)

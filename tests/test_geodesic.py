@@ -110,3 +110,23 @@ def test_windowed_blocked_mask_equals_a_scan_of_every_node(seed, spacing):
     disc = scenario.robot_radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
     one = one.replace(obstacles=(*scenario.obstacles, *(c + disc for c in parked)))
     np.testing.assert_array_equal(escape.blocked, _blocked_by_scan(one, escape.xs, escape.ys))
+
+
+@needs_numba
+def test_compiled_and_numpy_residual_reads_are_identical():
+    scenario = random_scenario(12, 6, 3, width=400, height=300)
+    compiled = GeodesicField(scenario, spacing=3.0, solver="compiled")
+    reference = GeodesicField(scenario, spacing=3.0, solver="scipy")
+    rng = np.random.default_rng(0)
+    robots = np.array([3, 0, 7, 7, 11])
+    origins = rng.uniform([-20.0, -20.0], [420.0, 320.0], size=(5, 2))  # some off the grid
+    # strided (P, D) displacements, as the objective passes them (complex .real/.imag)
+    moves = rng.normal(scale=15.0, size=(40, 5)) + 1j * rng.normal(scale=15.0, size=(40, 5))
+    reads = [
+        field.for_robots(robots, scenario.goals[robots], origins).residual(moves.real, moves.imag)
+        for field in (compiled, reference)
+    ]
+    assert compiled.for_robots(robots, scenario.goals[robots], origins)._compiled
+    assert not reference.for_robots(robots, scenario.goals[robots], origins)._compiled
+    np.testing.assert_array_equal(reads[0], reads[1])
+    assert reads[0].shape == (40, 5) and np.isfinite(reads[0]).all()
