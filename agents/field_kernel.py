@@ -12,7 +12,9 @@ order with O(1) queue operations instead of a heap's O(log N). Both compute each
 node's distance as ``min over links (final distance of the tail + weight)``, so they
 agree to floating-point rounding (a test compares them). The compiled solver reads the
 grid implicitly (no sparse matrix), writes the residual ``F - ||node - goal||``
-directly and runs goals in parallel threads (numba's ``prange``).
+directly and runs goals in parallel threads (numba's ``prange``, one goal per chunk).
+A relaxation reads a node's bucket slot only once its distance would shorten (a
+settled node never shortens: it is skipped there, as before).
 
 The kernels are module-level functions, not closures of a loader: numba keys its disk
 cache on a hash of a function's closure variables, and a closure holding another
@@ -122,9 +124,6 @@ if _numba is not None:
                         if iv < 0 or iv >= ny or jv < 0 or jv >= nx:
                             continue
                     v = u + step[k]
-                    state = slot[v]
-                    if state == -2:
-                        continue
                     if flat_blocked[v]:
                         candidate = du + into_blocked[k]
                     elif from_blocked:
@@ -132,6 +131,9 @@ if _numba is not None:
                     else:
                         candidate = du + into_free[k]
                     if candidate < distance[v]:
+                        state = slot[v]  # read only for the few links that shorten
+                        if state == -2:  # a settled node keeps its final distance
+                            continue
                         if state >= 0:  # unlink v from its bucket
                             if before[v] >= 0:
                                 after[before[v]] = after[v]
@@ -163,7 +165,7 @@ if _numba is not None:
             distance = np.full(ny * nx, np.inf)
             lo, hi = source_starts[g], source_starts[g + 1]
             _settle(blocked, di, dj, weights, blocked_factor, width, sources[lo:hi],
-                   source_distances[lo:hi], distance)  # fmt: skip
+                    source_distances[lo:hi], distance)  # fmt: skip
             for i in range(ny):
                 for j in range(nx):
                     d = distance[i * nx + j]
@@ -195,5 +197,15 @@ if _numba is not None:
                 out[p, d] = r00 + r10 * fx + (r01 + r11 * fx) * fy
         return out
 
-    compiled_fields = _fields
+    def _fields_one_goal_per_chunk(*args):
+        # One goal per prange chunk (numba's default splits the goals in one block per
+        # thread): a thread slowed by other load hands the rest to the other. Set from
+        # Python, as numba cannot cache a kernel holding the chunk-size context manager.
+        previous = _numba.set_parallel_chunksize(1)
+        try:
+            return _fields(*args)
+        finally:
+            _numba.set_parallel_chunksize(previous)
+
+    compiled_fields = _fields_one_goal_per_chunk
     compiled_bilinear = _bilinear

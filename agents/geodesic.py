@@ -252,7 +252,8 @@ class GeodesicField:
         robots = np.asarray(robots, dtype=np.int64)
         if robots.size and (robots.min() < 0 or robots.max() >= len(self.goals)):
             raise ValueError(f"robots: indices must be in [0, {len(self.goals)}), got {robots}")
-        if not np.allclose(self.goals[robots], goals, rtol=0.0, atol=1e-9):
+        gap = np.abs(self.goals[robots] - goals)  # as np.allclose(atol=1e-9), ~10x cheaper
+        if not gap.max(initial=0.0) <= 1e-9:
             raise ValueError("goals: the view's goals differ from this field's scenario goals")
         return _Lookup(self, robots, np.asarray(origins, dtype=np.float64))
 

@@ -5,17 +5,23 @@ Run: ``python benchmarks/bench_swarm_abc.py`` (defaults: 20 maps, seeds 0-19, fr
 ``--robots``, ``--width``, ``--height`` and planner options (``--decompose``,
 ``--budget``, ``--deadlock-patience``) change it. Lines printed:
 
-* ``field``: the geodesic field build of the first map (100 goals), seconds and ms per
-  field, and the solver (compiled or scipy);
+* ``field``: the geodesic field build of the first map (100 goals), the first of the
+  process (the compiled solver loaded from numba's disk cache included), seconds and ms
+  per field, and the solver (compiled or scipy), with the load average;
+* ``warm-up``: an untimed 12-robot episode of 5 steps: the first planner step of a
+  process loads (or compiles) the optimizer's numba kernels, a one-off cost printed
+  here rather than charged to the first map's step times;
 * one line per map: share of robots home, contacts (robot, obstacle, wall), steps,
   escapes (robots the deadlock rule of :mod:`agents.deadlock` found stuck), the
   planner's mean and maximum ms per step;
-* ``total``: maps with every robot home and no contact, mean and worst ms per step.
+* ``total``: maps with every robot home and no contact, mean and worst ms per step,
+  and the load average (``os.getloadavg()``; the machine may be shared).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -47,6 +53,11 @@ def episode(planner: ABCPlanner, scenario: abc_env.Scenario, seed: int) -> dict:
             "steps": steps, "ms": 1000.0 * np.array(times), "escapes": escapes}  # fmt: skip
 
 
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages, as printed."""
+    return " ".join(f"{value:.2f}" for value in os.getloadavg())
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the field build time and one line per map (see the module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -74,8 +85,14 @@ def main(argv: list[str] | None = None) -> None:
     field = GeodesicField(scenarios[0])
     build = time.perf_counter() - start
     print(f"field: {args.robots} goals on {args.width:g} x {args.height:g}: {build:.2f} s, "
-          f"{1000 * build / args.robots:.1f} ms per field ({field.solver})")  # fmt: skip
+          f"{1000 * build / args.robots:.1f} ms per field ({field.solver}, first build of "
+          f"the process); load {_load()}", flush=True)  # fmt: skip
     options = {"goal_metric": "geodesic", "decompose": args.decompose}
+    start = time.perf_counter()
+    small = random_scenario(12, 3, 0, width=400.0, height=300.0, max_steps=5)
+    episode(ABCPlanner(**options), small, 0)
+    print(f"warm-up: 5 steps of a 12-robot map (numba kernels loaded or compiled): "
+          f"{time.perf_counter() - start:.2f} s", flush=True)  # fmt: skip
     if args.budget is not None:
         options["budget"] = args.budget
     if args.deadlock_patience is not None:
@@ -95,7 +112,7 @@ def main(argv: list[str] | None = None) -> None:
               f"max {result['ms'].max():.1f}", flush=True)  # fmt: skip
     print(f"total: {clean}/{len(args.seeds)} maps all home with 0 contacts; ms/step mean "
           f"{np.mean(means):.1f} (per-map means {min(means):.1f}-{max(means):.1f}), "
-          f"max {worst:.1f}")  # fmt: skip
+          f"max {worst:.1f}; load {_load()}")  # fmt: skip
 
 
 if __name__ == "__main__":

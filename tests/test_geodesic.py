@@ -50,11 +50,11 @@ def test_solver_is_validated():
 
 _CACHE_PROBE = """
 import abc_env
-from abc_env.agents.field_kernel import compiled_fields
+from abc_env.agents.field_kernel import _fields
 from abc_env.agents.geodesic import GeodesicField
 GeodesicField(abc_env.load_scenario("paper_o2"), spacing=8.0, solver="compiled")
-print(sum(compiled_fields.stats.cache_hits.values()),
-      sum(compiled_fields.stats.cache_misses.values()))
+print(sum(_fields.stats.cache_hits.values()),
+      sum(_fields.stats.cache_misses.values()))
 """
 
 
