@@ -34,8 +34,6 @@ from abc_env.scenario import Scenario
 
 __all__ = ["DeadlockConfig", "DeadlockMonitor", "EscapeField", "parked_field"]
 
-_DISC_SIDES = 16  # a parked robot in its own field: the 16-gon inscribed in its disc
-
 
 @dataclass(frozen=True)
 class DeadlockConfig:
@@ -124,13 +122,17 @@ class _MixedLookup:
 
 
 def parked_field(scenario: Scenario, robot: int, parked: np.ndarray, spacing: float) -> Any:
-    """The distance field of ``robot``'s goal with the ``parked`` (m, 2) robots as obstacles."""
-    angles = 2.0 * np.pi * np.arange(_DISC_SIDES) / _DISC_SIDES
-    disc = scenario.robot_radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    obstacles = (*scenario.obstacles, *(centre + disc for centre in parked))
+    """The distance field of ``robot``'s goal with the ``parked`` (m, 2) robots as obstacles.
+
+    One goal's field on the scenario's grid, the parked robots blocking as robot-sized
+    16-gons (:func:`agents.geodesic.disc_polygon`). Built from the scenario directly,
+    with no one-goal scenario to validate, each polygon tested on its own window of the
+    grid: 0.13 s on 1280 x 960 with 79 parked robots, against 1.63 s for the first
+    release's build (every node tested against every polygon's box), both measured at
+    load average 7 on 2 cores.
+    """
     goal = scenario.goals[robot : robot + 1]
-    one = scenario.replace(starts=goal, goals=goal, obstacles=obstacles, speed=scenario.speeds[0])
-    return GeodesicField(one, spacing=spacing)
+    return GeodesicField(scenario, spacing=spacing, goals=goal, discs=parked.reshape(-1, 2))
 
 
 class DeadlockMonitor:

@@ -28,7 +28,7 @@ are not in them (the objective's feasibility and obstacle terms see those).
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -39,7 +39,15 @@ from abc_env.agents.checks import check_real
 from abc_env.agents.field_kernel import compiled_bilinear, compiled_fields
 from abc_env.scenario import Scenario
 
-__all__ = ["NEIGHBOURHOODS", "SOLVERS", "GeodesicField", "GeodesicSource", "geodesic_field"]
+__all__ = [
+    "DISC_SIDES",
+    "NEIGHBOURHOODS",
+    "SOLVERS",
+    "GeodesicField",
+    "GeodesicSource",
+    "disc_polygon",
+    "geodesic_field",
+]
 
 SOLVERS: tuple[str, ...] = ("auto", "compiled", "scipy")
 """Shortest-path solvers of :class:`GeodesicField` (same fields to rounding)."""
@@ -58,6 +66,31 @@ def _solver(solver: str) -> str:
     if solver == "auto":
         return "scipy" if compiled_fields is None else "compiled"
     return solver
+
+
+DISC_SIDES = 16
+"""A disc of :class:`GeodesicField`'s ``discs`` is the regular 16-gon inscribed in it."""
+
+
+def disc_polygon(scenario: Scenario) -> np.ndarray:
+    """(16, 2) the robot-radius disc of ``scenario`` as an inscribed 16-gon, centred at 0."""
+    angles = 2.0 * np.pi * np.arange(DISC_SIDES) / DISC_SIDES
+    return scenario.robot_radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def _points(name: str, points: Any, minimum: int) -> np.ndarray:
+    """``points`` as an (m, 2) finite float64 array with m >= ``minimum``.
+
+    Raises:
+        ValueError: naming ``name`` and the shape or the values.
+    """
+    array = np.asarray(points, dtype=np.float64)
+    if array.ndim != 2 or array.shape[1] != 2 or len(array) < minimum:
+        raise ValueError(f"{name}: expected ({'m' if minimum else 'K'}, 2) points with at "
+                         f"least {minimum}, got shape {array.shape}")  # fmt: skip
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name}: non-finite coordinates {array.tolist()}")
+    return array
 
 _HALF_16 = [(1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2)]
 _HALF_32 = [*_HALF_16, (3, 1), (1, 3), (3, -1), (1, -3), (3, 2), (2, 3), (3, -2), (2, -3)]
@@ -89,6 +122,11 @@ class GeodesicField:
         blocked_factor: cost multiplier of links into or inside blocked nodes, >= 1.
         solver: one of :data:`SOLVERS`: ``"compiled"`` (numba, :mod:`agents.field_kernel`),
             ``"scipy"``, or ``"auto"`` (default: compiled when numba is available).
+        goals: (m, 2) the goals to build fields for, world units (default: the
+            scenario's); field k belongs to ``goals[k]``.
+        discs: (K, 2) centres of robot-sized discs that block like obstacles (each the
+            :func:`disc_polygon` around it; default none): the robots parked on their
+            goals, for :mod:`agents.deadlock`'s escape fields.
 
     Attributes:
         residual_grids: (n, ny, nx) float64, ``F_i(node) - ||node - g_i||`` per goal.
@@ -103,9 +141,14 @@ class GeodesicField:
         neighbours: int = 32,
         blocked_factor: float = 4.0,
         solver: str = "auto",
+        *,
+        goals: np.ndarray | None = None,
+        discs: np.ndarray | None = None,
     ) -> None:
         if not isinstance(scenario, Scenario):
             raise ValueError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
+        goals = scenario.goals if goals is None else _points("goals", goals, minimum=1)
+        discs = np.zeros((0, 2)) if discs is None else _points("discs", discs, minimum=0)
         if neighbours not in NEIGHBOURHOODS:
             raise ValueError(
                 f"neighbours: expected one of {sorted(NEIGHBOURHOODS)}, got {neighbours!r}"
@@ -113,7 +156,7 @@ class GeodesicField:
         self.neighbours = int(neighbours)
         self.spacing = h = check_real("spacing", spacing, low=0.0, low_open=True)
         self.blocked_factor = check_real("blocked_factor", blocked_factor, low=1.0)
-        self.goals = np.array(scenario.goals, dtype=np.float64)
+        self.goals = np.array(goals, dtype=np.float64)
         xmin, ymin, xmax, ymax = scenario.bounds
         nx = int(np.ceil((xmax - xmin) / h)) + 1
         ny = int(np.ceil((ymax - ymin) / h)) + 1
@@ -122,7 +165,8 @@ class GeodesicField:
         self.shape = (ny, nx)
         gx, gy = np.meshgrid(self.xs, self.ys)  # (ny, nx)
         nodes = np.stack([gx.ravel(), gy.ravel()], axis=1)
-        self.blocked = self._blocked(scenario, self.xs, self.ys)
+        obstacles = (*scenario.obstacles, *(centre + disc_polygon(scenario) for centre in discs))
+        self.blocked = self._blocked(scenario, obstacles, self.xs, self.ys)
         self.solver = _solver(solver)
         sources, source_distances, source_starts = self._sources(nodes)
         xmin, ymin = self.xs[0], self.ys[0]
@@ -145,7 +189,9 @@ class GeodesicField:
         self._flat = np.ascontiguousarray(self.residual_grids.ravel())
 
     @staticmethod
-    def _blocked(scenario: Scenario, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    def _blocked(
+        scenario: Scenario, obstacles: tuple[np.ndarray, ...], xs: np.ndarray, ys: np.ndarray
+    ) -> np.ndarray:
         """(ny, nx) bool: the nodes closer than the robot radius to an obstacle or a wall.
 
         Each polygon is tested on the nodes of its grown bounding box only, found by
@@ -157,7 +203,7 @@ class GeodesicField:
         xmin, ymin, xmax, ymax = scenario.bounds
         x, y = np.meshgrid(xs, ys)  # (ny, nx)
         blocked = (x < xmin + a) | (x > xmax - a) | (y < ymin + a) | (y > ymax - a)
-        for polygon in scenario.obstacles:
+        for polygon in obstacles:
             lo, hi = polygon.min(axis=0) - a, polygon.max(axis=0) + a
             j0, j1 = np.searchsorted(xs, lo[0], "left"), np.searchsorted(xs, hi[0], "right")
             i0, i1 = np.searchsorted(ys, lo[1], "left"), np.searchsorted(ys, hi[1], "right")

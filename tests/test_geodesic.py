@@ -130,3 +130,16 @@ def test_compiled_and_numpy_residual_reads_are_identical():
     assert not reference.for_robots(robots, scenario.goals[robots], origins)._compiled
     np.testing.assert_array_equal(reads[0], reads[1])
     assert reads[0].shape == (40, 5) and np.isfinite(reads[0]).all()
+
+
+def test_goals_and_discs_are_validated():
+    scenario = random_scenario(12, 6, 3, width=400, height=300)
+    with pytest.raises(ValueError, match="goals"):
+        GeodesicField(scenario, spacing=8.0, goals=np.zeros((0, 2)))
+    with pytest.raises(ValueError, match="goals"):
+        GeodesicField(scenario, spacing=8.0, goals=[1.0, 2.0])
+    with pytest.raises(ValueError, match="discs"):
+        GeodesicField(scenario, spacing=8.0, discs=[[np.nan, 3.0]])
+    one = GeodesicField(scenario, spacing=8.0, goals=scenario.goals[2:3], discs=np.zeros((0, 2)))
+    every = GeodesicField(scenario, spacing=8.0)
+    np.testing.assert_array_equal(one.residual_grids[0], every.residual_grids[2])
