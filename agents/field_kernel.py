@@ -58,20 +58,17 @@ compiled_bilinear = None
 if _numba is not None:
 
     @_numba.njit(cache=True, fastmath=False)
-    def _settle(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
-               distance):  # fmt: skip
-        # One goal: bucket-queue Dijkstra over the implicit grid graph. ``distance`` is
-        # (ny * nx,), filled with inf on entry and with path lengths on return.
-        ny, nx = blocked.shape
-        count = ny * nx
+    def _links(di, dj, weights, blocked_factor, width, nx):
+        # Per link k: flat index offset, weight into a free and into a blocked node; the
+        # bucket ring length (buckets ahead any relaxation can reach) and the longest
+        # offset (nodes nearer the border than that need bounds tests).
         links = len(weights)
-        inverse = 1.0 / width
         top = 0.0
         for k in range(links):
             top = max(top, weights[k] * blocked_factor)
-        ring = int(top * inverse) + 3  # buckets ahead any relaxation can reach
+        ring = int(top * (1.0 / width)) + 3
         reach = 0
-        step = np.empty(links, dtype=np.int64)  # flat index offset of each link
+        step = np.empty(links, dtype=np.int64)
         into_free = np.empty(links)
         into_blocked = np.empty(links)
         for k in range(links):
@@ -79,11 +76,13 @@ if _numba is not None:
             step[k] = di[k] * nx + dj[k]
             into_free[k] = weights[k] * 1.0
             into_blocked[k] = weights[k] * blocked_factor
-        flat_blocked = blocked.ravel()
-        head = np.full(ring, -1, dtype=np.int32)
-        after = np.empty(count, dtype=np.int32)  # doubly linked bucket lists
-        before = np.empty(count, dtype=np.int32)
-        slot = np.full(count, -1, dtype=np.int32)  # bucket of a queued node; -1, -2 settled
+        return step, into_free, into_blocked, ring, reach
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _enqueue(sources, source_distances, distance, inverse, head, before, after, slot):
+        # The sources' distances (the least per node), each source in its bucket once.
+        # Returns the first bucket and the number of queued nodes.
+        ring = len(head)
         for s in range(len(sources)):
             node = sources[s]
             if source_distances[s] < distance[node]:
@@ -104,6 +103,23 @@ if _numba is not None:
             head[b] = node
             slot[node] = b
             queued += 1
+        return first, queued
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _settle(blocked, di, dj, step, into_free, into_blocked, ring, reach, width, sources,
+                source_distances, distance):  # fmt: skip
+        # One goal: bucket-queue Dijkstra over the implicit grid graph (links as made by
+        # _links); ``distance`` is (ny * nx,), inf on entry, path lengths on return.
+        ny, nx = blocked.shape
+        count = ny * nx
+        inverse = 1.0 / width
+        flat_blocked = blocked.ravel()
+        head = np.full(ring, -1, dtype=np.int32)
+        after = np.empty(count, dtype=np.int32)  # doubly linked bucket lists
+        before = np.empty(count, dtype=np.int32)
+        slot = np.full(count, -1, dtype=np.int32)  # bucket of a queued node; -1, -2 settled
+        first, queued = _enqueue(sources, source_distances, distance, inverse, head, before,
+                                 after, slot)  # fmt: skip
         current = first
         while queued > 0:
             b = current % ring
@@ -118,7 +134,7 @@ if _numba is not None:
                 from_blocked = flat_blocked[u]
                 du = distance[u]
                 inner = reach <= iu < ny - reach and reach <= ju < nx - reach
-                for k in range(links):
+                for k in range(len(step)):
                     if not inner:
                         iv, jv = iu + di[k], ju + dj[k]
                         if iv < 0 or iv >= ny or jv < 0 or jv >= nx:
@@ -160,12 +176,14 @@ if _numba is not None:
         # (n, ny, nx) residuals F - ||node - goal||, one _settle() per goal in parallel.
         ny, nx = blocked.shape
         n = len(goals)
+        step, into_free, into_blocked, ring, reach = _links(di, dj, weights, blocked_factor,
+                                                            width, nx)  # fmt: skip
         out = np.empty((n, ny, nx))
         for g in _numba.prange(n):
             distance = np.full(ny * nx, np.inf)
             lo, hi = source_starts[g], source_starts[g + 1]
-            _settle(blocked, di, dj, weights, blocked_factor, width, sources[lo:hi],
-                    source_distances[lo:hi], distance)  # fmt: skip
+            _settle(blocked, di, dj, step, into_free, into_blocked, ring, reach, width,
+                    sources[lo:hi], source_distances[lo:hi], distance)  # fmt: skip
             for i in range(ny):
                 for j in range(nx):
                     d = distance[i * nx + j]

@@ -5,9 +5,10 @@ Run: ``python benchmarks/bench_swarm_abc.py`` (defaults: 20 maps, seeds 0-19, fr
 ``--robots``, ``--width``, ``--height`` and planner options (``--decompose``,
 ``--budget``, ``--deadlock-patience``) change it. Lines printed:
 
-* ``field``: the geodesic field build of the first map (100 goals), the first of the
-  process (the compiled solver loaded from numba's disk cache included), seconds and ms
-  per field, and the solver (compiled or scipy), with the load average;
+* ``field``: the geodesic field build of the first map (100 goals): the first of the
+  process (numba's one-off start-up, about 1 s, and the solver's load from its disk
+  cache included) and the best of ``--field-repeats`` more (default 3), with the
+  solver and the load average;
 * ``warm-up``: an untimed 12-robot episode of 5 steps: the first planner step of a
   process loads (or compiles) the optimizer's numba kernels, a one-off cost printed
   here rather than charged to the first map's step times;
@@ -25,6 +26,7 @@ import os
 import time
 
 import numpy as np
+from timing import best_time
 
 import abc_env
 from abc_env.agents.geodesic import GeodesicField
@@ -58,6 +60,19 @@ def _load() -> str:
     return " ".join(f"{value:.2f}" for value in os.getloadavg())
 
 
+def _field_line(scenario: abc_env.Scenario, repeats: int) -> str:
+    """The ``field`` line: the first build of the process and the best of ``repeats`` more."""
+    start = time.perf_counter()
+    field = GeodesicField(scenario)
+    first = time.perf_counter() - start
+    best = best_time(lambda: GeodesicField(scenario), number=1, repeats=repeats)
+    (ny, nx), goals = field.shape, len(scenario.goals)
+    return (f"field: {goals} goals on {scenario.width:g} x {scenario.height:g} "
+            f"({ny} x {nx} nodes, {field.solver}): first build {first:.2f} s, best of "
+            f"{repeats} more {best:.2f} s ({1000 * best / goals:.1f} ms per field); "
+            f"load {_load()}")  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the field build time and one line per map (see the module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -75,18 +90,15 @@ def main(argv: list[str] | None = None) -> None:
         default=None,
         help="steps without progress before the deadlock rule (0: off)",
     )
+    parser.add_argument("--field-repeats", type=int, default=3,
+                        help="field builds after the first; the best is printed")  # fmt: skip
     args = parser.parse_args(argv)
     scenarios = [
         random_scenario(args.robots, args.obstacles, seed, width=args.width,
                         height=args.height, max_steps=args.max_steps)
         for seed in args.seeds
     ]  # fmt: skip
-    start = time.perf_counter()
-    field = GeodesicField(scenarios[0])
-    build = time.perf_counter() - start
-    print(f"field: {args.robots} goals on {args.width:g} x {args.height:g}: {build:.2f} s, "
-          f"{1000 * build / args.robots:.1f} ms per field ({field.solver}, first build of "
-          f"the process); load {_load()}", flush=True)  # fmt: skip
+    print(_field_line(scenarios[0], args.field_repeats), flush=True)
     options = {"goal_metric": "geodesic", "decompose": args.decompose}
     start = time.perf_counter()
     small = random_scenario(12, 3, 0, width=400.0, height=300.0, max_steps=5)
