@@ -3,7 +3,7 @@
 Run: ``python benchmarks/bench_swarm_abc.py`` (defaults: 20 maps, seeds 0-19, from
 ``random_scenario(100, 12, seed, width=1280, height=960, max_steps=400)``); ``--seeds``,
 ``--robots``, ``--width``, ``--height`` and planner options (``--decompose``,
-``--budget``, ``--deadlock-patience``) change it. Lines printed:
+``--budget``, ``--deadlock-patience``, ``--field-spacing``) change it. Lines printed:
 
 * ``field``: the geodesic field build of the first map (100 goals): the first of the
   process (numba's one-off start-up, about 1 s, and the solver's load from its disk
@@ -60,12 +60,13 @@ def _load() -> str:
     return " ".join(f"{value:.2f}" for value in os.getloadavg())
 
 
-def _field_line(scenario: abc_env.Scenario, repeats: int) -> str:
+def _field_line(scenario: abc_env.Scenario, repeats: int, field_spacing: float = 2.0) -> str:
     """The ``field`` line: the first build of the process and the best of ``repeats`` more."""
     start = time.perf_counter()
-    field = GeodesicField(scenario)
+    field = GeodesicField(scenario, spacing=field_spacing)
     first = time.perf_counter() - start
-    best = best_time(lambda: GeodesicField(scenario), number=1, repeats=repeats)
+    best = best_time(lambda: GeodesicField(scenario, spacing=field_spacing), number=1,
+                     repeats=repeats)  # fmt: skip
     (ny, nx), goals = field.shape, len(scenario.goals)
     return (f"field: {goals} goals on {scenario.width:g} x {scenario.height:g} "
             f"({ny} x {nx} nodes, {field.solver}): first build {first:.2f} s, best of "
@@ -84,6 +85,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--max-steps", type=int, default=400)
     parser.add_argument("--decompose", default="auto")
     parser.add_argument("--budget", type=int, default=None)
+    parser.add_argument("--field-spacing", type=float, default=None,
+                        help="geodesic field grid step (default: ObjectiveConfig's)")  # fmt: skip
     parser.add_argument(
         "--deadlock-patience",
         type=int,
@@ -98,13 +101,15 @@ def main(argv: list[str] | None = None) -> None:
                         height=args.height, max_steps=args.max_steps)
         for seed in args.seeds
     ]  # fmt: skip
-    print(_field_line(scenarios[0], args.field_repeats), flush=True)
+    spacing = {} if args.field_spacing is None else {"field_spacing": args.field_spacing}
+    print(_field_line(scenarios[0], args.field_repeats, **spacing), flush=True)
     options = {"goal_metric": "geodesic", "decompose": args.decompose}
     start = time.perf_counter()
     small = random_scenario(12, 3, 0, width=400.0, height=300.0, max_steps=5)
     episode(ABCPlanner(**options), small, 0)
     print(f"warm-up: 5 steps of a 12-robot map (numba kernels loaded or compiled): "
           f"{time.perf_counter() - start:.2f} s", flush=True)  # fmt: skip
+    options.update(spacing)
     if args.budget is not None:
         options["budget"] = args.budget
     if args.deadlock_patience is not None:
