@@ -9,12 +9,12 @@ node, no link from a blocked node to a free one). Without numba that is one
 with buckets as wide as the smallest link weight (``spacing``), every node in the
 lowest non-empty bucket already has its final distance, so a bucket is settled in any
 order with O(1) queue operations instead of a heap's O(log N). Both compute each
-node's distance as ``min over links (final distance of the tail + weight)``, so they
-agree to floating-point rounding (a test compares them). The compiled solver reads the
-grid implicitly (no sparse matrix), writes the residual ``F - ||node - goal||``
-directly and runs goals in parallel threads (numba's ``prange``, one goal per chunk).
-A relaxation reads a node's bucket slot only once its distance would shorten (a
-settled node never shortens: it is skipped there, as before).
+node's distance as ``min over links (final distance of the tail + weight)``, the same
+float64 sums, so they give identical fields (a test compares them bit for bit). The
+compiled solver reads the grid implicitly (no sparse matrix), writes the residual
+``F - ||node - goal||`` directly and runs goals in parallel threads (numba's
+``prange``, one goal per chunk). A relaxation reads a node's bucket slot only once its
+distance would shorten (a settled node never shortens: it is skipped there).
 
 The kernels are module-level functions, not closures of a loader: numba keys its disk
 cache on a hash of a function's closure variables, and a closure holding another
