@@ -3,22 +3,30 @@
 Run: ``python benchmarks/bench_swarm_abc.py`` (defaults: 20 maps, seeds 0-19, from
 ``random_scenario(100, 12, seed, width=1280, height=960, max_steps=400)``); ``--seeds``,
 ``--robots``, ``--width``, ``--height`` and planner options (``--decompose``,
-``--budget``, ``--deadlock-patience``) change it. Lines printed:
+``--budget``, ``--deadlock-patience``, ``--field-spacing``) change it. Lines printed:
 
-* ``field``: the geodesic field build of the first map (100 goals), seconds and ms per
-  field, and the solver (compiled or scipy);
+* ``field``: the geodesic field build of the first map (100 goals): the first of the
+  process (numba's one-off start-up, about 1 s, and the solver's load from its disk
+  cache included) and the best of ``--field-repeats`` more (default 3), with the
+  solver and the load average;
+* ``warm-up``: an untimed 12-robot episode of 5 steps: the first planner step of a
+  process loads (or compiles) the optimizer's numba kernels, a one-off cost printed
+  here rather than charged to the first map's step times;
 * one line per map: share of robots home, contacts (robot, obstacle, wall), steps,
   escapes (robots the deadlock rule of :mod:`agents.deadlock` found stuck), the
   planner's mean and maximum ms per step;
-* ``total``: maps with every robot home and no contact, mean and worst ms per step.
+* ``total``: maps with every robot home and no contact, mean and worst ms per step,
+  and the load average (``os.getloadavg()``; the machine may be shared).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
+from timing import best_time
 
 import abc_env
 from abc_env.agents.geodesic import GeodesicField
@@ -47,6 +55,25 @@ def episode(planner: ABCPlanner, scenario: abc_env.Scenario, seed: int) -> dict:
             "steps": steps, "ms": 1000.0 * np.array(times), "escapes": escapes}  # fmt: skip
 
 
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages, as printed."""
+    return " ".join(f"{value:.2f}" for value in os.getloadavg())
+
+
+def _field_line(scenario: abc_env.Scenario, repeats: int, field_spacing: float = 2.0) -> str:
+    """The ``field`` line: the first build of the process and the best of ``repeats`` more."""
+    start = time.perf_counter()
+    field = GeodesicField(scenario, spacing=field_spacing)
+    first = time.perf_counter() - start
+    best = best_time(lambda: GeodesicField(scenario, spacing=field_spacing), number=1,
+                     repeats=repeats)  # fmt: skip
+    (ny, nx), goals = field.shape, len(scenario.goals)
+    return (f"field: {goals} goals on {scenario.width:g} x {scenario.height:g} "
+            f"({ny} x {nx} nodes, {field.solver}): first build {first:.2f} s, best of "
+            f"{repeats} more {best:.2f} s ({1000 * best / goals:.1f} ms per field); "
+            f"load {_load()}")  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the field build time and one line per map (see the module docstring)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -58,24 +85,31 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--max-steps", type=int, default=400)
     parser.add_argument("--decompose", default="auto")
     parser.add_argument("--budget", type=int, default=None)
+    parser.add_argument("--field-spacing", type=float, default=None,
+                        help="geodesic field grid step (default: ObjectiveConfig's)")  # fmt: skip
     parser.add_argument(
         "--deadlock-patience",
         type=int,
         default=None,
         help="steps without progress before the deadlock rule (0: off)",
     )
+    parser.add_argument("--field-repeats", type=int, default=3,
+                        help="field builds after the first; the best is printed")  # fmt: skip
     args = parser.parse_args(argv)
     scenarios = [
         random_scenario(args.robots, args.obstacles, seed, width=args.width,
                         height=args.height, max_steps=args.max_steps)
         for seed in args.seeds
     ]  # fmt: skip
-    start = time.perf_counter()
-    field = GeodesicField(scenarios[0])
-    build = time.perf_counter() - start
-    print(f"field: {args.robots} goals on {args.width:g} x {args.height:g}: {build:.2f} s, "
-          f"{1000 * build / args.robots:.1f} ms per field ({field.solver})")  # fmt: skip
+    spacing = {} if args.field_spacing is None else {"field_spacing": args.field_spacing}
+    print(_field_line(scenarios[0], args.field_repeats, **spacing), flush=True)
     options = {"goal_metric": "geodesic", "decompose": args.decompose}
+    start = time.perf_counter()
+    small = random_scenario(12, 3, 0, width=400.0, height=300.0, max_steps=5)
+    episode(ABCPlanner(**options), small, 0)
+    print(f"warm-up: 5 steps of a 12-robot map (numba kernels loaded or compiled): "
+          f"{time.perf_counter() - start:.2f} s", flush=True)  # fmt: skip
+    options.update(spacing)
     if args.budget is not None:
         options["budget"] = args.budget
     if args.deadlock_patience is not None:
@@ -95,7 +129,7 @@ def main(argv: list[str] | None = None) -> None:
               f"max {result['ms'].max():.1f}", flush=True)  # fmt: skip
     print(f"total: {clean}/{len(args.seeds)} maps all home with 0 contacts; ms/step mean "
           f"{np.mean(means):.1f} (per-map means {min(means):.1f}-{max(means):.1f}), "
-          f"max {worst:.1f}")  # fmt: skip
+          f"max {worst:.1f}; load {_load()}")  # fmt: skip
 
 
 if __name__ == "__main__":

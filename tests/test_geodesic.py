@@ -46,3 +46,100 @@ def test_solver_is_validated():
     scenario = abc_env.load_scenario("paper_o2")
     with pytest.raises(ValueError, match="solver"):
         GeodesicField(scenario, solver="fast")
+
+
+_CACHE_PROBE = """
+import abc_env
+from abc_env.agents.field_kernel import _fields
+from abc_env.agents.geodesic import GeodesicField
+GeodesicField(abc_env.load_scenario("paper_o2"), spacing=8.0, solver="compiled")
+print(sum(_fields.stats.cache_hits.values()),
+      sum(_fields.stats.cache_misses.values()))
+"""
+
+
+@needs_numba
+def test_compiled_solver_is_loaded_from_numba_s_disk_cache_in_a_new_process():
+    # The first release's kernel was a closure over another dispatcher, which numba
+    # cannot key in its disk cache: every process recompiled it (~2 s). The second of
+    # two fresh processes must load it from the cache.
+    import subprocess
+    import sys
+
+    runs = [
+        subprocess.run([sys.executable, "-c", _CACHE_PROBE], capture_output=True, text=True,
+                       check=True).stdout.split()
+        for _ in range(2)
+    ]  # fmt: skip
+    hits, misses = map(int, runs[1])
+    assert (hits, misses) == (1, 0), runs
+
+
+def _blocked_by_scan(scenario, xs, ys):
+    # The first release's mask: every node tested against every grown bounding box.
+    from abc_env import geometry
+
+    a = scenario.robot_radius
+    xmin, ymin, xmax, ymax = scenario.bounds
+    gx, gy = np.meshgrid(xs, ys)
+    nodes = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    x, y = nodes[:, 0], nodes[:, 1]
+    blocked = (x < xmin + a) | (x > xmax - a) | (y < ymin + a) | (y > ymax - a)
+    for polygon in scenario.obstacles:
+        lo, hi = polygon.min(axis=0) - a, polygon.max(axis=0) + a
+        near = np.flatnonzero(np.all((nodes >= lo) & (nodes <= hi), axis=1))
+        blocked[near] |= geometry.point_polygon_distance(nodes[near], polygon) < a
+    return blocked.reshape(gy.shape)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("spacing", [2.0, 3.0, 4.5])
+def test_windowed_blocked_mask_equals_a_scan_of_every_node(seed, spacing):
+    from abc_env.agents.deadlock import parked_field
+
+    scenario = random_scenario(40, 8, seed, width=640, height=480)
+    field = GeodesicField(scenario, spacing=spacing)
+    assert field.blocked.any()
+    np.testing.assert_array_equal(field.blocked, _blocked_by_scan(scenario, field.xs, field.ys))
+    # an escape field: a 16-gon per parked robot, some touching the walls' margin
+    parked = np.concatenate([scenario.goals[1:], [[3.0, 3.0], [637.0, 240.0]]])
+    escape = parked_field(scenario, 0, parked, spacing)
+    one = scenario.replace(starts=scenario.goals[:1], goals=scenario.goals[:1],
+                           speed=scenario.speeds[0])  # fmt: skip
+    angles = 2.0 * np.pi * np.arange(16) / 16
+    disc = scenario.robot_radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    one = one.replace(obstacles=(*scenario.obstacles, *(c + disc for c in parked)))
+    np.testing.assert_array_equal(escape.blocked, _blocked_by_scan(one, escape.xs, escape.ys))
+
+
+@needs_numba
+def test_compiled_and_numpy_residual_reads_are_identical():
+    scenario = random_scenario(12, 6, 3, width=400, height=300)
+    compiled = GeodesicField(scenario, spacing=3.0, solver="compiled")
+    reference = GeodesicField(scenario, spacing=3.0, solver="scipy")
+    rng = np.random.default_rng(0)
+    robots = np.array([3, 0, 7, 7, 11])
+    origins = rng.uniform([-20.0, -20.0], [420.0, 320.0], size=(5, 2))  # some off the grid
+    # strided (P, D) displacements, as the objective passes them (complex .real/.imag)
+    moves = rng.normal(scale=15.0, size=(40, 5)) + 1j * rng.normal(scale=15.0, size=(40, 5))
+    reads = [
+        field.for_robots(robots, scenario.goals[robots], origins).residual(moves.real, moves.imag)
+        for field in (compiled, reference)
+    ]
+    assert compiled.for_robots(robots, scenario.goals[robots], origins)._compiled
+    assert not reference.for_robots(robots, scenario.goals[robots], origins)._compiled
+    np.testing.assert_array_equal(reads[0], reads[1])
+    assert reads[0].shape == (40, 5) and np.isfinite(reads[0]).all()
+
+
+def test_goals_and_discs_are_validated():
+    scenario = random_scenario(12, 6, 3, width=400, height=300)
+    with pytest.raises(ValueError, match="goals"):
+        GeodesicField(scenario, spacing=8.0, goals=np.zeros((0, 2)))
+    with pytest.raises(ValueError, match="goals"):
+        GeodesicField(scenario, spacing=8.0, goals=[1.0, 2.0])
+    with pytest.raises(ValueError, match="discs"):
+        GeodesicField(scenario, spacing=8.0, discs=[[np.nan, 3.0]])
+    one = GeodesicField(scenario, spacing=8.0, goals=scenario.goals[2:3], discs=np.zeros((0, 2)))
+    every = GeodesicField(scenario, spacing=8.0)
+    np.testing.assert_array_equal(one.residual_grids[0], every.residual_grids[2])
