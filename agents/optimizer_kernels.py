@@ -25,7 +25,7 @@ __all__ = ["KERNELS", "Kernels", "box_constants"]
 
 
 class Kernels(NamedTuple):
-    """The compiled functions (see :func:`_load` for each one's contract)."""
+    """The compiled functions (each one's contract is the comment at its top)."""
 
     abc_employed: Any
     abc_employed_done: Any
@@ -47,28 +47,35 @@ def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
     return bool(box.periodic), lower, upper, width, 1.0 / width
 
 
-def _load() -> Kernels | None:
+def _import_numba():
+    """Numba, or None when it is missing or ``ABC_ENV_NO_NUMBA`` is set."""
     if os.environ.get("ABC_ENV_NO_NUMBA"):
         return None
     try:
         import numba
     except ImportError:
         return None
-    elements = _elements(numba)
-    return Kernels(*_abc(numba, *elements), *_de(numba, *elements), *_pso(numba, *elements))
+    return numba
 
 
-def _elements(numba: Any) -> tuple[Any, Any, Any]:
-    """One element's box arithmetic: ``bring_in``, ``arc``, ``eq9`` (inlined)."""
+# The kernels are module-level functions, not closures made by a factory: numba's disk
+# cache finds a module-level function again in a new process, while a closure over
+# another compiled function is compiled afresh in every process (1-2 s).
+_numba = _import_numba()
+KERNELS: Kernels | None = None
+"""The compiled kernels, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
 
-    @numba.njit(cache=True, fastmath=False, inline="always")
+if _numba is not None:
+    # -- One element's box arithmetic: ``bring_in``, ``arc``, ``eq9`` (inlined).
+
+    @_numba.njit(cache=True, fastmath=False, inline="always")
     def bring_in(x, periodic, lower, upper, width, inverse):
         # SearchBox.fold of one value: subtract whole turns (centred periodic) or clip.
         if periodic:
             return x - np.rint(x * inverse) * width
         return max(min(x, upper), lower)
 
-    @numba.njit(cache=True, fastmath=False, inline="always")
+    @_numba.njit(cache=True, fastmath=False, inline="always")
     def arc(a, b, periodic, width, inverse):
         # SearchBox.arc of one pair: a - b, as the shortest signed arc when periodic.
         delta = a - b
@@ -76,19 +83,15 @@ def _elements(numba: Any) -> tuple[Any, Any, Any]:
             delta = delta - np.rint(delta * inverse) * width
         return delta
 
-    @numba.njit(cache=True, fastmath=False, inline="always")
+    @_numba.njit(cache=True, fastmath=False, inline="always")
     def eq9(x, partner, u, periodic, lower, upper, width, inverse):
         # ArtificialBeeColony._step of one element: x + u (x - partner), brought in.
         return bring_in(arc(x, partner, periodic, width, inverse) * u + x,
                         periodic, lower, upper, width, inverse)  # fmt: skip
 
-    return bring_in, arc, eq9
+    # -- The employed bees' candidates.
 
-
-def _abc_employed(numba: Any, eq9: Any) -> Any:
-    """The employed bees' candidates."""
-
-    @numba.njit(cache=True, fastmath=False)
+    @_numba.njit(cache=True, fastmath=False)
     def abc_employed(sources, candidates, count, partners, columns, factors, cycle, periodic,
                      lower, upper, width, inverse):  # fmt: skip
         # Rows [:count] of candidates: source i with element column[i] moved by eq. 9
@@ -104,13 +107,9 @@ def _abc_employed(numba: Any, eq9: Any) -> Any:
             candidates[i, j] = eq9(sources[i, j], sources[partner[i], j], u[i], periodic,
                                    lower, upper, width, inverse)  # fmt: skip
 
-    return abc_employed
+    # -- The employed phase's selection, then the onlookers' roulette and candidates.
 
-
-def _abc_employed_done(numba: Any, eq9: Any) -> Any:
-    """The employed phase's selection, then the onlookers' roulette and candidates."""
-
-    @numba.njit(cache=True, fastmath=False)
+    @_numba.njit(cache=True, fastmath=False)
     def abc_employed_done(sources, costs, trials, candidates, candidate_costs, count, onlook,
                           wheels, rank, spins, draws, columns, factors, chosen, out, cycle,
                           periodic, lower, upper, width, inverse):  # fmt: skip
@@ -165,13 +164,9 @@ def _abc_employed_done(numba: Any, eq9: Any) -> Any:
             out[b, j] = eq9(sources[c, j], sources[k, j], u[b], periodic, lower, upper,
                             width, inverse)  # fmt: skip
 
-    return abc_employed_done
+    # -- The onlookers' selection, the scouts' choice, then the next employed candidates.
 
-
-def _abc_onlookers_done(numba: Any, employed: Any) -> Any:
-    """The onlookers' selection, the scouts' choice, then the next employed candidates."""
-
-    @numba.njit(cache=True, fastmath=False)
+    @_numba.njit(cache=True, fastmath=False)
     def abc_onlookers_done(sources, costs, trials, candidates, candidate_costs, chosen,
                            count, limit, every, room, worn, kept_cost, kept_x, following,
                            partners, columns, factors, cycle, periodic, lower, upper, width,
@@ -223,24 +218,13 @@ def _abc_onlookers_done(numba: Any, employed: Any) -> Any:
             for a in range(w):
                 trials[worn[a]] = 0
         if w == 0 and following:
-            employed(sources, candidates, min(n, room), partners, columns, factors, cycle,
-                     periodic, lower, upper, width, inverse)  # fmt: skip
+            abc_employed(sources, candidates, min(n, room), partners, columns, factors,
+                         cycle, periodic, lower, upper, width, inverse)  # fmt: skip
         return w
 
-    return abc_onlookers_done
+    # -- DE/rand/1/bin trials, greedy selection, and the distinct partners' mapping.
 
-
-def _abc(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
-    """The ABC kernels in :class:`Kernels` order."""
-    employed = _abc_employed(numba, eq9)
-    return employed, _abc_employed_done(numba, eq9), _abc_onlookers_done(numba, employed)
-
-
-def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
-    """DE/rand/1/bin trials, greedy selection, and the distinct partners' mapping."""
-    jit = numba.njit(cache=True, fastmath=False)
-
-    @jit
+    @_numba.njit(cache=True, fastmath=False)
     def de_generation(members, costs, trials, trial_costs, count, build, generation, picks,
                       uniforms, genes, crossover, factor, periodic, lower, upper, width,
                       inverse):  # fmt: skip
@@ -267,7 +251,7 @@ def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
                     value = members[i, d]
                 trials[i, d] = bring_in(value, periodic, lower, upper, width, inverse)
 
-    @jit
+    @_numba.njit(cache=True, fastmath=False)
     def de_distinct(draws, picks):
         # agents.de._distinct_others after its draws: pick m of member i is draws[m]
         # (uniform over the n - 1 - m members left) mapped past i and the earlier picks,
@@ -289,14 +273,9 @@ def _de(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
                         slot -= 1
                     excluded[slot] = pick
 
-    return de_generation, de_distinct
+    # -- The PSO move and the personal bests' update.
 
-
-def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
-    """The PSO move and the personal bests' update."""
-    jit = numba.njit(cache=True, fastmath=False)
-
-    @jit
+    @_numba.njit(cache=True, fastmath=False)
     def pso_generation(positions, velocities, best_positions, best_costs, costs, count, move,
                        iteration, draws, cognitive, social, inertia, clamp, periodic, lower,
                        upper, width, inverse):  # fmt: skip
@@ -329,8 +308,5 @@ def _pso(numba: Any, bring_in: Any, arc: Any, eq9: Any) -> tuple[Any, ...]:
                 velocities[i, d] = v
                 positions[i, d] = bring_in(x + v, periodic, lower, upper, width, inverse)
 
-    return (pso_generation,)
-
-
-KERNELS: Kernels | None = _load()
-"""The compiled kernels, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
+    KERNELS = Kernels(abc_employed, abc_employed_done, abc_onlookers_done, de_generation,
+                      de_distinct, pso_generation)  # fmt: skip

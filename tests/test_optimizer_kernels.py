@@ -99,3 +99,35 @@ def test_planners_send_the_same_headings_on_both_paths(planner_type, monkeypatch
     compiled = _headings(planner_type)
     monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
     assert _headings(planner_type) == compiled
+
+
+_CACHE_PROBE = """
+import numpy as np
+from abc_env.agents import optimizer_kernels
+from abc_env.agents.abc import ArtificialBeeColony
+from abc_env.agents.de import DifferentialEvolution
+from abc_env.agents.pso import ParticleSwarm
+from abc_env.agents.search import headings_box
+for make in (ArtificialBeeColony, DifferentialEvolution, ParticleSwarm):
+    make(budget=300).minimize(lambda x: np.sum(x * x, axis=1), headings_box(4),
+                              np.random.default_rng(0))
+kernels = optimizer_kernels.KERNELS
+print(sum(sum(k.stats.cache_hits.values()) for k in kernels),
+      sum(sum(k.stats.cache_misses.values()) for k in kernels))
+"""
+
+
+def test_kernels_are_loaded_from_numba_s_disk_cache_in_a_new_process():
+    # Kernels made by factories as closures over other compiled functions were compiled
+    # again in every process (1-2 s at a planner's first step). After one process has
+    # filled the cache, a fresh one must load every kernel it uses from it.
+    import subprocess
+    import sys
+
+    runs = [
+        subprocess.run([sys.executable, "-c", _CACHE_PROBE], capture_output=True, text=True,
+                       check=True).stdout.split()
+        for _ in range(2)
+    ]  # fmt: skip
+    hits, misses = map(int, runs[1])
+    assert hits >= 4 and misses == 0, runs
