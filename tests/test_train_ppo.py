@@ -154,7 +154,7 @@ def test_init_from_starts_from_a_models_weights_and_statistics(tmp_path):
         model = ALGORITHMS["ppo"].build(config, env, None)
         trained = ALGORITHMS["ppo"].model_class.load(source["model"], device="cpu")
         before = next(iter(model.policy.parameters())).detach().clone()
-        run_files.initialize_from(str(source["model"]), config, model, env)
+        lineage = run_files.initialize_from(str(source["model"]), config, model, env)
         for mine, theirs in zip(model.policy.parameters(), trained.policy.parameters(), strict=True):
             assert np.array_equal(mine.detach().numpy(), theirs.detach().numpy())
         after = next(iter(model.policy.parameters())).detach().numpy()
@@ -162,6 +162,9 @@ def test_init_from_starts_from_a_models_weights_and_statistics(tmp_path):
         sidecar = json.loads(source["sidecar"].read_text())
         assert np.allclose(env.obs_rms.mean, sidecar["normalization"]["mean"])
         assert env.obs_rms.count == sidecar["timesteps"]
+        assert lineage["init_from"] == str(source["model"])
+        assert lineage["timesteps"] == sidecar["timesteps"]
+        assert lineage["config"] == sidecar["train_config"]
         other = parse_args([*TINY_RUN, "--observation", "neighbour_goals"])
         with pytest.raises(ValueError, match="features"):
             run_files.initialize_from(str(source["model"]), other, model, env)
@@ -198,3 +201,16 @@ def test_a_killed_background_run_writes_its_checkpoint_and_outputs(tmp_path, how
     sidecar = json.loads((out / "model.json").read_text())
     manifest = json.loads((out / "checkpoint.json").read_text())
     assert 1000 <= manifest["timesteps"] == sidecar["timesteps"] < 10000000
+
+
+def test_a_fine_tuned_run_records_its_lineage_and_resumes(tmp_path):
+    (source,) = main([*TINY_RUN, "--total-timesteps", "500", "--out-dir", str(tmp_path / "a")])
+    tuned = [*TINY_RUN, "--init-from", str(source["model"]), "--out-dir", str(tmp_path / "b")]
+    (first,) = main([*tuned, "--total-timesteps", "500"])
+    first_sidecar = json.loads(first["sidecar"].read_text())
+    (lineage,) = first_sidecar["history"]
+    assert lineage["init_from"] == str(source["model"]) and lineage["history"] == []
+    (resumed,) = main([*tuned, "--total-timesteps", "1200", "--resume"])
+    history = json.loads(resumed["sidecar"].read_text())["history"]
+    assert history[0] == lineage and history[1]["from"] == 0
+    assert history[1]["to"] == first_sidecar["timesteps"]

@@ -170,7 +170,9 @@ def _resume(
 ) -> tuple[MaskedVecNormalize, BaseAlgorithm, list[tuple], list[dict[str, Any]]]:
     """Load the latest checkpoint: ``(env, model, episodes, history)``.
 
-    ``history`` lists the earlier stages of the run: ``[{"from", "to", "config"}]``.
+    ``history`` lists the earlier stages of the run: ``[{"from", "to", "config"}]``, after
+    the lineage of ``--init-from`` (``{"init_from", "timesteps", "config", "history"}``)
+    when the run started from another model.
     """
     manifest = json.loads(manifest_path.read_text())
     env_path = out_dir / manifest["vecnormalize"]
@@ -184,7 +186,7 @@ def _resume(
     episodes = read_episodes(out_dir / manifest["episodes"])
     history = [*manifest.get("history", [])]
     history.append({
-        "from": history[-1]["to"] if history else 0,
+        "from": next((stage["to"] for stage in reversed(history) if "to" in stage), 0),
         "to": model.num_timesteps,
         "config": manifest["config"],
     })  # fmt: skip
@@ -198,8 +200,8 @@ def _resume(
 
 def _start(
     config: TrainConfig, vec_env: SlotVecEnv, out_dir: Path
-) -> tuple[MaskedVecNormalize, BaseAlgorithm]:
-    """A fresh normalized env and model."""
+) -> tuple[MaskedVecNormalize, BaseAlgorithm, list[dict[str, Any]]]:
+    """A fresh normalized env and model, and the run's history (``--init-from``'s lineage)."""
     env = MaskedVecNormalize(
         vec_env,
         norm_obs=True,
@@ -208,10 +210,11 @@ def _start(
         gamma=config.gamma,
     )
     model = _build_model(config, env, out_dir)
+    history: list[dict[str, Any]] = []
     if config.init_from:
-        initialize_from(config.init_from, config, model, env)
+        history.append(initialize_from(config.init_from, config, model, env))
         print(f"train-rl: starting from {config.init_from}")
-    return env, model
+    return env, model, history
 
 
 def _save_model(path: Path, model: BaseAlgorithm) -> None:
@@ -348,7 +351,8 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
         if config.resume:
             env, model, episodes, history = _resume(config, vec_env, out_dir, manifest_path)
         else:
-            (env, model), episodes, history = _start(config, vec_env, out_dir), [], []
+            env, model, history = _start(config, vec_env, out_dir)
+            episodes = []
         mask_callback = ALGORITHMS[config.algo].masking(model, config.seed)
         save_checkpoint = _checkpointer(config, out_dir, model, env, episodes, history)
         monitor = _TrainingMonitor(config, vec_env, episodes, save_checkpoint)

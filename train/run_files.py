@@ -38,13 +38,17 @@ EPISODE_COLUMNS = ("timesteps", "return", "length", "success", "contacts", "n_ro
 
 
 def initialize_from(model_path: str, config: TrainConfig, model: Any,
-                    env: MaskedVecNormalize) -> None:  # fmt: skip
+                    env: MaskedVecNormalize) -> dict[str, Any]:  # fmt: skip
     """Start ``model`` and ``env`` from a trained model's weights and observation statistics.
 
     Fine-tuning (``--init-from``): the policy, value network and optimizer state come from
     ``model_path`` (a ``model.zip``), the observation mean and variance from its sidecar,
     with their sample count kept (so the normalization the weights were trained under
     moves only slowly). The return statistics start afresh.
+
+    Returns:
+        The source's lineage, the first entry of the new run's ``history``:
+        ``{"init_from", "timesteps", "config", "history"}`` of the source model's sidecar.
 
     Raises:
         ValueError: naming the file and field when the algorithm or the feature layout of
@@ -67,6 +71,12 @@ def initialize_from(model_path: str, config: TrainConfig, model: Any,
         raise ValueError(f"{meta_path}: normalization: {normalizer.mean.shape} does not fit")
     rms.mean, rms.var = normalizer.mean.copy(), normalizer.var.copy()
     rms.count = float(meta.get("timesteps", 1))
+    return {
+        "init_from": str(model_path),
+        "timesteps": meta.get("timesteps"),
+        "config": meta.get("train_config"),
+        "history": meta.get("history", []),
+    }
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
