@@ -214,6 +214,7 @@ class Colony:
                                  *self.compiled)  # fmt: skip
             return
         target = self._draws[5][cycle, 0, :count]
+        assert self._box is not None  # set by start, before any phase
         step = eq9_step(self._box, self.sources.reshape(-1)[target],
                         self.sources.reshape(-1)[employed_k[cycle, :count]], u[cycle, 0, :count],
                         column[cycle, 0, :count])  # fmt: skip
@@ -266,6 +267,7 @@ class Colony:
         np.minimum(chosen, n - 1, out=chosen)
         draw, j = partner[cycle, 1, :count], column[cycle, 1, :count]
         x_ij = flat[chosen * dim + j]
+        assert self._box is not None  # set by start, before any phase
         step = eq9_step(self._box, x_ij, flat[(draw + (draw >= chosen)) * dim + j],
                         u[cycle, 1, :count], j)  # fmt: skip
         np.take(sources, chosen, axis=0, out=self.batch[:count])

@@ -32,6 +32,7 @@ Install with ``pip install -e ".[fast]"``; ``ABC_ENV_NO_NUMBA=1`` selects scipy.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 import numpy as np
 
@@ -50,9 +51,9 @@ def _import_numba():
 
 
 _numba = _import_numba()
-compiled_fields = None
+compiled_fields: Callable[..., np.ndarray] | None = None
 """The compiled field solver, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
-compiled_bilinear = None
+compiled_bilinear: Callable[..., np.ndarray] | None = None
 """The compiled residual reader of :class:`agents.geodesic.GeodesicField` lookups, or None."""
 
 if _numba is not None:

@@ -172,6 +172,7 @@ class GeodesicField:
         xmin, ymin = self.xs[0], self.ys[0]
         far = 10.0 * (self.xs[-1] - xmin + self.ys[-1] - ymin)  # walled-off nodes: finite
         if self.solver == "compiled":
+            assert compiled_fields is not None  # _solver picks "compiled" only with numba
             half = NEIGHBOURHOODS[self.neighbours]
             offsets = np.concatenate([half, -half])
             weights = np.array([h * float(np.hypot(di, dj)) for di, dj in offsets])
@@ -327,6 +328,7 @@ class _Lookup:
         numpy; the two give the same values (a test compares them).
         """
         if self._compiled:
+            assert compiled_bilinear is not None  # _compiled is set only with it
             out = np.empty(np.shape(dx))
             return compiled_bilinear(self._flat, self._nx, self._scale, self._base_x,
                                      self._base_y, self._offset, self._top_x, self._top_y,
