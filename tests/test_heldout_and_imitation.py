@@ -25,6 +25,9 @@ def test_scenario_sets():
     paper = heldout.paper_scenarios((6, 10))
     assert len(paper) == 12 and paper["paper_o4_n10"].n_robots == 10
     assert paper["paper_o2_n6"].n_robots == 6
+    assert heldout.swarm_scenarios(1, n_robots=100)["swarm100_0"].width == 1280.0
+    with pytest.raises(ValueError, match="n_robots"):
+        heldout.swarm_scenarios(1, n_robots=70)
     swarm = heldout.swarm_scenarios(2, first_seed=3)
     assert list(swarm) == ["swarm50_3", "swarm50_4"]
     assert swarm["swarm50_3"].n_robots == 50 and swarm["swarm50_3"].width == 960.0

@@ -9,7 +9,8 @@ Three scenario sets (``--maps``), none of which training sees:
 * ``paper``: every built-in ``paper_o*`` map with each of ``--paper-robots`` (6 and 10),
   one table row per agent and map (the maps are never training scenarios);
 * ``swarm``: ``random_scenario(50, 12, seed, width=960, height=720, max_steps=400)`` for
-  the first ``--count`` seeds from ``--first-seed`` (the issue's 50-robot set: 20 seeds).
+  the first ``--count`` seeds from ``--first-seed`` (the 50-robot set: 20 seeds);
+* ``swarm100``: the same with 100 robots on 1280 x 960 (``bench_swarm_abc``'s maps).
 
 An agent is a registry name, optionally with options after ``@``:
 ``abc@protocol=equal-iterations`` is ABC under the equal-iterations protocol (the table
@@ -82,12 +83,23 @@ def paper_scenarios(robot_counts: Sequence[int] = (6, 10)) -> dict[str, Scenario
     return {f"{name}_n{n}": load_scenario(name, n) for n in robot_counts for name in names}
 
 
-def swarm_scenarios(count: int = 20, first_seed: int = 0) -> dict[str, Scenario]:
-    """50 robots, 12 obstacles on 960 x 720 (400 steps), labelled ``swarm50_<seed>``."""
+SWARM_WORLDS = {50: (960.0, 720.0), 100: (1280.0, 960.0)}
+"""World (width, height) of the swarm sets, by robot count."""
+
+
+def swarm_scenarios(
+    count: int = 20, first_seed: int = 0, n_robots: int = 50
+) -> dict[str, Scenario]:
+    """``n_robots`` (50 or 100), 12 obstacles, 400 steps, labelled ``swarm<n>_<seed>``."""
     if first_seed + count > TRAINING_SEED_OFFSET:
         raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
+    if n_robots not in SWARM_WORLDS:
+        raise ValueError(f"n_robots: expected one of {sorted(SWARM_WORLDS)}, got {n_robots}")
+    width, height = SWARM_WORLDS[n_robots]
     return {
-        f"swarm50_{s}": random_scenario(50, 12, s, width=960.0, height=720.0, max_steps=400)
+        f"swarm{n_robots}_{s}": random_scenario(
+            n_robots, 12, s, width=width, height=height, max_steps=400
+        )
         for s in range(first_seed, first_seed + count)
     }
 
@@ -209,7 +221,8 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
                         help="agent names of agents.registry to compare (rl-shield is "
                         "RLPolicy(shield=True))")  # fmt: skip
     parser.add_argument("--model", default=None, help="RL model .zip (default: shipped)")
-    parser.add_argument("--maps", choices=("heldout", "paper", "swarm"), default="heldout",
+    parser.add_argument("--maps", choices=("heldout", "paper", "swarm", "swarm100"),
+                        default="heldout",
                         help="scenario set (see above)")  # fmt: skip
     parser.add_argument("--paper-robots", type=int, nargs="+", default=[6, 10],
                         help="--maps paper: robot counts")  # fmt: skip
@@ -224,8 +237,9 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
     options = parser.parse_args(args)
     if options.maps == "paper":
         scenarios = paper_scenarios(options.paper_robots)
-    elif options.maps == "swarm":
-        scenarios = swarm_scenarios(options.count, options.first_seed)
+    elif options.maps in ("swarm", "swarm100"):
+        n_swarm = 100 if options.maps == "swarm100" else 50
+        scenarios = swarm_scenarios(options.count, options.first_seed, n_swarm)
     else:
         scenarios = heldout_scenarios(options.count, options.robots, options.obstacles,
                                       options.first_seed)  # fmt: skip
