@@ -113,14 +113,25 @@ def _compile_neighbours(numba: Any) -> Kernel:
     return neighbours
 
 
-def _load() -> tuple[Kernel, Kernel] | None:
+def import_numba() -> Any:
+    """Numba, or None when it is missing or ``ABC_ENV_NO_NUMBA`` is set.
+
+    The one switch of every compiled kernel in the project (observations, fields, the
+    optimizer loops, the objective's culling).
+    """
     if os.environ.get("ABC_ENV_NO_NUMBA"):
         return None
     try:
         import numba
     except ImportError:
         return None
+    return numba
 
+
+def _load() -> tuple[Kernel, Kernel] | None:
+    numba = import_numba()
+    if numba is None:
+        return None
     return _compile_lidar(numba), _compile_neighbours(numba)
 
 

@@ -31,26 +31,16 @@ Install with ``pip install -e ".[fast]"``; ``ABC_ENV_NO_NUMBA=1`` selects scipy.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 
 import numpy as np
 
+from abc_env.kernels import import_numba
+
 __all__ = ["compiled_bilinear", "compiled_fields"]
 
 
-def _import_numba():
-    """Numba, or None when it is missing or ``ABC_ENV_NO_NUMBA`` is set."""
-    if os.environ.get("ABC_ENV_NO_NUMBA"):
-        return None
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba
-
-
-_numba = _import_numba()
+_numba = import_numba()
 compiled_fields: Callable[..., np.ndarray] | None = None
 """The compiled field solver, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
 compiled_bilinear: Callable[..., np.ndarray] | None = None

@@ -9,12 +9,12 @@ turns (..., 2) points into complex numbers, the objective's 2-D vectors.
 from __future__ import annotations
 
 import functools
-import os
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from abc_env import geometry
+from abc_env.kernels import import_numba
 
 __all__ = [
     "Culled",
@@ -293,13 +293,8 @@ def _compile_cull(numba: Any) -> Any:
 
 
 def _load_cull() -> Any:
-    if os.environ.get("ABC_ENV_NO_NUMBA"):
-        return None
-    try:
-        import numba
-    except ImportError:
-        return None
-    return _compile_cull(numba)
+    numba = import_numba()
+    return None if numba is None else _compile_cull(numba)
 
 
 _CULL = _load_cull()

@@ -16,10 +16,11 @@ numpy.
 
 from __future__ import annotations
 
-import os
 from typing import Any, NamedTuple
 
 import numpy as np
+
+from abc_env.kernels import import_numba
 
 __all__ = ["KERNELS", "Kernels", "box_constants"]
 
@@ -47,21 +48,10 @@ def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
     return bool(box.periodic), lower, upper, width, 1.0 / width
 
 
-def _import_numba():
-    """Numba, or None when it is missing or ``ABC_ENV_NO_NUMBA`` is set."""
-    if os.environ.get("ABC_ENV_NO_NUMBA"):
-        return None
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba
-
-
 # The kernels are module-level functions, not closures made by a factory: numba's disk
 # cache finds a module-level function again in a new process, while a closure over
 # another compiled function is compiled afresh in every process (1-2 s).
-_numba = _import_numba()
+_numba = import_numba()
 KERNELS: Kernels | None = None
 """The compiled kernels, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
 
