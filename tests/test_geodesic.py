@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from numba_cache import second_process_cache_counts
 
 import abc_env
 from abc_env.agents.field_kernel import compiled_fields
@@ -63,15 +64,7 @@ def test_compiled_solver_is_loaded_from_numba_s_disk_cache_in_a_new_process():
     # The first release's kernel was a closure over another dispatcher, which numba
     # cannot key in its disk cache: every process recompiled it (~2 s). The second of
     # two fresh processes must load it from the cache.
-    import subprocess
-    import sys
-
-    runs = [
-        subprocess.run([sys.executable, "-c", _CACHE_PROBE], capture_output=True, text=True,
-                       check=True).stdout.split()
-        for _ in range(2)
-    ]  # fmt: skip
-    hits, misses = map(int, runs[1])
+    hits, misses, runs = second_process_cache_counts(_CACHE_PROBE)
     assert (hits, misses) == (1, 0), runs
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numba_cache import second_process_cache_counts
 
 import abc_env
 from abc_env.agents import optimizer_kernels
@@ -121,13 +122,5 @@ def test_kernels_are_loaded_from_numba_s_disk_cache_in_a_new_process():
     # Kernels made by factories as closures over other compiled functions were compiled
     # again in every process (1-2 s at a planner's first step). After one process has
     # filled the cache, a fresh one must load every kernel it uses from it.
-    import subprocess
-    import sys
-
-    runs = [
-        subprocess.run([sys.executable, "-c", _CACHE_PROBE], capture_output=True, text=True,
-                       check=True).stdout.split()
-        for _ in range(2)
-    ]  # fmt: skip
-    hits, misses = map(int, runs[1])
+    hits, misses, runs = second_process_cache_counts(_CACHE_PROBE)
     assert hits >= 4 and misses == 0, runs
