@@ -20,22 +20,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from abc_env import geometry
-from abc_env.random_scenarios import place_obstacles
+from abc_env.random_scenarios import is_clear, place_obstacles
 from abc_env.scenario import Scenario
 
 __all__ = ["CROSSING_LAYOUTS", "crossing_scenario"]
 
 CROSSING_LAYOUTS = ("antipodal", "swap")
 """Layouts :func:`crossing_scenario` draws."""
-
-
-def _clear(point: np.ndarray, taken: list[np.ndarray], polygons: list[np.ndarray],
-           a: float) -> bool:  # fmt: skip
-    """Whether ``point`` keeps 3a from every taken point and 2a from every obstacle."""
-    if any(np.linalg.norm(point - q) < 3 * a for q in taken):
-        return False
-    return all(geometry.point_polygon_distance(point[None], p)[0] >= 2 * a for p in polygons)
 
 
 def _antipodal_pair(
@@ -125,8 +116,8 @@ def crossing_scenario(
     for index in range(n_robots):
         for _ in range(1000):
             start, goal = draw(index)
-            if _clear(start, starts + goals, polygons, a) and _clear(goal, starts + goals,
-                                                                     polygons, a):  # fmt: skip
+            taken = starts + goals
+            if is_clear(start, taken, polygons, a) and is_clear(goal, taken, polygons, a):
                 break
         else:
             raise ValueError(f"n_robots: could not place {n_robots} robots ({layout})")

@@ -8,7 +8,7 @@ import shapely
 from abc_env import geometry
 from abc_env.scenario import Scenario
 
-__all__ = ["place_obstacles", "random_scenario"]
+__all__ = ["is_clear", "place_obstacles", "random_scenario"]
 
 
 def _random_polygon(rng: np.random.Generator, center: np.ndarray, size: float) -> np.ndarray:
@@ -69,6 +69,14 @@ def place_obstacles(
     return polygons
 
 
+def is_clear(point: np.ndarray, taken: list[np.ndarray], polygons: list[np.ndarray],
+             a: float) -> bool:  # fmt: skip
+    """Whether ``point`` (2,) keeps 3a from every taken point and 2a from every polygon."""
+    if any(np.linalg.norm(point - q) < 3 * a for q in taken):
+        return False
+    return all(geometry.point_polygon_distance(point[None], p)[0] >= 2 * a for p in polygons)
+
+
 def _place_robots(
     rng: np.random.Generator,
     n_robots: int,
@@ -87,11 +95,7 @@ def _place_robots(
     def clear_point(taken: list[np.ndarray]) -> np.ndarray:
         for _ in range(10_000):
             point = rng.uniform([2 * a, 2 * a], [width - 2 * a, height - 2 * a])
-            if any(np.linalg.norm(point - q) < 3 * a for q in taken):
-                continue
-            if all(
-                geometry.point_polygon_distance(point[None], p)[0] >= 2 * a for p in polygons
-            ):
+            if is_clear(point, taken, polygons, a):
                 return np.round(point, 3)
         raise ValueError(f"n_robots: could not place {n_robots} robots in this world")
 
