@@ -22,7 +22,14 @@ from abc_env.observations import OBSERVATION_LAYOUTS
 from abc_env.rewards import RewardWeights
 from abc_env.train.curriculum import Curriculum
 
-__all__ = ["NOT_CONFIGURATION", "TrainConfig", "jsonable", "parse_args", "parse_runs"]
+__all__ = [
+    "NOT_CONFIGURATION",
+    "TrainConfig",
+    "add_dataclass_flags",
+    "jsonable",
+    "parse_args",
+    "parse_runs",
+]
 
 NOT_CONFIGURATION = (
     "seed", "out_dir", "resume", "progress_bar", "tensorboard", "checkpoint_every",
@@ -175,7 +182,9 @@ def _field_docs(cls: type) -> dict[str, str]:
     return docs
 
 
-def _add_flags(parser: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = ()) -> None:
+def add_dataclass_flags(
+    parser: argparse.ArgumentParser, cls: type, skip: tuple[str, ...] = ()
+) -> None:
     """One ``--flag`` per dataclass field of ``cls``, its docstring as the help."""
     docs = _field_docs(cls)
     for f in fields(cls):
@@ -199,11 +208,11 @@ def _parser() -> argparse.ArgumentParser:
         "(PPO or SAC). `train-rl compare RUN_DIR...` compares finished runs.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    _add_flags(parser, TrainConfig, skip=("curriculum",))
+    add_dataclass_flags(parser, TrainConfig, skip=("curriculum",))
     parser.add_argument("--seeds", type=int, nargs="+", default=None,
                         help="train one run per seed, each in <out-dir>/seed_<s> "
                         "(overrides --seed)")  # fmt: skip
-    _add_flags(parser.add_argument_group("curriculum"), Curriculum)  # type: ignore[arg-type]
+    add_dataclass_flags(parser.add_argument_group("curriculum"), Curriculum)  # type: ignore[arg-type]
     return parser
 
 

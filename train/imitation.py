@@ -46,6 +46,7 @@ from abc_env.files import atomic_path, atomic_write_text
 from abc_env.geometry import wrap_angle
 from abc_env.policy import Policy
 from abc_env.train.algorithms import ALGORITHMS
+from abc_env.train.config import add_dataclass_flags
 from abc_env.train.curriculum import Curriculum
 from abc_env.train.heldout import agent_from_spec
 
@@ -188,6 +189,7 @@ def run(config: DaggerConfig) -> Path:
     sidecar["imitation"] = record
     inputs, labels = np.empty((0, base.features.dim), np.float32), np.empty(0, np.float32)
     student: RLPolicy | None = None
+    path = out_dir / "model.zip"
     lines = ["round,driver,samples,total_samples,loss,seconds"]
     for round_index in range(config.rounds + 1):
         started = time.perf_counter()
@@ -195,28 +197,26 @@ def run(config: DaggerConfig) -> Path:
                        base.features)  # fmt: skip
         inputs, labels = np.concatenate([inputs, x]), np.concatenate([labels, y])
         loss = fit(model.policy, base.normalizer(inputs), labels, config, generator)
-        path = _save(model, sidecar, out_dir)
-        seconds = time.perf_counter() - started
         driver = "expert" if student is None else "student"
         record["rounds"].append({"driver": driver, "samples": len(x), "loss": loss})
+        path = _save(model, sidecar, out_dir)  # each round's model, its record included
+        seconds = time.perf_counter() - started
         lines.append(f"{round_index},{driver},{len(x)},{len(inputs)},{loss:.5f},{seconds:.1f}")
         print(f"imitation: round {round_index} ({driver}-driven): {len(x)} samples, "
               f"{len(inputs)} in all, loss {loss:.4f}, {seconds:.0f} s", flush=True)  # fmt: skip
         atomic_write_text(out_dir / "rounds.csv", "\n".join(lines) + "\n")
         student = RLPolicy(path)
-    return _save(model, sidecar, out_dir)
+    return path
 
 
 def main(args: Sequence[str] | None = None) -> Path:
-    """Parse the flags (one per :class:`DaggerConfig` field) and run."""
+    """Parse the flags (one per :class:`DaggerConfig` field, its docstring the help) and run."""
     parser = argparse.ArgumentParser(
         prog="python -m abc_env.train.imitation",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    for name, default in DaggerConfig.__dataclass_fields__.items():
-        parser.add_argument("--" + name.replace("_", "-"), type=type(default.default),
-                            default=default.default)  # fmt: skip
+    add_dataclass_flags(parser, DaggerConfig)
     return run(DaggerConfig(**vars(parser.parse_args(args))))
 
 
