@@ -8,7 +8,9 @@ run; :func:`eq9_step` is the paper's eq. 9 on the chosen elements; :func:`abc_fi
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +21,7 @@ from abc_env.agents.search import (
     SearchBox,
 )
 
-__all__ = ["FITNESS", "Colony", "abc_fitness", "eq9_step", "rank_fitness"]
+__all__ = ["FITNESS", "Colony", "abc_fitness", "eq9_step", "rank_fitness", "sorted_median"]
 
 
 def abc_fitness(costs: np.ndarray) -> np.ndarray:
@@ -57,6 +59,18 @@ def rank_fitness(costs: np.ndarray) -> np.ndarray:
 
 
 FITNESS = {"paper": abc_fitness, "rank": rank_fitness}
+
+
+def sorted_median(rows: np.ndarray) -> np.ndarray:
+    """(m, k) rows sorted ascending -> (m,) medians, the values ``np.median(axis=1)`` gives.
+
+    The middle element, or the mean of the two middle ones (``(a + b) / 2``, as
+    ``np.median``'s mean of two), without ``np.median``'s partition and checks (~30 us).
+    """
+    k = rows.shape[1]
+    if k % 2:
+        return rows[:, k // 2].copy()
+    return (rows[:, k // 2 - 1] + rows[:, k // 2]) / 2.0
 
 
 def eq9_step(
@@ -132,6 +146,7 @@ class Colony:
             self.compiled = optimizer_kernels.box_constants(box)
         self._draws: tuple[np.ndarray, ...] = ()
         self._box = box
+        self._limit, self._every = 0, True  # the run's scout rule, set by run
 
     def run(
         self,
@@ -155,25 +170,27 @@ class Colony:
                 most-tried one (Karaboga's code).
         """
         n, counter, batch, worn = self.n, self.counter, self.batch, self.worn
-        self._box = box
+        self._box, self._limit, self._every = box, limit, every
         self._draw(rng, cycles)
         self.wheels = np.empty((cycles, n))
+        build_employed, employed_done, onlookers_done = self._phases()
         count = min(n, counter.remaining) if cycles else 0
-        self.build_employed(batch, count, 0)
+        build_employed(batch, count, 0)
         scouts = 0  # rows of scouts at the head of the next call
         for cycle in range(cycles):
             scored = counter(batch[: scouts + count])
             if scouts:
                 self.costs[worn[:scouts]] = scored[:scouts]
             onlook = min(n, counter.remaining)
-            self.employed_done(batch[scouts : scouts + count], scored[scouts:], count, onlook,
-                               cycle)  # fmt: skip
+            if onlook:
+                self.phases += 1
+            employed_done(batch[scouts : scouts + count], scored[scouts:], count, onlook, cycle)
             if onlook == 0:
                 break
             scored = counter(batch[:onlook])
             room = counter.remaining
             following = cycle + 1 < cycles
-            scouts = self.onlookers_done(scored, onlook, limit, every, room, following, cycle + 1)
+            scouts = int(onlookers_done(scored, onlook, room, following, cycle + 1))
             count = min(n, room - scouts) if following else 0
             if scouts:
                 batch[:scouts] = box.uniform(rng, scouts)
@@ -182,9 +199,31 @@ class Colony:
                 if count == 0:
                     self.costs[worn[:scouts]] = counter(batch[:scouts])
                     break
-                self.build_employed(batch[scouts:], count, cycle + 1)
+                build_employed(batch[scouts:], count, cycle + 1)
             elif count == 0:
                 break
+
+    def _phases(self) -> tuple[Callable[..., Any], Callable[..., Any], Callable[..., Any]]:
+        """This run's :meth:`build_employed`, :meth:`employed_done`, :meth:`onlookers_done`.
+
+        On the compiled path, the kernels with the run's arrays and constants bound
+        (``functools.partial``), so a phase costs one call; else the numpy methods.
+        """
+        kernels = optimizer_kernels.KERNELS
+        if self.compiled is None or kernels is None:
+            return self.build_employed, self.employed_done, self.onlookers_done
+        employed_k, column, u, spin, partner = self._draws
+        sources, costs, trials = self.sources, self.costs, self.trials
+        return (
+            functools.partial(kernels.abc_employed, sources, employed_k, column, u,
+                              *self.compiled),
+            functools.partial(kernels.abc_employed_done, sources, costs, trials, self.wheels,
+                              self.fitness is rank_fitness, spin, partner, column, u,
+                              self.chosen, self.batch, *self.compiled),
+            functools.partial(kernels.abc_onlookers_done, sources, costs, trials, self.batch,
+                              self.chosen, self._limit, self._every, self.worn, self.kept_cost,
+                              self.kept_x, employed_k, column, u, *self.compiled),
+        )  # fmt: skip
 
     def _draw(self, rng: np.random.Generator, cycles: int) -> None:
         """Every cycle's random numbers; on numpy, eq. 9's flat indices i * D + j."""
@@ -203,16 +242,10 @@ class Colony:
             self._draws = (employed_k, column, u, spin, partner)
 
     def build_employed(self, out: np.ndarray, count: int, cycle: int) -> None:
-        """Rows [:count] of ``out``: the employed bees' eq. 9 neighbours of ``cycle``."""
+        """Rows [:count] of ``out``: the employed bees' eq. 9 neighbours of ``cycle`` (numpy)."""
         if count == 0:
             return
         employed_k, column, u = self._draws[:3]
-        if self.compiled is not None:
-            kernels = optimizer_kernels.KERNELS
-            assert kernels is not None  # compiled is set only with the kernels
-            kernels.abc_employed(self.sources, out, count, employed_k, column, u, cycle,
-                                 *self.compiled)  # fmt: skip
-            return
         target = self._draws[5][cycle, 0, :count]
         assert self._box is not None  # set by start, before any phase
         step = eq9_step(self._box, self.sources.reshape(-1)[target],
@@ -225,7 +258,7 @@ class Colony:
         self, candidates: np.ndarray, candidate_costs: np.ndarray, count: int, onlook: int,
         cycle: int,
     ) -> None:  # fmt: skip
-        """Employed selection of the first ``count`` bees, then ``onlook`` onlookers' rows.
+        """Employed selection of the first ``count`` bees, then ``onlook`` onlookers' rows (numpy).
 
         Args:
             candidates: (count, D) the employed bees' neighbours.
@@ -234,19 +267,7 @@ class Colony:
             onlook: onlookers to send out next (0: none, the budget is spent).
             cycle: the cycle, which picks the onlookers' draws.
         """
-        if onlook:
-            self.phases += 1
         sources, costs, trials = self.sources, self.costs, self.trials
-        if self.compiled is not None:
-            kernels = optimizer_kernels.KERNELS
-            assert kernels is not None  # compiled is set only with the kernels
-            column, u, spin, partner = self._draws[1:]
-            kernels.abc_employed_done(
-                sources, costs, trials, candidates, candidate_costs, count, onlook,
-                self.wheels, self.fitness is rank_fitness, spin, partner, column, u,
-                self.chosen, self.batch, cycle, *self.compiled,
-            )  # fmt: skip
-            return
         better = candidate_costs < costs[:count]
         np.copyto(sources[:count], candidates, where=better[:, None])
         np.copyto(costs[:count], candidate_costs, where=better)
@@ -275,21 +296,19 @@ class Colony:
         self.chosen[:count] = chosen
 
     def onlookers_done(
-        self, candidate_costs: np.ndarray, count: int, limit: int, every: bool, room: int,
-        following: bool, cycle: int,
-    ) -> int:  # fmt: skip
-        """Onlooker selection, the scouts' choice, then the next cycle's employed rows.
+        self, candidate_costs: np.ndarray, count: int, room: int, following: bool, cycle: int
+    ) -> int:
+        """Onlooker selection, the scouts' choice, then the next cycle's employed rows (numpy).
 
         Each picked source keeps its best neighbour if that beats it; the trial count
         grows by the onlookers that picked it (then resets for a winner). The scouts
-        chosen (:meth:`_choose_scouts`) land in ``worn``; without scouts and with a
-        ``following`` cycle, the batch gets that cycle's employed candidates.
+        chosen (:meth:`_choose_scouts`, with the run's ``limit`` and ``every``) land in
+        ``worn``; without scouts and with a ``following`` cycle, the batch gets that
+        cycle's employed candidates.
 
         Args:
             candidate_costs: (count,) the costs of the onlookers' rows of the batch.
             count: onlookers that acted.
-            limit: the trial count a source must exceed to be abandoned.
-            every: every such source (the paper's loop), else the most-tried one.
             room: evaluations left in the budget.
             following: whether another cycle follows.
             cycle: the following cycle.
@@ -298,15 +317,6 @@ class Colony:
             The scouts chosen (their rows are drawn and scored by :meth:`run`).
         """
         n, sources, costs, trials = self.n, self.sources, self.costs, self.trials
-        if self.compiled is not None:
-            kernels = optimizer_kernels.KERNELS
-            assert kernels is not None  # compiled is set only with the kernels
-            employed_k, column, u = self._draws[:3]
-            return int(kernels.abc_onlookers_done(
-                sources, costs, trials, self.batch, candidate_costs, self.chosen, count, limit,
-                every, room, self.worn, self.kept_cost, self.kept_x, following, employed_k,
-                column, u, cycle, *self.compiled,
-            ))  # fmt: skip
         chosen, candidates = self.chosen[:count], self.batch[:count]
         best_of = costs.copy()
         np.minimum.at(best_of, chosen, candidate_costs)
@@ -319,7 +329,7 @@ class Colony:
             sources[chosen[bees]] = candidates[bees]
             costs[chosen[bees]] = candidate_costs[bees]
             np.putmask(trials, won, 0)
-        scouts = self._choose_scouts(limit, every, room)
+        scouts = self._choose_scouts(self._limit, self._every, room)
         if scouts == 0 and following:
             self.build_employed(self.batch, min(n, room), cycle)
         return scouts
@@ -368,10 +378,10 @@ class Colony:
         """Scouts flown; the best-to-worst and best-to-median fitness ratios (medians)."""
         worst = median = np.nan
         if self.phases:
-            wheels = self.wheels[: self.phases]  # (phases, n)
-            best = wheels.max(axis=1)
-            pressure = np.stack([best / wheels.min(axis=1), best / np.median(wheels, axis=1)])
-            worst, median = np.median(pressure, axis=1)
+            wheels = np.sort(self.wheels[: self.phases], axis=1)  # (phases, n), ascending
+            best = wheels[:, -1]
+            pressure = np.stack([best / wheels[:, 0], best / sorted_median(wheels)])
+            worst, median = sorted_median(np.sort(pressure, axis=1))
         return {
             "scouts_per_step": float(self.scouted),
             "selection_pressure": float(worst),

@@ -82,12 +82,13 @@ if _numba is not None:
     # -- The employed bees' candidates.
 
     @_numba.njit(cache=True, fastmath=False)
-    def abc_employed(sources, candidates, count, partners, columns, factors, cycle, periodic,
-                     lower, upper, width, inverse):  # fmt: skip
+    def abc_employed(sources, partners, columns, factors, periodic, lower, upper, width,
+                     inverse, candidates, count, cycle):  # fmt: skip
         # Rows [:count] of candidates: source i with element column[i] moved by eq. 9
         # towards/away from source partner[i] (already mapped past i); partner, column
         # and u are the cycle's rows of partners (cycles, n), columns and factors
-        # (cycles, 2, n; the employed bees' half 0).
+        # (cycles, 2, n; the employed bees' half 0). The run's constants come first
+        # (functools.partial binds them), then what changes between calls.
         partner, column, u = partners[cycle], columns[cycle, 0], factors[cycle, 0]
         dim = sources.shape[1]
         for i in range(count):
@@ -100,9 +101,9 @@ if _numba is not None:
     # -- The employed phase's selection, then the onlookers' roulette and candidates.
 
     @_numba.njit(cache=True, fastmath=False)
-    def abc_employed_done(sources, costs, trials, candidates, candidate_costs, count, onlook,
-                          wheels, rank, spins, draws, columns, factors, chosen, out, cycle,
-                          periodic, lower, upper, width, inverse):  # fmt: skip
+    def abc_employed_done(sources, costs, trials, wheels, rank, spins, draws, columns, factors,
+                          chosen, out, periodic, lower, upper, width, inverse, candidates,
+                          candidate_costs, count, onlook, cycle):  # fmt: skip
         # Greedy selection of the first count bees: a strictly better neighbour replaces
         # its source (trials reset), otherwise the trial count grows by one. Then, for
         # onlook > 0 onlookers: fitness filled with agents.abc_colony.abc_fitness(costs)
@@ -157,10 +158,10 @@ if _numba is not None:
     # -- The onlookers' selection, the scouts' choice, then the next employed candidates.
 
     @_numba.njit(cache=True, fastmath=False)
-    def abc_onlookers_done(sources, costs, trials, candidates, candidate_costs, chosen,
-                           count, limit, every, room, worn, kept_cost, kept_x, following,
-                           partners, columns, factors, cycle, periodic, lower, upper, width,
-                           inverse):  # fmt: skip
+    def abc_onlookers_done(sources, costs, trials, candidates, chosen, limit, every, worn,
+                           kept_cost, kept_x, partners, columns, factors, periodic, lower,
+                           upper, width, inverse, candidate_costs, count, room, following,
+                           cycle):  # fmt: skip
         # Each picked source keeps its best onlooker (the first bee on a tie) if that
         # beats it (trials reset); else its trials grow by the onlookers that picked it.
         # Scouts: the sources over limit trials (every: all, most-tried first, ties by
@@ -208,8 +209,8 @@ if _numba is not None:
             for a in range(w):
                 trials[worn[a]] = 0
         if w == 0 and following:
-            abc_employed(sources, candidates, min(n, room), partners, columns, factors,
-                         cycle, periodic, lower, upper, width, inverse)  # fmt: skip
+            abc_employed(sources, partners, columns, factors, periodic, lower, upper, width,
+                         inverse, candidates, min(n, room), cycle)  # fmt: skip
         return w
 
     # -- DE/rand/1/bin trials, greedy selection, and the distinct partners' mapping.

@@ -215,6 +215,7 @@ class SwarmPlanner:
             self.iterations = self.planner_config.iterations or derived
             room = _SCAN  # the scan comes on top of the iterations' evaluations
         self.scan = max(1, min(_SCAN, room)) if scan is None else scan
+        self._scan_offsets = 2.0 * np.pi * np.arange(self.scan) / self.scan  # (scan,) radians
         if self.warm_start and self.protocol == EQUAL_EVALUATIONS and self.scan > room:
             raise ValueError(
                 f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
@@ -284,25 +285,25 @@ class SwarmPlanner:
 
     def _initial(self, objective: HeadingObjective) -> tuple[np.ndarray, int]:
         """(4, D) warm-start rows and the evaluations the scan used."""
-        to_goal = objective.goals - objective.starts
-        direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
-        offsets = 2.0 * np.pi * np.arange(self.scan) / self.scan
-        headings = direct[None, :] + offsets[:, None]  # (scan, D)
+        direct = _goal_directions(objective)
+        headings = direct[None, :] + self._scan_offsets[:, None]  # (scan, D)
         own, static = objective.robot_costs_and_violation(headings)
         alone = headings[np.argmin(own, axis=0), np.arange(objective.dim)]
         ordered = prioritized_headings(objective, headings, own, static)
-        previous = np.array(
-            [self._previous.get(int(i), d) for i, d in zip(objective.moving, direct, strict=True)]
-        )
+        previous = self._previous_headings(objective, direct)
         return np.stack([direct, alone, ordered, previous]), self.scan
 
-    def _previous_headings(self, objective: HeadingObjective) -> np.ndarray:
-        """(D,) last step's headings (the goal direction for robots without one)."""
-        to_goal = objective.goals - objective.starts
-        direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    def _previous_headings(
+        self, objective: HeadingObjective, direct: np.ndarray | None = None
+    ) -> np.ndarray:
+        """(D,) last step's headings (the goal direction ``direct`` for robots without one)."""
+        if direct is None:
+            direct = _goal_directions(objective)
+        previous = self._previous
         return np.array(
-            [self._previous.get(int(i), d) for i, d in zip(objective.moving, direct, strict=True)]
-        )
+            [previous.get(i, d) for i, d in zip(objective.moving.tolist(), direct.tolist(),
+                                                strict=True)]
+        )  # fmt: skip
 
     def _optimized(self, objective: HeadingObjective) -> np.ndarray:
         """(D,) float32 headings: one optimizer run over every moving robot."""
@@ -360,17 +361,25 @@ class SwarmPlanner:
             self.last_stats = dict.fromkeys(STEP_STATS)
         else:
             headings = self._optimized(objective)
-        sent = headings.astype(np.float64)[None, :]
+        sent = headings.astype(np.float64)
         self.last_headings = headings
-        landed = objective.next_positions(sent)[0]
+        lengths = objective.step_lengths  # the free-space move of next_positions
+        landed = objective.starts + np.stack([lengths * np.cos(sent), lengths * np.sin(sent)], -1)
         arrive = np.linalg.norm(landed - objective.goals, axis=1) <= view.scenario.goal_tolerance
         prediction[objective.moving] = np.where(arrive[:, None], objective.goals, landed)
         self.last_prediction = prediction
-        self._previous = {int(i): float(h) for i, h in zip(objective.moving, headings, strict=True)}
+        moving, sent_values = objective.moving.tolist(), headings.tolist()
+        self._previous = dict(zip(moving, sent_values, strict=True))
         return {
             view.agents[i]: np.array([h], dtype=np.float32)
-            for i, h in zip(objective.moving.tolist(), headings.tolist(), strict=True)
+            for i, h in zip(moving, sent_values, strict=True)
         }
+
+
+def _goal_directions(objective: HeadingObjective) -> np.ndarray:
+    """(D,) each moving robot's heading straight at its goal, radians."""
+    to_goal = objective.goals - objective.starts
+    return np.arctan2(to_goal[:, 1], to_goal[:, 0])
 
 
 class ABCPlanner(SwarmPlanner):

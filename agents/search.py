@@ -310,6 +310,10 @@ def _headings_box(dim: int) -> SearchBox:
     return SearchBox(np.full(dim, -np.pi), np.full(dim, np.pi), periodic=True)
 
 
+_FLOAT64 = np.dtype(np.float64)
+"""The native float64 dtype (the singleton every float64 array of native order shares)."""
+
+
 class Budget:
     """Counts objective evaluations against a limit and remembers the best row seen.
 
@@ -339,9 +343,9 @@ class Budget:
         if count > self.limit - self.used:
             raise RuntimeError(f"budget: {count} rows asked, {self.remaining} left")
         costs = self._objective(population)
-        if type(costs) is not np.ndarray or costs.dtype != np.float64:
+        if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64:
             costs = np.asarray(costs, dtype=np.float64)
-        if costs.shape != (count,):
+        if costs.ndim != 1 or len(costs) != count:
             raise ValueError(f"objective: expected ({count},) costs, got shape {costs.shape}")
         self.used += count
         if count and self.track_best:

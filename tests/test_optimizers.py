@@ -12,7 +12,7 @@ from abc_env.agents.abc import (
     abc_fitness,
     rank_fitness,
 )
-from abc_env.agents.abc_colony import Colony
+from abc_env.agents.abc_colony import Colony, sorted_median
 from abc_env.agents.de import MUTATIONS, DifferentialEvolution
 from abc_env.agents.pso import ParticleSwarm
 from abc_env.agents.search import Budget, SearchBox, headings_box
@@ -144,6 +144,13 @@ def test_warm_start_rows_are_evaluated_first(index):
 def test_abc_fitness_is_eq_8():
     costs = np.array([0.0, 1.0, 3.0, -2.0])
     np.testing.assert_allclose(abc_fitness(costs), [1.0, 0.5, 0.25, 3.0])
+
+
+@pytest.mark.parametrize("width", [1, 2, 19, 20, 50])
+def test_sorted_median_equals_numpy_median(width):
+    rows = np.random.default_rng(width).lognormal(size=(7, width))
+    rows[0, :] = 1.0 / 3.0  # ties
+    assert np.array_equal(sorted_median(np.sort(rows, axis=1)), np.median(rows, axis=1))
 
 
 def test_abc_scouts_replace_worn_sources():
