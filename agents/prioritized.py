@@ -6,14 +6,23 @@ feasibility test is the objective's own: a robot's move must be statically feasi
 (:meth:`HeadingObjective.static_violation`) and keep ``2a + margin`` from the moves of
 the robots that chose before it, over the whole step
 (:func:`abc_env.geometry.swept_violation`).
+
+With numba installed the choice runs as one compiled loop (:data:`_KERNEL`) doing the numpy
+code's arithmetic operation for operation, without fast-math: the same IEEE operations in
+the same order, numpy's pairwise summation of each candidate's violations and its argmin
+tie-breaking (first minimum), so the same headings bit for bit (tests compare the two
+paths). ``ABC_ENV_NO_NUMBA=1`` selects numpy.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from abc_env import geometry
 from abc_env.agents.objective import HeadingObjective
+from abc_env.kernels import import_numba
 
 __all__ = ["prioritized_headings"]
 
@@ -45,11 +54,34 @@ def prioritized_headings(
         raise ValueError(
             f"scores: expected the shape of candidates {candidates.shape}, got {scores.shape}"
         )
+    if candidates.shape[0] == 0:
+        raise ValueError("candidates: expected at least one candidate row, got shape (0, D)")
     dx, dy = objective.displacements(candidates)  # (K, D)
     if static is None:
         static = objective.static_violation(candidates)
-    starts, lengths = objective.starts, objective.step_lengths
+    static = np.asarray(static, dtype=np.float64)
+    if static.shape != candidates.shape:
+        raise ValueError(
+            f"static: expected the shape of candidates {candidates.shape}, got {static.shape}"
+        )
     reach = 2.0 * objective.radius + objective.margin
+    if _KERNEL is not None:
+        return _KERNEL(candidates, scores, static, dx, dy, objective.starts,
+                       objective.step_lengths, reach)  # fmt: skip
+    return _numpy_choice(objective, candidates, scores, static, dx, dy, reach)
+
+
+def _numpy_choice(
+    objective: HeadingObjective,
+    candidates: np.ndarray,
+    scores: np.ndarray,
+    static: np.ndarray,
+    dx: np.ndarray,
+    dy: np.ndarray,
+    reach: float,
+) -> np.ndarray:
+    """:func:`prioritized_headings` in numpy (``dx, dy``: (K, D) the candidates' moves)."""
+    starts, lengths = objective.starts, objective.step_lengths
     columns = np.arange(objective.dim)
     # Robot j < i can meet robot i only if their starts are within both steps + reach.
     gaps = starts[:, None, :] - starts[None, :, :]  # gaps[i, j] = p_i - p_j
@@ -78,3 +110,144 @@ def prioritized_headings(
         chosen[i] = candidates[pick, i]
         move_x[i], move_y[i] = dx[pick, i], dy[pick, i]
     return chosen
+
+
+# -- The compiled twin. Module-level functions, not closures made by a factory, so that
+# numba's disk cache serves them to a new process. Each mirrors a numpy operation above.
+_numba = import_numba()
+_KERNEL = None
+"""The compiled :func:`prioritized_headings` loop, or None (numba missing or ABC_ENV_NO_NUMBA)."""
+
+if _numba is not None:
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _block_sum(values, start, n):
+        # numpy's pairwise_sum of values[start : start + n] for n <= 128: a plain loop
+        # below 8 elements, else eight strided accumulators, combined in pairs, then the
+        # remainder.
+        if n < 8:
+            total = 0.0
+            for k in range(start, start + n):
+                total += values[k]
+            return total
+        r0, r1, r2, r3 = values[start], values[start + 1], values[start + 2], values[start + 3]
+        r4, r5, r6, r7 = values[start + 4], values[start + 5], values[start + 6], values[start + 7]
+        k = start + 8
+        end, last = start + n - n % 8, start + n
+        while k < end:
+            r0 += values[k]
+            r1 += values[k + 1]
+            r2 += values[k + 2]
+            r3 += values[k + 3]
+            r4 += values[k + 4]
+            r5 += values[k + 5]
+            r6 += values[k + 6]
+            r7 += values[k + 7]
+            k += 8
+        total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while k < last:
+            total += values[k]
+            k += 1
+        return total
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _pairwise_sum(values, start, n):
+        # numpy's pairwise_sum of values[start : start + n] (what ``sum`` does along a
+        # contiguous axis): blocks of up to 128 (_block_sum); a longer run is the sum of its
+        # two halves split at a multiple of 8. The recursion runs on an explicit stack
+        # (numba's disk cache crashes on recursive functions, numba issue 6061).
+        if n <= 128:
+            return _block_sum(values, start, n)
+        first, size = np.empty(64, np.int64), np.empty(64, np.int64)
+        stage, left = np.zeros(64, np.int64), np.empty(64)
+        top, first[0], size[0], total = 0, start, n, 0.0
+        while True:
+            if size[top] <= 128:  # a leaf: its sum goes to the parent
+                total = _block_sum(values, first[top], size[top])
+            elif stage[top] < 2:  # descend into the left (stage 0) or right (1) half
+                half = size[top] // 2
+                half -= half % 8
+                if stage[top] == 1:
+                    left[top] = total
+                stage[top] += 1
+                child_first = first[top] + (half if stage[top] == 2 else 0)
+                child_size = half if stage[top] == 1 else size[top] - half
+                top += 1
+                first[top], size[top], stage[top] = child_first, child_size, 0
+                continue
+            else:  # both halves done
+                total = left[top] + total
+            if top == 0:
+                return total
+            top -= 1
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _swept_violation(gx, gy, vx, vy, reach):
+        # geometry.swept_violation of one pair, its numpy operations in order.
+        vv = vx * vx
+        vv += vy * vy
+        vv += 1e-300
+        t = gx * vx
+        t += gy * vy
+        t = -t / vv
+        t = t if t <= 1.0 or math.isnan(t) else 1.0  # np.minimum(t, 1.0)
+        t = t if t >= 0.0 or math.isnan(t) else 0.0  # np.maximum(t, 0.0)
+        closest_x = t * vx + gx
+        closest_y = t * vy + gy
+        distance = math.sqrt(closest_x * closest_x + closest_y * closest_y)
+        violation = reach - distance
+        return violation if violation >= 0.0 or math.isnan(violation) else 0.0
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _argmin(values, masked_by):
+        # np.argmin(np.where(masked_by <= 0, values, inf)) when masked_by is given (its
+        # length), else np.argmin(values): the first minimum, the first NaN if any.
+        best, best_value = 0, np.inf
+        for k in range(len(values)):
+            value = values[k] if masked_by is None or masked_by[k] <= 0.0 else np.inf
+            if math.isnan(value):
+                return k
+            if k == 0 or value < best_value:
+                best, best_value = k, value
+        return best
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _choose(candidates, scores, static, dx, dy, starts, lengths, reach):
+        # The numpy choice in one pass over robots in order: robot i's near predecessors
+        # (hypot of the start gap <= s_i + s_j + reach), then its pick; a robot with none
+        # takes the numpy code's first, vectorized pick (the same argmin on its column).
+        count, dim = candidates.shape
+        chosen = np.empty(dim)
+        move_x, move_y = np.empty(dim), np.empty(dim)
+        near = np.empty(dim, dtype=np.int64)
+        depth = np.empty(count)
+        violations = np.empty(max(dim - 1, 1))
+        for i in range(dim):
+            m = 0
+            for j in range(i):
+                gx, gy = starts[i, 0] - starts[j, 0], starts[i, 1] - starts[j, 1]
+                if math.hypot(gx, gy) <= lengths[i] + lengths[j] + reach:
+                    near[m] = j
+                    m += 1
+            if m == 0:
+                depth[:] = static[:, i]
+            else:
+                for k in range(count):
+                    for n in range(m):
+                        j = near[n]
+                        violations[n] = _swept_violation(
+                            starts[i, 0] - starts[j, 0], starts[i, 1] - starts[j, 1],
+                            dx[k, i] - move_x[j], dy[k, i] - move_y[j], reach,
+                        )  # fmt: skip
+                    total = 0.0
+                    total += _pairwise_sum(violations, 0, m)
+                    depth[k] = static[k, i] + total
+            feasible = False
+            for k in range(count):
+                feasible = feasible or depth[k] <= 0.0
+            pick = _argmin(scores[:, i], depth) if feasible else _argmin(depth, None)
+            chosen[i] = candidates[pick, i]
+            move_x[i], move_y[i] = dx[pick, i], dy[pick, i]
+        return chosen
+
+    _KERNEL = _choose
