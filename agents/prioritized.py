@@ -47,6 +47,10 @@ def prioritized_headings(
 
     Returns:
         (D,) float64 chosen headings, radians.
+
+    Raises:
+        ValueError: for no candidate rows, or scores or static not of the candidates'
+            shape (K, ``objective.dim``).
     """
     candidates = np.asarray(candidates, dtype=np.float64)
     scores = np.asarray(scores, dtype=np.float64)
