@@ -117,7 +117,7 @@ def import_numba() -> Any:
     """Numba, or None when it is missing or ``ABC_ENV_NO_NUMBA`` is set.
 
     The one switch of every compiled kernel in the project (observations, fields, the
-    optimizer loops, the objective's culling).
+    optimizer loops, the objective's per-step constructor).
     """
     if os.environ.get("ABC_ENV_NO_NUMBA"):
         return None

@@ -20,6 +20,7 @@ from abc_env import geometry
 from abc_env.agents.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
 from abc_env.agents.objective_geometry import as_complex, cull, pairs, static_tables
+from abc_env.agents.objective_kernels import KERNELS
 from abc_env.agents.search import configured
 from abc_env.world_view import WorldView
 
@@ -27,6 +28,7 @@ __all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveConfig", "ObjectiveTerm
 
 _FAR = 1e6  # a dummy segment this far away: every robot's reduction has one entry
 _SLACK = 1e-9  # culling keeps anything within reach plus this, world units
+_DEFAULT_CONFIG = ObjectiveConfig()  # frozen: one instance serves every default objective
 
 
 @dataclass(frozen=True)
@@ -125,30 +127,38 @@ class HeadingObjective:
     ) -> None:
         if not isinstance(view, WorldView):
             raise ValueError(f"view: expected a WorldView, got {type(view).__name__}")
-        self.config = config = configured(ObjectiveConfig, config, overrides)
+        if config is None and not overrides:
+            config = _DEFAULT_CONFIG
+        elif overrides or type(config) is not ObjectiveConfig:
+            config = configured(ObjectiveConfig, config, overrides)
+        self.config = config
         self.c_team, self.c_obs = config.c_team, config.c_obs
         self.goal_metric = goal_metric = config.goal_metric
         self.margin, self.obstacle_range = config.margin, config.obstacle_range
         self.eps, self.penalty = config.eps, config.penalty
         self.view = view
-        self.moving = view.moving
         self.radius = a = float(view.radius)
         self.clearance = r = a + self.margin
-        p = np.ascontiguousarray(view.positions[self.moving], dtype=np.float64)
-        goals = np.ascontiguousarray(view.goals[self.moving], dtype=np.float64)
-        s = np.ascontiguousarray(view.step_lengths[self.moving], dtype=np.float64)
+        compiled = _compiled_view(view)
+        if compiled is not None:
+            self.moving, p, goals, s, self._to_goal, parked = compiled
+        else:
+            self.moving = view.moving
+            p = np.ascontiguousarray(view.positions[self.moving], dtype=np.float64)
+            goals = np.ascontiguousarray(view.goals[self.moving], dtype=np.float64)
+            s = np.ascontiguousarray(view.step_lengths[self.moving], dtype=np.float64)
+            self._to_goal = as_complex(goals - p)  # (D,) complex
+            parked = np.asarray(view.positions[view.arrived], dtype=np.float64).reshape(-1, 2)
         self.starts, self.goals, self.step_lengths = p, goals, s
         for array in (p, goals, s):
             array.setflags(write=False)
         self.dim = d = len(self.moving)
-        self._to_goal = as_complex(goals - p)  # (D,) complex
         self._field = None
         if goal_metric == "geodesic" and d:
             field = geodesic
             if field is None:
                 field = geodesic_field(view.scenario, spacing=config.field_spacing)
             self._field = field.for_robots(self.moving, goals, p)
-        parked = np.asarray(view.positions[view.arrived], dtype=np.float64).reshape(-1, 2)
         self._build_static(view, p, s, parked, a, r)
         self._build_team(p, s, a)
 
@@ -163,6 +173,17 @@ class HeadingObjective:
         tables = static_tables(view.obstacles, view.bounds, parked, a, r)
         edges, vertices = tables.edges, tables.vertices
         reach = self.obstacle_range + a  # an edge farther than s + reach leaves d_obs capped
+        if KERNELS is not None:  # the same arrays, in one compiled pass
+            (self._edge_robot, self._edge_w, self._edge_e, self._edge_ce, self._edge_offset,
+             self._edge_starts, self._point_robot, self._point_w, self._point_cw,
+             self._point_threshold, self._point_starts, self._cross_robot, self._cross_wx,
+             self._cross_wy, self._cross_ex, self._cross_ey, self._cross_we, discs,
+             points) = KERNELS.static_blocks(
+                p, s, edges, vertices, parked, tables.tail, tables.along, tables.along_inverse,
+                tables.offset, tables.point, tables.threshold, tables.edge_x, tables.edge_y, a,
+                r, reach + _SLACK, _SLACK, _FAR)  # fmt: skip
+            self._has_discs, self._has_points = discs > 0, points > 0
+            return
         if d:
             edge_distance = geometry.point_segment_distance(
                 p[:, None, :], edges[None, :, 0], edges[None, :, 1]
@@ -205,9 +226,14 @@ class HeadingObjective:
 
     def _build_team(self, p: np.ndarray, s: np.ndarray, a: float) -> None:
         """Keep the pairs of moving robots that can come within 2a + margin this step."""
-        first, second = pairs(self.dim)
-        gap = as_complex(p[first] - p[second])
-        near = np.abs(gap) <= s[first] + s[second] + 2.0 * a + self.margin + _SLACK
+        if KERNELS is not None:  # a superset of the pairs, then numpy's exact test
+            first, second, gap, bound = KERNELS.team_candidates(p, s, 2.0 * a, self.margin,
+                                                                _SLACK)  # fmt: skip
+            near = np.abs(gap) <= bound
+        else:
+            first, second = pairs(self.dim)
+            gap = as_complex(p[first] - p[second])
+            near = np.abs(gap) <= s[first] + s[second] + 2.0 * a + self.margin + _SLACK
         self._team_i, self._team_j = first[near], second[near]
         self._team_g = gap[near]
 
@@ -392,6 +418,22 @@ class HeadingObjective:
         """(P, D) each robot's violation depth against obstacles, walls, parked robots."""
         moves = self._moves(self._checked(thetas))
         return self._static_depth(moves, self._clearance(moves))
+
+
+def _compiled_view(view: WorldView) -> tuple[np.ndarray, ...] | None:
+    """The moving robots' arrays and the parked positions in one compiled pass, or None.
+
+    ``(moving, p, goals, s, to_goal, parked)`` as the numpy path of the constructor builds
+    them; None without the kernels or for arrays other than float64 (n, 2) and bool.
+    """
+    positions, goals, speeds, arrived = view.positions, view.goals, view.speeds, view.arrived
+    if KERNELS is None or not (
+        positions.dtype == goals.dtype == speeds.dtype == np.float64
+        and arrived.dtype == np.bool_
+        and positions.shape[1:] == goals.shape[1:] == (2,)
+    ):
+        return None
+    return KERNELS.view_arrays(positions, goals, speeds, float(view.dt), arrived)
 
 
 def _norm(vectors: np.ndarray) -> np.ndarray:

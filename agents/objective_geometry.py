@@ -14,7 +14,6 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from abc_env import geometry
-from abc_env.kernels import import_numba
 
 __all__ = [
     "Culled",
@@ -208,8 +207,8 @@ def cull(
     when ``d - offset - s <= reach + slack``; a point (vertex or parked centre) when
     ``d <= s + threshold + slack``; a robot needs the crossing test when ``s >= 2r`` or
     its start is within r of an edge or disc rim, and then gets every edge with
-    ``d <= s + r + slack``. Compiled with numba when installed (the same comparisons on
-    the same numbers, so the same selections), numpy otherwise.
+    ``d <= s + r + slack``. The numpy path of the objective's constructor; with numba,
+    :mod:`agents.objective_kernels` makes the same comparisons in one compiled pass.
 
     Args:
         edge_distance: (D, E) start-to-edge distances.
@@ -222,9 +221,6 @@ def cull(
         reach: obstacle range + a, world units.
         slack: the culling's tolerance, world units.
     """
-    if _CULL is not None:
-        return Culled(*_CULL(edge_distance, disc_distance, vertex_distance, s, tables.offset,
-                             tables.threshold, a, r, reach + slack, slack))  # fmt: skip
     keep = np.concatenate([edge_distance, disc_distance], axis=1) - tables.offset[:-1]
     keep -= s[:, None]
     edges = ragged(keep <= reach + slack)
@@ -237,65 +233,3 @@ def cull(
     needs = (s >= 2.0 * r) | (start_clearance < r)
     cross = np.nonzero(needs[:, None] & (edge_distance <= s[:, None] + r + slack))
     return Culled(*edges, *points, *cross)
-
-
-def _compile_cull(numba: Any) -> Any:
-    """:func:`cull`'s selections as loops (the same comparisons, in the same order)."""
-
-    @numba.njit(cache=True, fastmath=False)
-    def cull_loops(edge_distance, disc_distance, vertex_distance, s, offset, threshold, a, r,
-                   reach_slack, slack):  # fmt: skip
-        d, e, k = edge_distance.shape[0], edge_distance.shape[1], disc_distance.shape[1]
-        v = vertex_distance.shape[1]
-        edge_robot = np.empty(d * (e + k + 1), dtype=np.int64)
-        edge_item = np.empty(d * (e + k + 1), dtype=np.int64)
-        edge_starts = np.empty(d, dtype=np.int64)
-        point_robot = np.empty(d * (v + k + 1), dtype=np.int64)
-        point_item = np.empty(d * (v + k + 1), dtype=np.int64)
-        point_starts = np.empty(d, dtype=np.int64)
-        cross_robot = np.empty(d * e, dtype=np.int64)
-        cross_edge = np.empty(d * e, dtype=np.int64)
-        m = p = c = 0
-        for i in range(d):
-            edge_starts[i], point_starts[i] = m, p
-            clearance = np.inf
-            for j in range(e):
-                clearance = min(clearance, edge_distance[i, j])
-                if edge_distance[i, j] - offset[j] - s[i] <= reach_slack:
-                    edge_robot[m], edge_item[m] = i, j
-                    m += 1
-            for j in range(k):
-                clearance = min(clearance, disc_distance[i, j] - a)
-                if disc_distance[i, j] - offset[e + j] - s[i] <= reach_slack:
-                    edge_robot[m], edge_item[m] = i, e + j
-                    m += 1
-            edge_robot[m], edge_item[m] = i, -1
-            m += 1
-            for j in range(v):
-                if vertex_distance[i, j] <= s[i] + threshold[j] + slack:
-                    point_robot[p], point_item[p] = i, j
-                    p += 1
-            for j in range(k):
-                if disc_distance[i, j] <= s[i] + threshold[v + j] + slack:
-                    point_robot[p], point_item[p] = i, v + j
-                    p += 1
-            point_robot[p], point_item[p] = i, -1
-            p += 1
-            if s[i] >= 2.0 * r or clearance < r:
-                for j in range(e):
-                    if edge_distance[i, j] <= s[i] + r + slack:
-                        cross_robot[c], cross_edge[c] = i, j
-                        c += 1
-        return (edge_robot[:m], edge_item[:m], edge_starts, point_robot[:p], point_item[:p],
-                point_starts, cross_robot[:c], cross_edge[:c])  # fmt: skip
-
-    return cull_loops
-
-
-def _load_cull() -> Any:
-    numba = import_numba()
-    return None if numba is None else _compile_cull(numba)
-
-
-_CULL = _load_cull()
-"""The compiled selections of :func:`cull`, or None (numba missing or ABC_ENV_NO_NUMBA)."""

@@ -317,33 +317,3 @@ def test_robot_pushed_into_an_obstacle_gets_a_way_out():
     best = thetas[np.argmin(costs), 0]
     assert np.cos(best) < -0.9  # straight away from the wall face
     assert objective.terms(thetas[[np.argmin(costs)]]).violation[0] == 0.0
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_compiled_culling_selects_what_numpy_selects(seed, monkeypatch):
-    from abc_env.agents import objective_geometry
-
-    if objective_geometry._CULL is None:
-        pytest.skip("the compiled culling needs numba and no ABC_ENV_NO_NUMBA")
-    rng = np.random.default_rng(seed)
-    d, e, k, v = 7, 12, 3 * (seed % 2), 9
-    s = rng.uniform(0.0, 20.0, d)
-    s[0] = 14.0  # s >= 2r: the crossing test for every reachable edge
-    tables = objective_geometry.static_tables(
-        (), (0.0, 0.0, 100.0, 100.0), rng.uniform(0.0, 100.0, (k, 2)), 6.0, 6.1
-    )
-    offset = np.concatenate([np.zeros(e), np.full(k, 6.0), [0.0]])
-    threshold = np.concatenate([np.full(v, 6.1), np.full(k, 12.1), [0.0]])
-    tables = tables._replace(offset=offset, threshold=threshold)
-    edge = rng.uniform(0.0, 80.0, (d, e))
-    edge[1, 3] = s[1] + 46.0  # exactly at the reach: kept on both paths
-    edge[2] = rng.uniform(0.0, 6.0, e)  # a start within r: the crossing test
-    disc, vertex = rng.uniform(0.0, 80.0, (d, k)), rng.uniform(0.0, 80.0, (d, v))
-    args = (edge, disc, vertex, s, tables, 6.0, 6.1, 46.0, 1e-9)
-    compiled = objective_geometry.cull(*args)
-    monkeypatch.setattr(objective_geometry, "_CULL", None)
-    numpy = objective_geometry.cull(*args)
-    assert len(compiled.cross_robot) > 0
-    for got, expected in zip(compiled, numpy, strict=True):
-        np.testing.assert_array_equal(got, expected)
-        assert got.dtype == expected.dtype
