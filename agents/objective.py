@@ -20,7 +20,7 @@ from abc_env import geometry
 from abc_env.agents.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
 from abc_env.agents.objective_geometry import as_complex, cull, pairs, static_tables
-from abc_env.agents.objective_kernels import KERNELS
+from abc_env.agents.objective_kernels import KERNELS, compiled_view_arrays
 from abc_env.agents.search import configured
 from abc_env.world_view import WorldView
 
@@ -139,7 +139,7 @@ class HeadingObjective:
         self.view = view
         self.radius = a = float(view.radius)
         self.clearance = r = a + self.margin
-        compiled = _compiled_view(view)
+        compiled = compiled_view_arrays(view)
         if compiled is not None:
             self.moving, p, goals, s, self._to_goal, parked = compiled
         else:
@@ -418,22 +418,6 @@ class HeadingObjective:
         """(P, D) each robot's violation depth against obstacles, walls, parked robots."""
         moves = self._moves(self._checked(thetas))
         return self._static_depth(moves, self._clearance(moves))
-
-
-def _compiled_view(view: WorldView) -> tuple[np.ndarray, ...] | None:
-    """The moving robots' arrays and the parked positions in one compiled pass, or None.
-
-    ``(moving, p, goals, s, to_goal, parked)`` as the numpy path of the constructor builds
-    them; None without the kernels or for arrays other than float64 (n, 2) and bool.
-    """
-    positions, goals, speeds, arrived = view.positions, view.goals, view.speeds, view.arrived
-    if KERNELS is None or not (
-        positions.dtype == goals.dtype == speeds.dtype == np.float64
-        and arrived.dtype == np.bool_
-        and positions.shape[1:] == goals.shape[1:] == (2,)
-    ):
-        return None
-    return KERNELS.view_arrays(positions, goals, speeds, float(view.dt), arrived)
 
 
 def _norm(vectors: np.ndarray) -> np.ndarray:

@@ -29,8 +29,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from abc_env.kernels import import_numba
+from abc_env.world_view import WorldView
 
-__all__ = ["KERNELS", "Kernels"]
+__all__ = ["KERNELS", "Kernels", "compiled_view_arrays"]
 
 _SUPERSET = 1.0 + 1e-9
 """Relative slack of the squared teammate test: far above the few-ulp error of either."""
@@ -235,3 +236,22 @@ if _numba is not None:
         return first[:m], second[:m], gap[:m], bound[:m]
 
     KERNELS = Kernels(view_arrays, static_blocks, team_candidates)
+
+
+def compiled_view_arrays(view: WorldView) -> tuple[np.ndarray, ...] | None:
+    """The moving robots' arrays and the parked positions in one compiled pass, or None.
+
+    Returns:
+        ``(moving, p, goals, s, to_goal, parked)`` as the numpy path of
+        :class:`~agents.objective.HeadingObjective` builds them ((D,) int64, (D, 2),
+        (D, 2), (D,), (D,) complex, (K, 2)); None without the kernels, or for a view whose
+        arrays are not float64 (n, 2) positions and goals, float64 speeds, bool arrived.
+    """
+    positions, goals, speeds, arrived = view.positions, view.goals, view.speeds, view.arrived
+    if KERNELS is None or not (
+        positions.dtype == goals.dtype == speeds.dtype == np.float64
+        and arrived.dtype == np.bool_
+        and positions.shape[1:] == goals.shape[1:] == (2,)
+    ):
+        return None
+    return KERNELS.view_arrays(positions, goals, speeds, float(view.dt), arrived)

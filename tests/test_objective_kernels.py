@@ -45,6 +45,7 @@ def random_view(seed: int, n_robots: int, parked: int, speed: float) -> WorldVie
 def numpy_objective(monkeypatch, view: WorldView, **options) -> HeadingObjective:
     with monkeypatch.context() as patch:
         patch.setattr(objective, "KERNELS", None)
+        patch.setattr(objective_kernels, "KERNELS", None)
         return HeadingObjective(view, **options)
 
 
