@@ -144,7 +144,8 @@ class ParticleSwarm:
         counter = Budget(objective, evaluations, track_best=False)
         clamp = self.v_max * box.width
         positions = initial_population(box, n, rng, initial)
-        velocities = rng.uniform(-clamp, clamp, size=(n, dim))
+        bound = clamp[0] if box.uniform_bounds else clamp  # scalar: the same draws, cheaper
+        velocities = rng.uniform(-bound, bound, size=(n, dim))
         costs = counter(positions)
         best_positions = positions.copy()
         best_costs = costs.copy()

@@ -313,6 +313,19 @@ def test_search_box_validation_and_wrap():
         headings_box(0)
 
 
+@pytest.mark.parametrize("bounds", [(-np.pi, np.pi), (-5.12, 5.12), (0.25, 7.0)])
+def test_uniform_draws_with_shared_bounds_equal_the_per_dimension_draws(bounds):
+    lower, upper = np.full(9, bounds[0]), np.full(9, bounds[1])
+    box = SearchBox(lower, upper, periodic=bounds[0] == -np.pi)
+    for seed in range(5):
+        scalar = box.uniform(np.random.default_rng(seed), 37)
+        arrays = np.random.default_rng(seed).uniform(lower, upper, size=(37, 9))
+        assert scalar.tobytes() == arrays.tobytes()
+        velocity = 0.2 * box.width  # PSO's draw of its first velocities
+        assert np.random.default_rng(seed).uniform(-velocity[0], velocity[0], (37, 9)).tobytes() \
+            == np.random.default_rng(seed).uniform(-velocity, velocity, (37, 9)).tobytes()
+
+
 def test_budget_refuses_to_overrun():
     counter = Budget(sphere, 5)
     counter(np.zeros((5, 2)))
