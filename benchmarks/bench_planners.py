@@ -7,12 +7,15 @@ a venv that has it to get every line; without mealpy (or scipy) those lines are 
 The state timed is mid-episode on ``paper_o8`` (10 robots, 8 obstacles): the ABC planner
 drives the env for a few steps first, so robots are near obstacles and each other.
 Every time is the minimum over repeats (the machine may be shared; the minimum is the
-least disturbed sample). Lines printed:
+least disturbed sample). The floor and the planner steps are timed in ``--rounds``
+rounds, one after the other within each round, so a drift of the machine's speed
+reaches both sides of a ratio; each round's ratio uses that round's floor. Lines printed:
 
-* the objective's microseconds per candidate at P = 50 (and at P = 20, the population
-  the planners actually score per call, with the fitted fixed cost per call);
-* each planner's milliseconds per step and its overhead: step time divided by
-  (evaluations x the per-candidate time at P = 50);
+* the objective's microseconds per candidate at P = 50 (and at P = 20, with the fixed
+  cost of a call at P = 1), the best over the rounds;
+* each planner's milliseconds per step (best over the rounds) and its overhead: step
+  time divided by (evaluations x the per-candidate time at P = 50), the median over the
+  rounds and their range;
 * mealpy's ``OriginalABC`` and scipy's ``differential_evolution(vectorized=True)`` on
   the same objective at the same number of evaluations, and our speed-up over each.
 """
@@ -27,7 +30,7 @@ from timing import best_time
 
 import abc_env
 from abc_env.agents.objective import HeadingObjective
-from abc_env.agents.planners import POPULATION, ABCPlanner, DEPlanner, PSOPlanner
+from abc_env.agents.planners import POPULATION, ABCPlanner, DEPlanner, PSOPlanner, SwarmPlanner
 
 SCENARIO = "paper_o8"
 N_ROBOTS = 10
@@ -108,44 +111,77 @@ def time_scipy_de(objective: HeadingObjective, repeats: int) -> tuple[str, float
     return scipy.__version__, min(runs), count[0]
 
 
+def time_floor(objective: HeadingObjective, repeats: int) -> dict[int, float]:
+    """Seconds per objective call at P = 1, 20 and 50 (uniform random headings)."""
+    rng = np.random.default_rng(0)
+    per_call = {}
+    for size in (1, 20, 50):
+        thetas = rng.uniform(-np.pi, np.pi, size=(size, objective.dim))
+        per_call[size] = best_time(lambda t=thetas: objective.evaluate(t), 200, repeats)
+    return per_call
+
+
+def time_steps(
+    planners: list[SwarmPlanner], observations: dict, view: abc_env.WorldView, repeats: int
+) -> dict[str, tuple[float, int]]:
+    """(seconds per ``act``, evaluations per step) of each planner, by name."""
+    timed = {}
+    for planner in planners:
+        step = best_time(lambda p=planner: p.act(observations, view), 3, repeats)
+        timed[type(planner).__name__.removesuffix("Planner")] = (step, planner.last_evaluations)
+    return timed
+
+
 def main(argv: list[str] | None = None) -> dict[str, float]:
     """Run the benchmark, print its lines and return the numbers by name."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7, help="samples per timing")
+    parser.add_argument(
+        "--rounds", type=int, default=5, help="rounds of floor-then-planner timings"
+    )
     args = parser.parse_args(argv)
     observations, view = mid_episode_view()
     objective = HeadingObjective(view)
-    rng = np.random.default_rng(0)
-    results: dict[str, float] = {}
-    per_call = {}
-    for size in (1, 20, 50):
-        thetas = rng.uniform(-np.pi, np.pi, size=(size, objective.dim))
-        per_call[size] = best_time(lambda t=thetas: objective.evaluate(t), 200, args.repeats)
+    planners: list[SwarmPlanner] = [
+        ABCPlanner(budget=BUDGET), DEPlanner(budget=BUDGET), PSOPlanner(budget=BUDGET)
+    ]  # fmt: skip
+    for planner in planners:
+        planner.reset(view.scenario, 0)
+    # Floor and steps alternate, round after round, so a drift of the machine's speed
+    # reaches both sides of every ratio; each round's ratio uses its own floor.
+    floors, steps = [], []
+    for _ in range(max(1, args.rounds)):
+        floors.append(time_floor(objective, args.repeats))
+        steps.append(time_steps(planners, observations, view, args.repeats))
+    per_call = {size: min(floor[size] for floor in floors) for size in floors[0]}
     per_candidate = per_call[50] / 50
-    results["objective_us_per_candidate"] = per_candidate * 1e6
+    results: dict[str, float] = {"objective_us_per_candidate": per_candidate * 1e6}
     print(
         f"numpy {np.__version__}; {SCENARIO}: {objective.dim} moving robots, "
-        f"{len(view.obstacles)} obstacles, step {view.step}"
+        f"{len(view.obstacles)} obstacles, step {view.step}; {len(floors)} rounds"
     )
     print(
         f"objective: {per_candidate * 1e6:.2f} us/candidate at P=50 "
         f"({per_call[20] / 20 * 1e6:.2f} at P=20; {per_call[1] * 1e6:.1f} us for one "
-        f"candidate, the fixed cost of a call)"
+        f"candidate, the fixed cost of a call; best of the rounds)"
     )
     timed = {}
-    for planner in (ABCPlanner(budget=BUDGET), DEPlanner(budget=BUDGET), PSOPlanner(budget=BUDGET)):
-        planner.reset(view.scenario, 0)
-        step = best_time(lambda p=planner: p.act(observations, view), 3, args.repeats)
-        evaluations = planner.last_evaluations
-        name = type(planner).__name__.removesuffix("Planner")
-        overhead = step / (evaluations * per_candidate)
-        overhead_20 = step / (evaluations * per_call[20] / 20)
-        timed[name] = step
+    for name in steps[0]:
+        evaluations = steps[0][name][1]
+        step = timed[name] = min(run[name][0] for run in steps)
+        ratios = {
+            size: [run[name][0] / (evaluations * floor[size] / size) for run, floor in
+                   zip(steps, floors, strict=True)]
+            for size in (20, 50)
+        }  # fmt: skip
+        overhead = float(np.median(ratios[50]))
         results[f"{name}_ms_per_step"] = step * 1e3
         results[f"{name}_overhead"] = overhead
         print(
             f"{name} planner: {step * 1e3:.2f} ms/step, {evaluations} evaluations, "
-            f"step/floor {overhead:.2f} (floor at the P=20 rate: {overhead_20:.2f})"
+            f"step/floor {overhead:.2f} (median of the rounds, "
+            f"{min(ratios[50]):.2f}-{max(ratios[50]):.2f}; "
+            f"floor at the P=20 rate: {np.median(ratios[20]):.2f})"
         )
     mealpy_result = time_mealpy(objective, max(1, args.repeats // 3))
     if mealpy_result is None:
