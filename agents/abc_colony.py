@@ -169,37 +169,33 @@ class Colony:
             every: replace every such source (the paper's loop); else only the
                 most-tried one (Karaboga's code).
         """
-        n, counter, batch, worn = self.n, self.counter, self.batch, self.worn
+        n, counter, batch = self.n, self.counter, self.batch
         self._box, self._limit, self._every = box, limit, every
         self._draw(rng, cycles)
         self.wheels = np.empty((cycles, n))
         build_employed, employed_done, onlookers_done = self._phases()
         count = min(n, counter.remaining) if cycles else 0
-        build_employed(batch, count, 0)
+        build_employed(batch, 0, count, 0)
         scouts = 0  # rows of scouts at the head of the next call
         for cycle in range(cycles):
             scored = counter(batch[: scouts + count])
-            if scouts:
-                self.costs[worn[:scouts]] = scored[:scouts]
-            onlook = min(n, counter.remaining)
-            if onlook:
-                self.phases += 1
-            employed_done(batch[scouts : scouts + count], scored[scouts:], count, onlook, cycle)
+            onlook = min(n, counter.limit - counter.used)
+            employed_done(scored, scouts, count, onlook, cycle)
             if onlook == 0:
                 break
+            self.phases += 1
             scored = counter(batch[:onlook])
-            room = counter.remaining
+            room = counter.limit - counter.used
             following = cycle + 1 < cycles
             scouts = int(onlookers_done(scored, onlook, room, following, cycle + 1))
             count = min(n, room - scouts) if following else 0
             if scouts:
                 batch[:scouts] = box.uniform(rng, scouts)
-                self.sources[worn[:scouts]] = batch[:scouts]
                 self.scouted += scouts
+                build_employed(batch, scouts, count, cycle + 1)  # the scouts' sources too
                 if count == 0:
-                    self.costs[worn[:scouts]] = counter(batch[:scouts])
+                    self.costs[self.worn[:scouts]] = counter(batch[:scouts])
                     break
-                build_employed(batch[scouts:], count, cycle + 1)
             elif count == 0:
                 break
 
@@ -213,15 +209,15 @@ class Colony:
         if self.compiled is None or kernels is None:
             return self.build_employed, self.employed_done, self.onlookers_done
         employed_k, column, u, spin, partner = self._draws
-        sources, costs, trials = self.sources, self.costs, self.trials
+        sources, costs, trials, worn = self.sources, self.costs, self.trials, self.worn
         return (
-            functools.partial(kernels.abc_employed, sources, employed_k, column, u,
+            functools.partial(kernels.abc_employed, sources, employed_k, column, u, worn,
                               *self.compiled),
             functools.partial(kernels.abc_employed_done, sources, costs, trials, self.wheels,
                               self.fitness is rank_fitness, spin, partner, column, u,
-                              self.chosen, self.batch, *self.compiled),
+                              self.chosen, self.batch, worn, *self.compiled),
             functools.partial(kernels.abc_onlookers_done, sources, costs, trials, self.batch,
-                              self.chosen, self._limit, self._every, self.worn, self.kept_cost,
+                              self.chosen, self._limit, self._every, worn, self.kept_cost,
                               self.kept_x, employed_k, column, u, *self.compiled),
         )  # fmt: skip
 
@@ -241,8 +237,14 @@ class Colony:
         else:
             self._draws = (employed_k, column, u, spin, partner)
 
-    def build_employed(self, out: np.ndarray, count: int, cycle: int) -> None:
-        """Rows [:count] of ``out``: the employed bees' eq. 9 neighbours of ``cycle`` (numpy)."""
+    def build_employed(self, batch: np.ndarray, scouts: int, count: int, cycle: int) -> None:
+        """Scouts' rows to their sources, then the employed bees' neighbours (numpy).
+
+        ``batch[:scouts]`` become the sources ``worn[:scouts]``; rows
+        ``[scouts:scouts + count]`` get the employed bees' eq. 9 neighbours of ``cycle``.
+        """
+        if scouts:
+            self.sources[self.worn[:scouts]] = batch[:scouts]
         if count == 0:
             return
         employed_k, column, u = self._draws[:3]
@@ -251,23 +253,29 @@ class Colony:
         step = eq9_step(self._box, self.sources.reshape(-1)[target],
                         self.sources.reshape(-1)[employed_k[cycle, :count]], u[cycle, 0, :count],
                         column[cycle, 0, :count])  # fmt: skip
-        np.copyto(out[:count], self.sources[:count])
+        out = batch[scouts : scouts + count]
+        np.copyto(out, self.sources[:count])
         out.reshape(-1)[target] = step
 
     def employed_done(
-        self, candidates: np.ndarray, candidate_costs: np.ndarray, count: int, onlook: int,
-        cycle: int,
-    ) -> None:  # fmt: skip
-        """Employed selection of the first ``count`` bees, then ``onlook`` onlookers' rows (numpy).
+        self, scored: np.ndarray, scouts: int, count: int, onlook: int, cycle: int
+    ) -> None:
+        """Scouts' costs, employed selection, then the onlookers' rows (numpy).
+
+        The first ``count`` bees are selected; ``onlook`` onlookers' rows follow.
 
         Args:
-            candidates: (count, D) the employed bees' neighbours.
-            candidate_costs: (count,) their costs.
+            scored: (scouts + count,) the costs of the batch's rows: the scouts' new
+                sources, then the employed bees' neighbours.
+            scouts: scouts at the head of the batch (their sources are ``worn``).
             count: employed bees that acted (a cut-short phase: the first only).
             onlook: onlookers to send out next (0: none, the budget is spent).
             cycle: the cycle, which picks the onlookers' draws.
         """
         sources, costs, trials = self.sources, self.costs, self.trials
+        if scouts:
+            costs[self.worn[:scouts]] = scored[:scouts]
+        candidates, candidate_costs = self.batch[scouts : scouts + count], scored[scouts:]
         better = candidate_costs < costs[:count]
         np.copyto(sources[:count], candidates, where=better[:, None])
         np.copyto(costs[:count], candidate_costs, where=better)
@@ -331,7 +339,7 @@ class Colony:
             np.putmask(trials, won, 0)
         scouts = self._choose_scouts(self._limit, self._every, room)
         if scouts == 0 and following:
-            self.build_employed(self.batch, min(n, room), cycle)
+            self.build_employed(self.batch, 0, min(n, room), cycle)
         return scouts
 
     def _choose_scouts(self, limit: int, every: bool, room: int) -> int:

@@ -82,30 +82,37 @@ if _numba is not None:
     # -- The employed bees' candidates.
 
     @_numba.njit(cache=True, fastmath=False)
-    def abc_employed(sources, partners, columns, factors, periodic, lower, upper, width,
-                     inverse, candidates, count, cycle):  # fmt: skip
-        # Rows [:count] of candidates: source i with element column[i] moved by eq. 9
-        # towards/away from source partner[i] (already mapped past i); partner, column
-        # and u are the cycle's rows of partners (cycles, n), columns and factors
+    def abc_employed(sources, partners, columns, factors, worn, periodic, lower, upper, width,
+                     inverse, batch, scouts, count, cycle):  # fmt: skip
+        # The scouts' new sources batch[:scouts] go to sources[worn[:scouts]]; then rows
+        # [scouts:scouts + count] of batch: source i with element column[i] moved by
+        # eq. 9 towards/away from source partner[i] (already mapped past i); partner,
+        # column and u are the cycle's rows of partners (cycles, n), columns and factors
         # (cycles, 2, n; the employed bees' half 0). The run's constants come first
         # (functools.partial binds them), then what changes between calls.
-        partner, column, u = partners[cycle], columns[cycle, 0], factors[cycle, 0]
         dim = sources.shape[1]
+        for a in range(scouts):
+            sources[worn[a], :] = batch[a, :]
+        partner, column, u = partners[cycle], columns[cycle, 0], factors[cycle, 0]
         for i in range(count):
+            row = scouts + i
             for d in range(dim):
-                candidates[i, d] = sources[i, d]
+                batch[row, d] = sources[i, d]
             j = column[i]
-            candidates[i, j] = eq9(sources[i, j], sources[partner[i], j], u[i], periodic,
-                                   lower, upper, width, inverse)  # fmt: skip
+            batch[row, j] = eq9(sources[i, j], sources[partner[i], j], u[i], periodic, lower,
+                                upper, width, inverse)  # fmt: skip
 
     # -- The employed phase's selection, then the onlookers' roulette and candidates.
 
     @_numba.njit(cache=True, fastmath=False)
     def abc_employed_done(sources, costs, trials, wheels, rank, spins, draws, columns, factors,
-                          chosen, out, periodic, lower, upper, width, inverse, candidates,
-                          candidate_costs, count, onlook, cycle):  # fmt: skip
-        # Greedy selection of the first count bees: a strictly better neighbour replaces
-        # its source (trials reset), otherwise the trial count grows by one. Then, for
+                          chosen, out, worn, periodic, lower, upper, width, inverse, scored,
+                          scouts, count, onlook, cycle):  # fmt: skip
+        # The call scored out[:scouts + count]: the scouts' costs scored[:scouts] go to
+        # costs[worn[:scouts]]; then greedy selection of the first count bees against
+        # their neighbours out[scouts + i] (costs scored[scouts + i]): a strictly better
+        # neighbour replaces its source (trials reset), otherwise the trial count grows
+        # by one. Then, for
         # onlook > 0 onlookers: fitness filled with agents.abc_colony.abc_fitness(costs)
         # (eq. 8) or rank_fitness (rank), the roulette on its cumulative sum (np.cumsum,
         # np.searchsorted side="right"), and rows [:onlook] of out made by eq. 9 on the
@@ -114,10 +121,12 @@ if _numba is not None:
         # factors (cycles, 2, n; the onlookers' half 1).
         fitness, spin, draw = wheels[cycle], spins[cycle], draws[cycle, 1]
         column, u = columns[cycle, 1], factors[cycle, 1]
+        for a in range(scouts):
+            costs[worn[a]] = scored[a]
         for i in range(count):
-            if candidate_costs[i] < costs[i]:
-                sources[i, :] = candidates[i, :]
-                costs[i] = candidate_costs[i]
+            if scored[scouts + i] < costs[i]:
+                sources[i, :] = out[scouts + i, :]
+                costs[i] = scored[scouts + i]
                 trials[i] = 0
             else:
                 trials[i] += 1
@@ -209,8 +218,8 @@ if _numba is not None:
             for a in range(w):
                 trials[worn[a]] = 0
         if w == 0 and following:
-            abc_employed(sources, partners, columns, factors, periodic, lower, upper, width,
-                         inverse, candidates, min(n, room), cycle)  # fmt: skip
+            abc_employed(sources, partners, columns, factors, worn, periodic, lower, upper,
+                         width, inverse, candidates, 0, min(n, room), cycle)  # fmt: skip
         return w
 
     # -- DE/rand/1/bin trials, greedy selection, and the distinct partners' mapping.
