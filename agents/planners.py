@@ -221,6 +221,7 @@ class SwarmPlanner:
                 f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
             )
         self._rng: np.random.Generator | None = None
+        self._box = headings_box(1)  # the last step's search box (one per number of robots)
         self._field: Any = None
         self._scenario: Scenario | None = None
         self._previous: dict[int, float] = {}
@@ -290,8 +291,10 @@ class SwarmPlanner:
         own, static = objective.robot_costs_and_violation(headings)
         alone = headings[np.argmin(own, axis=0), np.arange(objective.dim)]
         ordered = prioritized_headings(objective, headings, own, static)
-        previous = self._previous_headings(objective, direct)
-        return np.stack([direct, alone, ordered, previous]), self.scan
+        rows = np.empty((4, objective.dim))
+        rows[0], rows[1], rows[2] = direct, alone, ordered
+        rows[3] = self._previous_headings(objective, direct)
+        return rows, self.scan
 
     def _previous_headings(
         self, objective: HeadingObjective, direct: np.ndarray | None = None
@@ -310,7 +313,8 @@ class SwarmPlanner:
         initial, used = (None, 0)
         if self.warm_start:
             initial, used = self._initial(objective)
-        box = headings_box(objective.dim)
+        box = self._box if len(self._box.lower) == objective.dim else headings_box(objective.dim)
+        self._box = box
         if self.iterations is None:
             result = self.optimizer.minimize(
                 objective.evaluate, box, self._rng, initial, budget=self.budget - used
@@ -365,15 +369,15 @@ class SwarmPlanner:
         self.last_headings = headings
         lengths = objective.step_lengths  # the free-space move of next_positions
         landed = objective.starts + np.stack([lengths * np.cos(sent), lengths * np.sin(sent)], -1)
-        arrive = np.linalg.norm(landed - objective.goals, axis=1) <= view.scenario.goal_tolerance
+        gap = landed - objective.goals  # its length as np.linalg.norm computes it
+        arrive = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
+        arrive = arrive <= view.scenario.goal_tolerance
         prediction[objective.moving] = np.where(arrive[:, None], objective.goals, landed)
         self.last_prediction = prediction
-        moving, sent_values = objective.moving.tolist(), headings.tolist()
-        self._previous = dict(zip(moving, sent_values, strict=True))
-        return {
-            view.agents[i]: np.array([h], dtype=np.float32)
-            for i, h in zip(moving, sent_values, strict=True)
-        }
+        moving = objective.moving.tolist()
+        self._previous = dict(zip(moving, headings.tolist(), strict=True))
+        actions = headings[:, None].copy()  # (D, 1) float32: one row per robot
+        return {view.agents[i]: row for i, row in zip(moving, actions, strict=True)}
 
 
 def _goal_directions(objective: HeadingObjective) -> np.ndarray:
