@@ -9,6 +9,7 @@ rand/1/bin, F = 0.5, CR = 0.9, the population and the budget are the textbook se
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -235,15 +236,18 @@ class DifferentialEvolution:
         kernels = optimizer_kernels.KERNELS
         compiled = None if kernels is None else optimizer_kernels.box_constants(box)
         if kernels is not None and compiled is not None and mutate is _rand_1 and folds:
-            # The same arithmetic, compiled: one call between two objective calls.
+            # The same arithmetic, compiled: one call between two objective calls (the
+            # run's arrays and constants bound once).
             trials = np.empty_like(members)
-            for generation in range(generations + 1 if generations else 0):
-                count = min(n, counter.remaining) if generation else 0
-                trial_costs = counter(trials[:count]) if generation else costs
-                kernels.de_generation(members, costs, trials, trial_costs, count,
-                                      generation < generations, generation, others, uniform,
-                                      forced, self.crossover, self.factor,
-                                      *compiled)  # fmt: skip
+            step = functools.partial(
+                kernels.de_generation, members, costs, trials, others, uniform, forced,
+                self.crossover, self.factor, *compiled,
+            )  # fmt: skip
+            if generations:
+                step(costs, 0, True, 0)  # the first trials
+            for generation in range(1, generations + 1):
+                count = min(n, counter.limit - counter.used)
+                step(counter(trials[:count]), count, generation < generations, generation)
         else:
             self._generations(members, costs, counter, box, others, uniform, forced)
         # Members only ever improve, so the best member is the best row seen.

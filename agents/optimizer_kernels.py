@@ -225,9 +225,9 @@ if _numba is not None:
     # -- DE/rand/1/bin trials, greedy selection, and the distinct partners' mapping.
 
     @_numba.njit(cache=True, fastmath=False)
-    def de_generation(members, costs, trials, trial_costs, count, build, generation, picks,
-                      uniforms, genes, crossover, factor, periodic, lower, upper, width,
-                      inverse):  # fmt: skip
+    def de_generation(members, costs, trials, picks, uniforms, genes, crossover, factor,
+                      periodic, lower, upper, width, inverse, trial_costs, count, build,
+                      generation):  # fmt: skip
         # Greedy one-to-one selection of the first count trials (a trial as good as its
         # target replaces it); then, with build, the next trials by DE/rand/1/bin: the
         # mutant x_r1 + F (x_r2 - x_r3) where uniform < crossover or at the forced
@@ -276,9 +276,9 @@ if _numba is not None:
     # -- The PSO move and the personal bests' update.
 
     @_numba.njit(cache=True, fastmath=False)
-    def pso_generation(positions, velocities, best_positions, best_costs, costs, count, move,
-                       iteration, draws, cognitive, social, inertia, clamp, periodic, lower,
-                       upper, width, inverse):  # fmt: skip
+    def pso_generation(positions, velocities, best_positions, best_costs, draws, cognitive,
+                       social, inertia, clamp, periodic, lower, upper, width, inverse, costs,
+                       count, move, iteration):  # fmt: skip
         # A particle's personal best moves to its position where that is strictly better
         # (the first count particles); then, with move, v = w v + (r1 c1) arc(pbest, x)
         # + (r2 c2) arc(gbest, x), clamped, and x += v brought in; r1, r2 = pulls[0],

@@ -9,6 +9,7 @@ states none of PSO's parameters: these, the swarm size and the budget are [recon
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -155,14 +156,17 @@ class ParticleSwarm:
         kernels = optimizer_kernels.KERNELS
         compiled = None if kernels is None else optimizer_kernels.box_constants(box)
         if kernels is not None and compiled is not None:
-            # The same arithmetic, compiled: one call between two objective calls.
-            for iteration in range(iterations + 1 if iterations else 0):
-                count = min(n, counter.remaining) if iteration else 0
-                scored = counter(positions[:count]) if iteration else costs
-                kernels.pso_generation(positions, velocities, best_positions, best_costs, scored,
-                                       count, iteration < iterations, iteration, pulls,
-                                       self.cognitive, self.social, self.inertia, clamp,
-                                       *compiled)  # fmt: skip
+            # The same arithmetic, compiled: one call between two objective calls (the
+            # run's arrays and constants bound once).
+            generation = functools.partial(
+                kernels.pso_generation, positions, velocities, best_positions, best_costs, pulls,
+                self.cognitive, self.social, self.inertia, clamp, *compiled,
+            )  # fmt: skip
+            if iterations:
+                generation(costs, 0, True, 0)  # the first move
+            for iteration in range(1, iterations + 1):
+                count = min(n, counter.limit - counter.used)
+                generation(counter(positions[:count]), count, iteration < iterations, iteration)
         else:
             self._iterations(positions, velocities, best_positions, best_costs, counter, box,
                              pulls, clamp)  # fmt: skip
