@@ -208,17 +208,17 @@ class Colony:
         kernels = optimizer_kernels.KERNELS
         if self.compiled is None or kernels is None:
             return self.build_employed, self.employed_done, self.onlookers_done
-        employed_k, column, u, spin, partner = self._draws
+        column, u, spin, partner = self._draws
         sources, costs, trials, worn = self.sources, self.costs, self.trials, self.worn
         return (
-            functools.partial(kernels.abc_employed, sources, employed_k, column, u, worn,
+            functools.partial(kernels.abc_employed, sources, partner, column, u, worn,
                               *self.compiled),
             functools.partial(kernels.abc_employed_done, sources, costs, trials, self.wheels,
                               self.fitness is rank_fitness, spin, partner, column, u,
                               self.chosen, self.batch, worn, *self.compiled),
             functools.partial(kernels.abc_onlookers_done, sources, costs, trials, self.batch,
                               self.chosen, self._limit, self._every, worn, self.kept_cost,
-                              self.kept_x, employed_k, column, u, *self.compiled),
+                              self.kept_x, partner, column, u, *self.compiled),
         )  # fmt: skip
 
     def _draw(self, rng: np.random.Generator, cycles: int) -> None:
@@ -228,14 +228,14 @@ class Colony:
         column = rng.integers(dim, size=(cycles, 2, n))
         u = rng.uniform(-1.0, 1.0, size=(cycles, 2, n))
         spin = rng.random((cycles, n))
+        if self.compiled is not None:  # the kernels map the partners themselves
+            self._draws = (column, u, spin, partner)
+            return
         rows = np.arange(n)
         employed_k = partner[:, 0] + (partner[:, 0] >= rows)  # (cycles, n): partner k != i
-        if self.compiled is None:
-            target = rows * dim + column  # (cycles, 2, n): where each bee's x_ij goes
-            employed_k = employed_k * dim + column[:, 0]
-            self._draws = (employed_k, column, u, spin, partner, target)
-        else:
-            self._draws = (employed_k, column, u, spin, partner)
+        target = rows * dim + column  # (cycles, 2, n): where each bee's x_ij goes
+        employed_k = employed_k * dim + column[:, 0]
+        self._draws = (employed_k, column, u, spin, partner, target)
 
     def build_employed(self, batch: np.ndarray, scouts: int, count: int, cycle: int) -> None:
         """Scouts' rows to their sources, then the employed bees' neighbours (numpy).

@@ -82,25 +82,25 @@ if _numba is not None:
     # -- The employed bees' candidates.
 
     @_numba.njit(cache=True, fastmath=False)
-    def abc_employed(sources, partners, columns, factors, worn, periodic, lower, upper, width,
+    def abc_employed(sources, draws, columns, factors, worn, periodic, lower, upper, width,
                      inverse, batch, scouts, count, cycle):  # fmt: skip
         # The scouts' new sources batch[:scouts] go to sources[worn[:scouts]]; then rows
         # [scouts:scouts + count] of batch: source i with element column[i] moved by
-        # eq. 9 towards/away from source partner[i] (already mapped past i); partner,
-        # column and u are the cycle's rows of partners (cycles, n), columns and factors
-        # (cycles, 2, n; the employed bees' half 0). The run's constants come first
+        # eq. 9 towards/away from source k = draw[i] mapped past i; draw, column and u
+        # are the cycle's rows of draws, columns and factors (cycles, 2, n; the employed
+        # bees' half 0). The run's constants come first
         # (functools.partial binds them), then what changes between calls.
         dim = sources.shape[1]
         for a in range(scouts):
             sources[worn[a], :] = batch[a, :]
-        partner, column, u = partners[cycle], columns[cycle, 0], factors[cycle, 0]
+        draw, column, u = draws[cycle, 0], columns[cycle, 0], factors[cycle, 0]
         for i in range(count):
             row = scouts + i
             for d in range(dim):
                 batch[row, d] = sources[i, d]
-            j = column[i]
-            batch[row, j] = eq9(sources[i, j], sources[partner[i], j], u[i], periodic, lower,
-                                upper, width, inverse)  # fmt: skip
+            j, k = column[i], draw[i] + (draw[i] >= i)
+            batch[row, j] = eq9(sources[i, j], sources[k, j], u[i], periodic, lower, upper,
+                                width, inverse)  # fmt: skip
 
     # -- The employed phase's selection, then the onlookers' roulette and candidates.
 
@@ -168,7 +168,7 @@ if _numba is not None:
 
     @_numba.njit(cache=True, fastmath=False)
     def abc_onlookers_done(sources, costs, trials, candidates, chosen, limit, every, worn,
-                           kept_cost, kept_x, partners, columns, factors, periodic, lower,
+                           kept_cost, kept_x, draws, columns, factors, periodic, lower,
                            upper, width, inverse, candidate_costs, count, room, following,
                            cycle):  # fmt: skip
         # Each picked source keeps its best onlooker (the first bee on a tie) if that
@@ -218,7 +218,7 @@ if _numba is not None:
             for a in range(w):
                 trials[worn[a]] = 0
         if w == 0 and following:
-            abc_employed(sources, partners, columns, factors, worn, periodic, lower, upper,
+            abc_employed(sources, draws, columns, factors, worn, periodic, lower, upper,
                          width, inverse, candidates, 0, min(n, room), cycle)  # fmt: skip
         return w
 
