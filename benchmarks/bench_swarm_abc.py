@@ -5,10 +5,12 @@ Run: ``python benchmarks/bench_swarm_abc.py`` (defaults: 20 maps, seeds 0-19, fr
 ``--robots``, ``--width``, ``--height`` and planner options (``--decompose``,
 ``--budget``, ``--deadlock-patience``, ``--field-spacing``) change it. Lines printed:
 
+* ``start-up``: the process's first env reset on the first map, as a user's episode
+  starts (env, then planner): it pays numba's one-off start-up (~0.4 s) and loads the
+  observation kernels from numba's disk cache;
 * ``field``: the geodesic field build of the first map (100 goals): the first of the
-  process (numba's one-off start-up, about 1 s, and the solver's load from its disk
-  cache included) and the best of ``--field-repeats`` more (default 3), with the
-  solver and the load average;
+  process (the solver's load from its disk cache included) and the best of
+  ``--field-repeats`` more (default 3), with the solver and the load average;
 * ``warm-up``: an untimed 12-robot episode of 5 steps: the first planner step of a
   process loads (or compiles) the optimizer's numba kernels, a one-off cost printed
   here rather than charged to the first map's step times;
@@ -102,6 +104,10 @@ def main(argv: list[str] | None = None) -> None:
         for seed in args.seeds
     ]  # fmt: skip
     spacing = {} if args.field_spacing is None else {"field_spacing": args.field_spacing}
+    start = time.perf_counter()
+    abc_env.parallel_env(scenario=scenarios[0]).reset(seed=0)
+    print(f"start-up: first env reset of the process (numba's start-up, observation kernels "
+          f"from cache) {time.perf_counter() - start:.2f} s", flush=True)  # fmt: skip
     print(_field_line(scenarios[0], args.field_repeats, **spacing), flush=True)
     options = {"goal_metric": "geodesic", "decompose": args.decompose}
     start = time.perf_counter()
