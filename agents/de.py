@@ -243,11 +243,7 @@ class DifferentialEvolution:
                 kernels.de_generation, members, costs, trials, others, uniform, forced,
                 self.crossover, self.factor, *compiled,
             )  # fmt: skip
-            if generations:
-                step(costs, 0, True, 0)  # the first trials
-            for generation in range(1, generations + 1):
-                count = min(n, counter.limit - counter.used)
-                step(counter(trials[:count]), count, generation < generations, generation)
+            optimizer_kernels.run_generations(step, counter, trials, costs, generations)
         else:
             self._generations(members, costs, counter, box, others, uniform, forced)
         # Members only ever improve, so the best member is the best row seen.

@@ -22,7 +22,7 @@ import numpy as np
 
 from abc_env.kernels import import_numba
 
-__all__ = ["KERNELS", "Kernels", "box_constants"]
+__all__ = ["KERNELS", "Kernels", "box_constants", "run_generations"]
 
 
 class Kernels(NamedTuple):
@@ -46,6 +46,24 @@ def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
         return None
     lower, upper, width = box._same
     return bool(box.periodic), lower, upper, width, 1.0 / width
+
+
+def run_generations(
+    step: Any, counter: Any, population: np.ndarray, costs: np.ndarray, generations: int
+) -> None:
+    """Drive a DE or PSO generation kernel with its run's arrays bound (``functools.partial``).
+
+    ``step(scored, count, build, generation)`` selects with the first ``count`` costs
+    ``scored``, then (``build``) makes the next ``population``: first on the initial
+    ``costs`` (count 0), then after each of the ``generations`` objective calls, the last
+    one cut short to land on the budget of ``counter`` (an :class:`agents.search.Budget`).
+    """
+    if generations:
+        step(costs, 0, True, 0)
+    n = len(population)
+    for generation in range(1, generations + 1):
+        count = min(n, counter.limit - counter.used)
+        step(counter(population[:count]), count, generation < generations, generation)
 
 
 # The kernels are module-level functions, not closures made by a factory: numba's disk

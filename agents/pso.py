@@ -162,11 +162,7 @@ class ParticleSwarm:
                 kernels.pso_generation, positions, velocities, best_positions, best_costs, pulls,
                 self.cognitive, self.social, self.inertia, clamp, *compiled,
             )  # fmt: skip
-            if iterations:
-                generation(costs, 0, True, 0)  # the first move
-            for iteration in range(1, iterations + 1):
-                count = min(n, counter.limit - counter.used)
-                generation(counter(positions[:count]), count, iteration < iterations, iteration)
+            optimizer_kernels.run_generations(generation, counter, positions, costs, iterations)
         else:
             self._iterations(positions, velocities, best_positions, best_costs, counter, box,
                              pulls, clamp)  # fmt: skip
