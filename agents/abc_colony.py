@@ -65,7 +65,7 @@ def sorted_median(rows: np.ndarray) -> np.ndarray:
     """(m, k) rows sorted ascending -> (m,) medians, the values ``np.median(axis=1)`` gives.
 
     The middle element, or the mean of the two middle ones (``(a + b) / 2``, as
-    ``np.median``'s mean of two), without ``np.median``'s partition and checks (~30 us).
+    ``np.median``'s mean of two), without ``np.median``'s partition and checks.
     """
     k = rows.shape[1]
     if k % 2:

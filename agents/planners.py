@@ -369,9 +369,9 @@ class SwarmPlanner:
         self.last_headings = headings
         lengths = objective.step_lengths  # the free-space move of next_positions
         landed = objective.starts + np.stack([lengths * np.cos(sent), lengths * np.sin(sent)], -1)
-        gap = landed - objective.goals  # its length as np.linalg.norm computes it
-        arrive = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
-        arrive = arrive <= view.scenario.goal_tolerance
+        gap = landed - objective.goals
+        left = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])  # as np.linalg.norm
+        arrive = left <= view.scenario.goal_tolerance
         prediction[objective.moving] = np.where(arrive[:, None], objective.goals, landed)
         self.last_prediction = prediction
         moving = objective.moving.tolist()
