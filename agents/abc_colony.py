@@ -398,11 +398,8 @@ class Colony:
 
     def result(self) -> OptimizeResult:
         """The best source, or the best one a scout threw away if that was better."""
-        best = int(self.costs.argmin())
-        if self.kept_cost[0] < self.costs[best]:
+        used = self.counter.used
+        if self.kept_cost[0] < self.costs.min():
             return OptimizeResult(x=self.kept_x.copy(), cost=float(self.kept_cost[0]),
-                                  evaluations=self.counter.used)  # fmt: skip
-        return OptimizeResult(
-            x=self.sources[best].copy(), cost=float(self.costs[best]),
-            evaluations=self.counter.used,
-        )  # fmt: skip
+                                  evaluations=used)  # fmt: skip
+        return OptimizeResult.best_of(self.sources, self.costs, used)

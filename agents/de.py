@@ -247,10 +247,7 @@ class DifferentialEvolution:
         else:
             self._generations(members, costs, counter, box, others, uniform, forced)
         # Members only ever improve, so the best member is the best row seen.
-        best = int(costs.argmin())
-        return OptimizeResult(
-            x=members[best].copy(), cost=float(costs[best]), evaluations=counter.used
-        )
+        return OptimizeResult.best_of(members, costs, counter.used)
 
     def _generations(
         self,

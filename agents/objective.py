@@ -28,7 +28,6 @@ __all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveConfig", "ObjectiveTerm
 
 _FAR = 1e6  # a dummy segment this far away: every robot's reduction has one entry
 _SLACK = 1e-9  # culling keeps anything within reach plus this, world units
-_DEFAULT_CONFIG = ObjectiveConfig()  # frozen: one instance serves every default objective
 
 
 @dataclass(frozen=True)
@@ -127,11 +126,7 @@ class HeadingObjective:
     ) -> None:
         if not isinstance(view, WorldView):
             raise ValueError(f"view: expected a WorldView, got {type(view).__name__}")
-        if config is None and not overrides:
-            config = _DEFAULT_CONFIG
-        elif overrides or type(config) is not ObjectiveConfig:
-            config = configured(ObjectiveConfig, config, overrides)
-        self.config = config
+        self.config = config = configured(ObjectiveConfig, config, overrides)
         self.c_team, self.c_obs = config.c_team, config.c_obs
         self.goal_metric = goal_metric = config.goal_metric
         self.margin, self.obstacle_range = config.margin, config.obstacle_range

@@ -221,7 +221,6 @@ class SwarmPlanner:
                 f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
             )
         self._rng: np.random.Generator | None = None
-        self._box = headings_box(1)  # the last step's search box (one per number of robots)
         self._field: Any = None
         self._scenario: Scenario | None = None
         self._previous: dict[int, float] = {}
@@ -313,8 +312,7 @@ class SwarmPlanner:
         initial, used = (None, 0)
         if self.warm_start:
             initial, used = self._initial(objective)
-        box = self._box if len(self._box.lower) == objective.dim else headings_box(objective.dim)
-        self._box = box
+        box = headings_box(objective.dim)
         if self.iterations is None:
             result = self.optimizer.minimize(
                 objective.evaluate, box, self._rng, initial, budget=self.budget - used
@@ -369,9 +367,7 @@ class SwarmPlanner:
         self.last_headings = headings
         lengths = objective.step_lengths  # the free-space move of next_positions
         landed = objective.starts + np.stack([lengths * np.cos(sent), lengths * np.sin(sent)], -1)
-        gap = landed - objective.goals
-        left = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])  # as np.linalg.norm
-        arrive = left <= view.scenario.goal_tolerance
+        arrive = np.linalg.norm(landed - objective.goals, axis=1) <= view.scenario.goal_tolerance
         prediction[objective.moving] = np.where(arrive[:, None], objective.goals, landed)
         self.last_prediction = prediction
         moving = objective.moving.tolist()

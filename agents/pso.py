@@ -167,10 +167,7 @@ class ParticleSwarm:
             self._iterations(positions, velocities, best_positions, best_costs, counter, box,
                              pulls, clamp)  # fmt: skip
         # Personal bests only ever improve, so the best of them is the best row seen.
-        best = int(best_costs.argmin())
-        return OptimizeResult(
-            x=best_positions[best].copy(), cost=float(best_costs[best]), evaluations=counter.used
-        )
+        return OptimizeResult.best_of(best_positions, best_costs, counter.used)
 
     def _iterations(
         self,

@@ -85,9 +85,14 @@ def configured(
         config: an instance of ``kind``, or None for its defaults.
         overrides: field name -> value; the dataclass validates the result.
 
+    Without overrides this returns ``config`` itself, or one shared ``kind()`` (the
+    configs are frozen), so a per-step caller pays no validation.
+
     Raises:
         ValueError: for a ``config`` of another type or a name that is not a field.
     """
+    if not overrides and (config is None or isinstance(config, kind)):
+        return _default(kind) if config is None else config
     if config is None:
         config = kind()
     elif not isinstance(config, kind):
@@ -99,6 +104,13 @@ def configured(
             f"{unknown[0]}: not an option of {kind.__name__} (options: {', '.join(sorted(names))})"
         )
     return dataclasses.replace(config, **overrides) if overrides else config  # type: ignore[type-var]
+
+
+@functools.cache
+def _default(kind: type[_Config]) -> _Config:
+    """The one default instance of a frozen config type."""
+    return kind()
+
 
 Objective = Callable[[np.ndarray], np.ndarray]
 """A population objective: ``(P, D)`` float64 decision vectors -> ``(P,)`` costs."""
@@ -142,6 +154,12 @@ class OptimizeResult:
     x: np.ndarray
     cost: float
     evaluations: int
+
+    @classmethod
+    def best_of(cls, rows: np.ndarray, costs: np.ndarray, evaluations: int) -> OptimizeResult:
+        """The first row of least cost (a copy) among ``rows`` (n, D) with ``costs`` (n,)."""
+        best = int(costs.argmin())
+        return cls(x=rows[best].copy(), cost=float(costs[best]), evaluations=evaluations)
 
 
 @dataclass(frozen=True, eq=False)
@@ -309,7 +327,9 @@ def headings_box(dim: int) -> SearchBox:
 
     Boxes are immutable, so one box per ``dim`` is built and then reused.
     """
-    return _headings_box(check_int("dim", dim, minimum=1))
+    if type(dim) is not int or dim < 1:  # the usual call skips check_int's generic checks
+        dim = check_int("dim", dim, minimum=1)
+    return _headings_box(dim)
 
 
 @functools.lru_cache(maxsize=64)
