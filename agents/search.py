@@ -92,7 +92,7 @@ def configured(
         ValueError: for a ``config`` of another type or a name that is not a field.
     """
     if not overrides and (config is None or isinstance(config, kind)):
-        return _default(kind) if config is None else config
+        return _default(kind) if config is None else config  # type: ignore[arg-type]
     if config is None:
         config = kind()
     elif not isinstance(config, kind):
