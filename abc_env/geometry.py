@@ -13,6 +13,7 @@ import shapely
 
 __all__ = [
     "convex_pieces",
+    "norms",
     "point_polygon_distance",
     "point_segment_distance",
     "points_in_polygon",
@@ -24,6 +25,15 @@ __all__ = [
     "turn_offsets",
     "wrap_angle",
 ]
+
+
+def norms(vectors: np.ndarray) -> np.ndarray:
+    """(..., 2) vectors -> (...,) lengths, the values ``np.linalg.norm(vectors, axis=-1)`` gives.
+
+    The same arithmetic (``sqrt`` of the sum of squares along the last axis), without
+    ``np.linalg.norm``'s Python-level dispatch.
+    """
+    return np.sqrt(np.add.reduce(vectors * vectors, axis=-1))
 
 
 def polygon_problem(vertices: np.ndarray) -> str | None:

@@ -386,10 +386,14 @@ class Colony:
         """Scouts flown; the best-to-worst and best-to-median fitness ratios (medians)."""
         worst = median = np.nan
         if self.phases:
-            wheels = np.sort(self.wheels[: self.phases], axis=1)  # (phases, n), ascending
+            wheels = self.wheels[: self.phases]  # (phases, n), sorted ascending in place
+            wheels.sort(axis=1)
             best = wheels[:, -1]
-            pressure = np.stack([best / wheels[:, 0], best / sorted_median(wheels)])
-            worst, median = sorted_median(np.sort(pressure, axis=1))
+            pressure = np.empty((2, self.phases))  # best-to-worst, best-to-median
+            np.divide(best, wheels[:, 0], out=pressure[0])
+            np.divide(best, sorted_median(wheels), out=pressure[1])
+            pressure.sort(axis=1)
+            worst, median = sorted_median(pressure)
         return {
             "scouts_per_step": float(self.scouted),
             "selection_pressure": float(worst),

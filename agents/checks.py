@@ -16,7 +16,8 @@ def check_int(name: str, value: object, *, minimum: int | None = None) -> int:
         value: the value to check; bools are rejected.
         minimum: the smallest value allowed (inclusive), or None.
     """
-    if isinstance(value, bool) or not isinstance(value, Integral):
+    # A plain int skips the abstract Integral check (slow, and paid in every planner step).
+    if type(value) is not int and (isinstance(value, bool) or not isinstance(value, Integral)):
         raise ValueError(f"{name}: expected an integer, got {value!r}")
     if minimum is not None and value < minimum:
         raise ValueError(f"{name}: must be >= {minimum}, got {value!r}")

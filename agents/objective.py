@@ -185,8 +185,8 @@ class HeadingObjective:
             )  # (D, E)
         else:
             edge_distance = np.zeros((0, len(edges)))
-        disc_distance = _norm(p[:, None, :] - parked[None, :, :])  # (D, K)
-        vertex_distance = _norm(p[:, None, :] - vertices[None, :, :])
+        disc_distance = geometry.norms(p[:, None, :] - parked[None, :, :])  # (D, K)
+        vertex_distance = geometry.norms(p[:, None, :] - vertices[None, :, :])
         origin = as_complex(p)
         culled = cull(edge_distance, disc_distance, vertex_distance, s, tables, a, r, reach,
                       _SLACK)  # fmt: skip
@@ -255,7 +255,10 @@ class HeadingObjective:
     def next_positions(self, thetas: np.ndarray) -> np.ndarray:
         """(P, D, 2) positions after the move in free space (eq. 1-4), world units."""
         dx, dy = self.displacements(thetas)
-        return self.starts + np.stack([dx, dy], axis=-1)
+        positions = np.empty((*dx.shape, 2))  # starts + (dx, dy), filled per coordinate
+        np.add(self.starts[:, 0], dx, out=positions[..., 0])
+        np.add(self.starts[:, 1], dy, out=positions[..., 1])
+        return positions
 
     def _goal(self, moves: np.ndarray) -> np.ndarray:
         """(P, D) goal distance G(p') of each robot."""
@@ -413,11 +416,6 @@ class HeadingObjective:
         """(P, D) each robot's violation depth against obstacles, walls, parked robots."""
         moves = self._moves(self._checked(thetas))
         return self._static_depth(moves, self._clearance(moves))
-
-
-def _norm(vectors: np.ndarray) -> np.ndarray:
-    """(..., 2) -> (...,) lengths, as ``np.linalg.norm(vectors, axis=-1)`` computes them."""
-    return np.sqrt(np.add.reduce(vectors * vectors, axis=-1))
 
 
 _row_sum = functools.partial(np.add.reduce, axis=1)

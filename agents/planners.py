@@ -42,6 +42,7 @@ from abc_env.agents.search import (
     split_options,
     take_options,
 )
+from abc_env.geometry import norms
 from abc_env.scenario import Scenario
 from abc_env.world_view import WorldView
 
@@ -363,11 +364,9 @@ class SwarmPlanner:
             self.last_stats = dict.fromkeys(STEP_STATS)
         else:
             headings = self._optimized(objective)
-        sent = headings.astype(np.float64)
         self.last_headings = headings
-        lengths = objective.step_lengths  # the free-space move of next_positions
-        landed = objective.starts + np.stack([lengths * np.cos(sent), lengths * np.sin(sent)], -1)
-        arrive = np.linalg.norm(landed - objective.goals, axis=1) <= view.scenario.goal_tolerance
+        landed = objective.next_positions(headings.astype(np.float64)[None])[0]  # (D, 2)
+        arrive = norms(landed - objective.goals) <= view.scenario.goal_tolerance
         prediction[objective.moving] = np.where(arrive[:, None], objective.goals, landed)
         self.last_prediction = prediction
         moving = objective.moving.tolist()

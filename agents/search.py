@@ -327,9 +327,7 @@ def headings_box(dim: int) -> SearchBox:
 
     Boxes are immutable, so one box per ``dim`` is built and then reused.
     """
-    if type(dim) is not int or dim < 1:  # the usual call skips check_int's generic checks
-        dim = check_int("dim", dim, minimum=1)
-    return _headings_box(dim)
+    return _headings_box(check_int("dim", dim, minimum=1))
 
 
 @functools.lru_cache(maxsize=64)
