@@ -9,7 +9,6 @@ rand/1/bin, F = 0.5, CR = 0.9, the population and the budget are the textbook se
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -239,11 +238,10 @@ class DifferentialEvolution:
             # The same arithmetic, compiled: one call between two objective calls (the
             # run's arrays and constants bound once).
             trials = np.empty_like(members)
-            step = functools.partial(
-                kernels.de_generation, members, costs, trials, others, uniform, forced,
-                self.crossover, self.factor, *compiled,
-            )  # fmt: skip
-            optimizer_kernels.run_generations(step, counter, trials, costs, generations)
+            bound = (members, costs, trials, others, uniform, forced, self.crossover,
+                     self.factor, *compiled)  # fmt: skip
+            optimizer_kernels.run_generations(kernels.de_generation, bound, counter, trials,
+                                              generations)  # fmt: skip
         else:
             self._generations(members, costs, counter, box, others, uniform, forced)
         # Members only ever improve, so the best member is the best row seen.

@@ -16,6 +16,7 @@ numpy.
 
 from __future__ import annotations
 
+import functools
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -48,22 +49,44 @@ def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
     return bool(box.periodic), lower, upper, width, 1.0 / width
 
 
-def run_generations(
-    step: Any, counter: Any, population: np.ndarray, costs: np.ndarray, generations: int
-) -> None:
-    """Drive a DE or PSO generation kernel with its run's arrays bound (``functools.partial``).
+CLOCK_CALL, CLOCK_USED, CLOCK_ROWS, CLOCK_LIMIT, CLOCK_CALLS = range(5)
+"""The fields of a run's clock, an (5,) int64 array a kernel keeps between objective calls:
+the kernel call (0 first), the evaluations used, the rows it asked to be scored next,
+the evaluations allowed and the generations (or cycles) of the run."""
 
-    ``step(scored, count, build, generation)`` selects with the first ``count`` costs
-    ``scored``, then (``build``) makes the next ``population``: first on the initial
-    ``costs`` (count 0), then after each of the ``generations`` objective calls, the last
-    one cut short to land on the budget of ``counter`` (an :class:`agents.search.Budget`).
+_FLOAT64 = np.dtype(np.float64)
+_NOTHING = np.empty(0)  # the costs of the first kernel call, which nothing was scored for
+
+
+def run_generations(
+    kernel: Any, bound: tuple[Any, ...], counter: Any, population: np.ndarray, generations: int
+) -> None:
+    """Drive a DE or PSO generation kernel over ``generations`` objective calls.
+
+    The kernel is called with ``bound`` (the run's arrays and constants), the run's clock
+    and the costs of the rows of ``population`` it asked for. Each call selects with those
+    costs, then makes the next ``population`` and returns how many of its rows to score
+    next: a whole generation, or fewer to land on the budget of ``counter`` (an
+    :class:`agents.search.Budget`, which this loop brings up to date at its end). So
+    between two objective calls there is one compiled call and no Python bookkeeping.
+
+    Raises:
+        ValueError: if the objective returns costs of another shape than asked.
     """
-    if generations:
-        step(costs, 0, True, 0)
-    n = len(population)
-    for generation in range(1, generations + 1):
-        count = min(n, counter.limit - counter.used)
-        step(counter(population[:count]), count, generation < generations, generation)
+    if not generations:
+        return
+    clock = np.array([0, 0, 0, counter.limit - counter.used, generations], dtype=np.int64)
+    step = functools.partial(kernel, *bound, clock)
+    objective = counter.objective
+    rows = step(_NOTHING)
+    while rows > 0:
+        costs = objective(population[:rows])
+        if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64 or costs.ndim != 1:
+            costs = counter.checked(costs, rows)
+        rows = step(costs)
+    if rows < 0:
+        raise ValueError(f"objective: expected ({clock[CLOCK_ROWS]},) costs, got another length")
+    counter.record(int(clock[CLOCK_USED]))
 
 
 # The kernels are module-level functions, not closures made by a factory: numba's disk
@@ -96,6 +119,25 @@ if _numba is not None:
         # ArtificialBeeColony._step of one element: x + u (x - partner), brought in.
         return bring_in(arc(x, partner, periodic, width, inverse) * u + x,
                         periodic, lower, upper, width, inverse)  # fmt: skip
+
+    # -- A run's clock (CLOCK_* fields): the rows scored, and the rows asked next.
+
+    @_numba.njit(cache=True, fastmath=False, inline="always")
+    def clock_take(clock, scored):
+        # The rows the last call asked for, now scored: counted, and returned (-1 if the
+        # costs scored are not that many; the driver raises).
+        rows = clock[CLOCK_ROWS]
+        if len(scored) != rows:
+            return -1
+        clock[CLOCK_USED] += rows
+        return rows
+
+    @_numba.njit(cache=True, fastmath=False, inline="always")
+    def clock_ask(clock, n):
+        # Ask for up to n rows, as many as the budget has left; returns how many.
+        rows = min(n, clock[CLOCK_LIMIT] - clock[CLOCK_USED])
+        clock[CLOCK_ROWS] = rows
+        return rows
 
     # -- The employed bees' candidates.
 
@@ -244,19 +286,22 @@ if _numba is not None:
 
     @_numba.njit(cache=True, fastmath=False)
     def de_generation(members, costs, trials, picks, uniforms, genes, crossover, factor,
-                      periodic, lower, upper, width, inverse, trial_costs, count, build,
-                      generation):  # fmt: skip
-        # Greedy one-to-one selection of the first count trials (a trial as good as its
-        # target replaces it); then, with build, the next trials by DE/rand/1/bin: the
-        # mutant x_r1 + F (x_r2 - x_r3) where uniform < crossover or at the forced
-        # gene, the target's gene elsewhere; every gene brought in. others, uniform and
-        # forced are the generation's rows of picks, uniforms and genes.
+                      periodic, lower, upper, width, inverse, clock, trial_costs):  # fmt: skip
+        # Greedy one-to-one selection of the trials just scored (trial_costs: the rows of
+        # trials the clock asked for; a trial as good as its target replaces it); then,
+        # before the run's last selection, the next trials by DE/rand/1/bin: the mutant
+        # x_r1 + F (x_r2 - x_r3) where uniform < crossover or at the forced gene, the
+        # target's gene elsewhere; every gene brought in. others, uniform and forced are
+        # the generation's rows of picks, uniforms and genes. Returns the rows to score.
+        count = clock_take(clock, trial_costs)
         for i in range(count):
             if trial_costs[i] <= costs[i]:
                 members[i, :] = trials[i, :]
                 costs[i] = trial_costs[i]
-        if not build:
-            return
+        generation = clock[CLOCK_CALL]
+        clock[CLOCK_CALL] = generation + 1
+        if count < 0 or generation == clock[CLOCK_CALLS]:
+            return count if count < 0 else 0
         n, dim = members.shape
         others, uniform, forced = picks[generation], uniforms[generation], genes[generation]
         for i in range(n):
@@ -268,6 +313,7 @@ if _numba is not None:
                 else:
                     value = members[i, d]
                 trials[i, d] = bring_in(value, periodic, lower, upper, width, inverse)
+        return clock_ask(clock, n)
 
     @_numba.njit(cache=True, fastmath=False)
     def de_distinct(draws, picks):
@@ -295,19 +341,23 @@ if _numba is not None:
 
     @_numba.njit(cache=True, fastmath=False)
     def pso_generation(positions, velocities, best_positions, best_costs, draws, cognitive,
-                       social, inertia, clamp, periodic, lower, upper, width, inverse, costs,
-                       count, move, iteration):  # fmt: skip
+                       social, inertia, clamp, periodic, lower, upper, width, inverse, clock,
+                       costs):  # fmt: skip
         # A particle's personal best moves to its position where that is strictly better
-        # (the first count particles); then, with move, v = w v + (r1 c1) arc(pbest, x)
-        # + (r2 c2) arc(gbest, x), clamped, and x += v brought in; r1, r2 = pulls[0],
-        # pulls[1], pulls = draws[iteration]; gbest is the first particle of least best
-        # cost (argmin).
+        # (costs: the rows of positions the clock asked for); then, before the run's last
+        # selection, v = w v + (r1 c1) arc(pbest, x) + (r2 c2) arc(gbest, x), clamped,
+        # and x += v brought in; r1, r2 = pulls[0], pulls[1], pulls = draws[iteration];
+        # gbest is the first particle of least best cost (argmin). Returns the rows to
+        # score.
+        count = clock_take(clock, costs)
         for i in range(count):
             if costs[i] < best_costs[i]:
                 best_positions[i, :] = positions[i, :]
                 best_costs[i] = costs[i]
-        if not move:
-            return
+        iteration = clock[CLOCK_CALL]
+        clock[CLOCK_CALL] = iteration + 1
+        if count < 0 or iteration == clock[CLOCK_CALLS]:
+            return count if count < 0 else 0
         n, dim = positions.shape
         pulls = draws[iteration]
         leader = 0
@@ -325,6 +375,7 @@ if _numba is not None:
                 v = max(min(v, clamp[d]), -clamp[d])
                 velocities[i, d] = v
                 positions[i, d] = bring_in(x + v, periodic, lower, upper, width, inverse)
+        return clock_ask(clock, n)
 
     KERNELS = Kernels(abc_employed, abc_employed_done, abc_onlookers_done, de_generation,
                       de_distinct, pso_generation)  # fmt: skip

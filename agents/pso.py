@@ -9,7 +9,6 @@ states none of PSO's parameters: these, the swarm size and the budget are [recon
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -158,11 +157,10 @@ class ParticleSwarm:
         if kernels is not None and compiled is not None:
             # The same arithmetic, compiled: one call between two objective calls (the
             # run's arrays and constants bound once).
-            generation = functools.partial(
-                kernels.pso_generation, positions, velocities, best_positions, best_costs, pulls,
-                self.cognitive, self.social, self.inertia, clamp, *compiled,
-            )  # fmt: skip
-            optimizer_kernels.run_generations(generation, counter, positions, costs, iterations)
+            bound = (positions, velocities, best_positions, best_costs, pulls, self.cognitive,
+                     self.social, self.inertia, clamp, *compiled)  # fmt: skip
+            optimizer_kernels.run_generations(kernels.pso_generation, bound, counter, positions,
+                                              iterations)  # fmt: skip
         else:
             self._iterations(positions, velocities, best_positions, best_costs, counter, box,
                              pulls, clamp)  # fmt: skip

@@ -367,11 +367,7 @@ class Budget:
         count = len(population)
         if count > self.limit - self.used:
             raise RuntimeError(f"budget: {count} rows asked, {self.remaining} left")
-        costs = self._objective(population)
-        if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64:
-            costs = np.asarray(costs, dtype=np.float64)
-        if costs.ndim != 1 or len(costs) != count:
-            raise ValueError(f"objective: expected ({count},) costs, got shape {costs.shape}")
+        costs = self.checked(self._objective(population), count)
         self.used += count
         if count and self.track_best:
             best = int(costs.argmin())
@@ -380,6 +376,35 @@ class Budget:
                 self.best_cost = cost
                 self.best_x = population[best].copy()
         return costs
+
+    @property
+    def objective(self) -> Objective:
+        """The objective, for a compiled loop that counts its rows itself (:meth:`record`)."""
+        return self._objective
+
+    def checked(self, costs: Any, count: int) -> np.ndarray:
+        """``costs`` as a (count,) float64 array.
+
+        Raises:
+            ValueError: naming the shape, for costs of another shape.
+        """
+        if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64:
+            costs = np.asarray(costs, dtype=np.float64)
+        if costs.ndim != 1 or len(costs) != count:
+            raise ValueError(f"objective: expected ({count},) costs, got shape {costs.shape}")
+        return costs
+
+    def record(self, rows: int) -> None:
+        """Count ``rows`` scored by a loop that called :attr:`objective` itself.
+
+        Only for a budget that does not track the best row (it never saw the rows).
+
+        Raises:
+            RuntimeError: past the limit, or for a budget that tracks the best row.
+        """
+        if self.track_best or rows > self.limit - self.used:
+            raise RuntimeError(f"budget: {rows} rows recorded, {self.remaining} left")
+        self.used += rows
 
     def result(self) -> OptimizeResult:
         """The best row seen so far as an :class:`OptimizeResult`."""

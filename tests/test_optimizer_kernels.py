@@ -124,3 +124,38 @@ def test_kernels_are_loaded_from_numba_s_disk_cache_in_a_new_process():
     # filled the cache, a fresh one must load every kernel it uses from it.
     hits, misses, runs = second_process_cache_counts(_CACHE_PROBE)
     assert hits >= 4 and misses == 0, runs
+
+
+class _Shrinking:
+    """A sphere objective whose ``bad_call``-th call returns one cost too few."""
+
+    def __init__(self, bad_call: int) -> None:
+        self.calls, self.bad_call = 0, bad_call
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        self.calls += 1
+        costs = sphere(x)
+        return costs[:-1] if self.calls == self.bad_call else costs
+
+
+@pytest.mark.parametrize("name", ["abc", "de", "pso"])
+def test_compiled_loops_refuse_costs_of_another_length(name):
+    for bad_call in (1, 2, 5):  # the initial population's call, then the loop's
+        with pytest.raises(ValueError, match=r"expected \(\d+,\) costs"):
+            OPTIMIZERS[name]().minimize(_Shrinking(bad_call), BOXES["headings"],
+                                        np.random.default_rng(0))  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["abc", "de", "pso"])
+def test_compiled_loops_take_costs_of_any_real_type_as_numpy_does(name, monkeypatch):
+    def as_list(x: np.ndarray) -> list[float]:
+        return sphere(x).tolist()
+
+    def as_float32(x: np.ndarray) -> np.ndarray:
+        return sphere(x).astype(np.float32)
+
+    box = BOXES["clip"]
+    runs = {f.__name__: _run(OPTIMIZERS[name], f, box, 3, None) for f in (as_list, as_float32)}
+    monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
+    assert runs == {f.__name__: _run(OPTIMIZERS[name], f, box, 3, None) for f in (as_list, as_float32)}
+    assert runs["as_list"][2] == OPTIMIZERS[name]().budget  # the whole budget was spent
