@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -173,53 +172,56 @@ class Colony:
         self._box, self._limit, self._every = box, limit, every
         self._draw(rng, cycles)
         self.wheels = np.empty((cycles, n))
-        build_employed, employed_done, onlookers_done = self._phases()
+        if self.compiled is not None and optimizer_kernels.KERNELS is not None:
+            if cycles:
+                self._run_compiled(rng, cycles)
+            return
         count = min(n, counter.remaining) if cycles else 0
-        build_employed(batch, 0, count, 0)
+        self.build_employed(batch, 0, count, 0)
         scouts = 0  # rows of scouts at the head of the next call
         for cycle in range(cycles):
             scored = counter(batch[: scouts + count])
             onlook = min(n, counter.limit - counter.used)
-            employed_done(scored, scouts, count, onlook, cycle)
+            self.employed_done(scored, scouts, count, onlook, cycle)
             if onlook == 0:
                 break
             self.phases += 1
             scored = counter(batch[:onlook])
             room = counter.limit - counter.used
             following = cycle + 1 < cycles
-            scouts = int(onlookers_done(scored, onlook, room, following, cycle + 1))
+            scouts = self.onlookers_done(scored, onlook, room, following, cycle + 1)
             count = min(n, room - scouts) if following else 0
             if scouts:
                 batch[:scouts] = box.uniform(rng, scouts)
                 self.scouted += scouts
-                build_employed(batch, scouts, count, cycle + 1)  # the scouts' sources too
+                self.build_employed(batch, scouts, count, cycle + 1)  # the scouts' sources too
                 if count == 0:
                     self.costs[self.worn[:scouts]] = counter(batch[:scouts])
                     break
             elif count == 0:
                 break
 
-    def _phases(self) -> tuple[Callable[..., Any], Callable[..., Any], Callable[..., Any]]:
-        """This run's :meth:`build_employed`, :meth:`employed_done`, :meth:`onlookers_done`.
+    def _run_compiled(self, rng: np.random.Generator, cycles: int) -> None:
+        """:meth:`run`'s loop on the compiled kernels (``optimizer_kernels.abc_scored``).
 
-        On the compiled path, the kernels with the run's arrays and constants bound
-        (``functools.partial``), so a phase costs one call; else the numpy methods.
+        The same phases with bit-identical results: the kernels keep the loop's counts
+        in the run's clock, so between two objective calls only one compiled call runs;
+        the scouts' rows are drawn from ``rng`` when the kernel asks for them.
         """
         kernels = optimizer_kernels.KERNELS
-        if self.compiled is None or kernels is None:
-            return self.build_employed, self.employed_done, self.onlookers_done
+        assert kernels is not None  # run checked both
+        assert self.compiled is not None
         column, u, spin, partner = self._draws
-        sources, costs, trials, worn = self.sources, self.costs, self.trials, self.worn
-        return (
-            functools.partial(kernels.abc_employed, sources, partner, column, u, worn,
-                              *self.compiled),
-            functools.partial(kernels.abc_employed_done, sources, costs, trials, self.wheels,
-                              self.fitness is rank_fitness, spin, partner, column, u,
-                              self.chosen, self.batch, worn, *self.compiled),
-            functools.partial(kernels.abc_onlookers_done, sources, costs, trials, self.batch,
-                              self.chosen, self._limit, self._every, worn, self.kept_cost,
-                              self.kept_x, partner, column, u, *self.compiled),
-        )  # fmt: skip
+        sources, worn, batch = self.sources, self.worn, self.batch
+        bound = (sources, self.costs, self.trials, self.wheels, self.fitness is rank_fitness,
+                 spin, partner, column, u, self.chosen, batch, worn, self.kept_cost,
+                 self.kept_x, self._limit, self._every, *self.compiled)  # fmt: skip
+        place = functools.partial(kernels.abc_scouts_placed, sources, partner, column, u, worn,
+                                  *self.compiled, batch)  # fmt: skip
+        clock = optimizer_kernels.drive(kernels.abc_scored, bound, self.counter, batch, cycles,
+                                        rng, place)  # fmt: skip
+        self.scouted += int(clock[optimizer_kernels.ABC_SCOUTED])
+        self.phases = int(clock[optimizer_kernels.ABC_PHASES])
 
     def _draw(self, rng: np.random.Generator, cycles: int) -> None:
         """Every cycle's random numbers; on numpy, eq. 9's flat indices i * D + j."""

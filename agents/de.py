@@ -240,8 +240,9 @@ class DifferentialEvolution:
             trials = np.empty_like(members)
             bound = (members, costs, trials, others, uniform, forced, self.crossover,
                      self.factor, *compiled)  # fmt: skip
-            optimizer_kernels.run_generations(kernels.de_generation, bound, counter, trials,
-                                              generations)  # fmt: skip
+            if generations:
+                optimizer_kernels.drive(kernels.de_generation, bound, counter, trials,
+                                        generations)  # fmt: skip
         else:
             self._generations(members, costs, counter, box, others, uniform, forced)
         # Members only ever improve, so the best member is the best row seen.

@@ -17,21 +17,21 @@ numpy.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from abc_env.kernels import import_numba
 
-__all__ = ["KERNELS", "Kernels", "box_constants", "run_generations"]
+__all__ = ["KERNELS", "Kernels", "box_constants", "drive"]
 
 
 class Kernels(NamedTuple):
     """The compiled functions (each one's contract is the comment at its top)."""
 
-    abc_employed: Any
-    abc_employed_done: Any
-    abc_onlookers_done: Any
+    abc_scored: Any
+    abc_scouts_placed: Any
     de_generation: Any
     de_distinct: Any
     pso_generation: Any
@@ -50,43 +50,83 @@ def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
 
 
 CLOCK_CALL, CLOCK_USED, CLOCK_ROWS, CLOCK_LIMIT, CLOCK_CALLS = range(5)
-"""The fields of a run's clock, an (5,) int64 array a kernel keeps between objective calls:
-the kernel call (0 first), the evaluations used, the rows it asked to be scored next,
-the evaluations allowed and the generations (or cycles) of the run."""
+"""The fields of a run's clock, a (:data:`CLOCK_SIZE`,) int64 array its kernel keeps between
+objective calls: the generation of the next candidates (DE, PSO; ABC counts its first call
+there), the evaluations used, the rows asked to be scored next, the evaluations allowed
+and the generations (or ABC's cycles) of the run."""
+
+ABC_PHASE, ABC_CYCLE, ABC_SCOUTS, ABC_COUNT, ABC_PHASES, ABC_SCOUTED = range(5, 11)
+"""ABC's fields of the clock: the phase whose rows are asked for (:data:`ABC_EMPLOYED`,
+:data:`ABC_ONLOOKERS` or :data:`ABC_LAST_SCOUTS`), its cycle, the scouts' rows at the head
+of the batch, the employed bees' rows after them, the onlooker phases run and the scouts
+flown."""
+
+ABC_EMPLOYED, ABC_ONLOOKERS, ABC_LAST_SCOUTS = range(3)
+CLOCK_SIZE = 11
+SCOUTS_DUE = -2
+"""What an ABC kernel returns when scouts fly: the driver draws ``rng.random`` into the
+first ``clock[ABC_SCOUTS]`` rows of the batch and calls the placing kernel, which maps
+them into the box (as ``rng.uniform`` would have drawn them) and returns the rows to
+score."""
 
 _FLOAT64 = np.dtype(np.float64)
 _NOTHING = np.empty(0)  # the costs of the first kernel call, which nothing was scored for
 
 
-def run_generations(
-    kernel: Any, bound: tuple[Any, ...], counter: Any, population: np.ndarray, generations: int
-) -> None:
-    """Drive a DE or PSO generation kernel over ``generations`` objective calls.
+def drive(
+    kernel: Any,
+    bound: tuple[Any, ...],
+    counter: Any,
+    batch: np.ndarray,
+    rounds: int,
+    rng: np.random.Generator | None = None,
+    place: Callable[[np.ndarray], int] | None = None,
+) -> np.ndarray:
+    """Drive an optimizer kernel over its run: one compiled call between two objective calls.
 
     The kernel is called with ``bound`` (the run's arrays and constants), the run's clock
-    and the costs of the rows of ``population`` it asked for. Each call selects with those
-    costs, then makes the next ``population`` and returns how many of its rows to score
-    next: a whole generation, or fewer to land on the budget of ``counter`` (an
-    :class:`agents.search.Budget`, which this loop brings up to date at its end). So
-    between two objective calls there is one compiled call and no Python bookkeeping.
+    and the costs of the rows of ``batch`` it asked for (none on the first call). Each
+    call selects with those costs, makes the next candidates in ``batch`` and returns how
+    many of its rows to score next (a whole population, or fewer to land on the budget
+    of ``counter``, an :class:`agents.search.Budget` brought up to date at the end), 0
+    when the run is over, or :data:`SCOUTS_DUE` (then the scouts' rows are drawn from
+    ``rng`` and ``place(clock)`` returns the rows to score). So no Python bookkeeping
+    runs between objective calls.
+
+    Args:
+        kernel: the compiled step (``abc_scored``, ``de_generation``, ``pso_generation``).
+        bound: its leading arguments, the run's arrays and constants.
+        counter: the run's budget; its objective scores ``batch``'s rows.
+        batch: the candidates' array whose first rows the kernel asks to be scored.
+        rounds: the generations (or cycles) of the run, >= 1.
+        rng: ABC's generator for the scouts' rows (None: scouts are never due).
+        place: ABC's placing kernel, ``(clock) -> rows``, called after the scouts' draw.
+
+    Returns:
+        The run's clock at its end.
 
     Raises:
         ValueError: if the objective returns costs of another shape than asked.
     """
-    if not generations:
-        return
-    clock = np.array([0, 0, 0, counter.limit - counter.used, generations], dtype=np.int64)
+    clock = np.zeros(CLOCK_SIZE, dtype=np.int64)
+    clock[CLOCK_LIMIT], clock[CLOCK_CALLS] = counter.limit - counter.used, rounds
     step = functools.partial(kernel, *bound, clock)
     objective = counter.objective
     rows = step(_NOTHING)
-    while rows > 0:
-        costs = objective(population[:rows])
-        if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64 or costs.ndim != 1:
-            costs = counter.checked(costs, rows)
-        rows = step(costs)
-    if rows < 0:
-        raise ValueError(f"objective: expected ({clock[CLOCK_ROWS]},) costs, got another length")
+    while rows:
+        if rows > 0:
+            costs = objective(batch[:rows])
+            if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64 or costs.ndim != 1:
+                costs = counter.checked(costs, rows)
+            rows = step(costs)
+        elif rows == SCOUTS_DUE and rng is not None and place is not None:
+            rng.random(out=batch[: clock[ABC_SCOUTS]])
+            rows = place(clock)
+        else:
+            asked = clock[CLOCK_ROWS]
+            raise ValueError(f"objective: expected ({asked},) costs, got another length")
     counter.record(int(clock[CLOCK_USED]))
+    return clock
 
 
 # The kernels are module-level functions, not closures made by a factory: numba's disk
@@ -282,6 +322,82 @@ if _numba is not None:
                          width, inverse, candidates, 0, min(n, room), cycle)  # fmt: skip
         return w
 
+    # -- ABC's run: the phases in turn, one call between two objective calls.
+
+    @_numba.njit(cache=True, fastmath=False)
+    def abc_scored(sources, costs, trials, wheels, rank, spins, draws, columns, factors, chosen,
+                   batch, worn, kept_cost, kept_x, limit, every, periodic, lower, upper, width,
+                   inverse, clock, scored):  # fmt: skip
+        # agents.abc_colony.Colony.run's loop between two objective calls: scored holds the
+        # costs of the rows of batch the clock asked for, of the phase clock[ABC_PHASE].
+        # The employed bees' (and the scouts' at their head): abc_employed_done, then the
+        # onlookers' rows; the onlookers': abc_onlookers_done, then the next cycle's
+        # employed rows, or SCOUTS_DUE (abc_scouts_placed follows once they are drawn);
+        # the last scouts': their costs. The first call (clock[CLOCK_CALL] 0, nothing
+        # scored) makes the first cycle's employed rows. Returns the rows to score next,
+        # 0 at the end of the run, -1 for costs of another length.
+        n = len(costs)
+        rows = clock_take(clock, scored)
+        phase, cycle = clock[ABC_PHASE], clock[ABC_CYCLE]
+        if rows < 0:
+            return -1
+        if clock[CLOCK_CALL] == 0:
+            clock[CLOCK_CALL] = 1
+            count = clock_ask(clock, n)
+            clock[ABC_COUNT] = count
+            abc_employed(sources, draws, columns, factors, worn, periodic, lower, upper, width,
+                         inverse, batch, 0, count, 0)  # fmt: skip
+            return count
+        if phase == ABC_EMPLOYED:
+            onlook = min(n, clock[CLOCK_LIMIT] - clock[CLOCK_USED])
+            abc_employed_done(sources, costs, trials, wheels, rank, spins, draws, columns,
+                              factors, chosen, batch, worn, periodic, lower, upper, width,
+                              inverse, scored, clock[ABC_SCOUTS], clock[ABC_COUNT], onlook,
+                              cycle)  # fmt: skip
+            if onlook == 0:
+                return 0
+            clock[ABC_PHASES] += 1
+            clock[ABC_PHASE] = ABC_ONLOOKERS
+            clock[CLOCK_ROWS] = onlook
+            return onlook
+        if phase == ABC_LAST_SCOUTS:
+            for a in range(rows):
+                costs[worn[a]] = scored[a]
+            return 0
+        room = clock[CLOCK_LIMIT] - clock[CLOCK_USED]
+        following = cycle + 1 < clock[CLOCK_CALLS]
+        scouts = abc_onlookers_done(sources, costs, trials, batch, chosen, limit, every, worn,
+                                    kept_cost, kept_x, draws, columns, factors, periodic,
+                                    lower, upper, width, inverse, scored, rows, room,
+                                    following, cycle + 1)  # fmt: skip
+        count = min(n, room - scouts) if following else 0
+        clock[ABC_CYCLE], clock[ABC_SCOUTS], clock[ABC_COUNT] = cycle + 1, scouts, count
+        if scouts:
+            clock[ABC_SCOUTED] += scouts
+            return SCOUTS_DUE
+        clock[ABC_PHASE] = ABC_EMPLOYED
+        clock[CLOCK_ROWS] = count
+        return count
+
+    @_numba.njit(cache=True, fastmath=False)
+    def abc_scouts_placed(sources, draws, columns, factors, worn, periodic, lower, upper, width,
+                          inverse, batch, clock):  # fmt: skip
+        # After abc_scored returned SCOUTS_DUE and rng.random was drawn into
+        # batch[:clock[ABC_SCOUTS]]: each value u becomes lower + width * u (the value
+        # rng.uniform(lower, upper) makes of the same draw), the rows become their
+        # sources and the employed rows of the cycle follow them (abc_employed); with
+        # none (the run's last rows), only the scouts are scored. Returns the rows to
+        # score.
+        scouts, count = clock[ABC_SCOUTS], clock[ABC_COUNT]
+        for a in range(scouts):
+            for d in range(batch.shape[1]):
+                batch[a, d] = lower + width * batch[a, d]
+        abc_employed(sources, draws, columns, factors, worn, periodic, lower, upper, width,
+                     inverse, batch, scouts, count, clock[ABC_CYCLE])  # fmt: skip
+        clock[ABC_PHASE] = ABC_EMPLOYED if count else ABC_LAST_SCOUTS
+        clock[CLOCK_ROWS] = scouts + count
+        return scouts + count
+
     # -- DE/rand/1/bin trials, greedy selection, and the distinct partners' mapping.
 
     @_numba.njit(cache=True, fastmath=False)
@@ -377,5 +493,5 @@ if _numba is not None:
                 positions[i, d] = bring_in(x + v, periodic, lower, upper, width, inverse)
         return clock_ask(clock, n)
 
-    KERNELS = Kernels(abc_employed, abc_employed_done, abc_onlookers_done, de_generation,
-                      de_distinct, pso_generation)  # fmt: skip
+    KERNELS = Kernels(abc_scored, abc_scouts_placed, de_generation, de_distinct,
+                      pso_generation)  # fmt: skip

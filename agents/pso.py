@@ -159,8 +159,9 @@ class ParticleSwarm:
             # run's arrays and constants bound once).
             bound = (positions, velocities, best_positions, best_costs, pulls, self.cognitive,
                      self.social, self.inertia, clamp, *compiled)  # fmt: skip
-            optimizer_kernels.run_generations(kernels.pso_generation, bound, counter, positions,
-                                              iterations)  # fmt: skip
+            if iterations:
+                optimizer_kernels.drive(kernels.pso_generation, bound, counter, positions,
+                                        iterations)  # fmt: skip
         else:
             self._iterations(positions, velocities, best_positions, best_costs, counter, box,
                              pulls, clamp)  # fmt: skip
