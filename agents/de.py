@@ -41,7 +41,9 @@ def _distinct_others(rng: np.random.Generator, rounds: int, n: int, count: int) 
     """
     picks = np.empty((rounds, n, count), dtype=np.int64)
     if optimizer_kernels.KERNELS is not None:  # the same draws, mapped by compiled loops
-        draws = np.stack([rng.integers(n - 1 - m, size=(rounds, n)) for m in range(count)])
+        draws = np.empty((count, rounds, n), dtype=np.int64)
+        for m in range(count):
+            draws[m] = rng.integers(n - 1 - m, size=(rounds, n))
         optimizer_kernels.KERNELS.de_distinct(draws, picks)
         return picks
     excluded = np.broadcast_to(np.arange(n)[None, :, None], (rounds, n, 1))

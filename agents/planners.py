@@ -289,7 +289,7 @@ class SwarmPlanner:
         direct = _goal_directions(objective)
         headings = direct[None, :] + self._scan_offsets[:, None]  # (scan, D)
         own, static = objective.robot_costs_and_violation(headings)
-        alone = headings[np.argmin(own, axis=0), np.arange(objective.dim)]
+        alone = headings[own.argmin(axis=0), np.arange(objective.dim)]
         ordered = prioritized_headings(objective, headings, own, static)
         rows = np.empty((4, objective.dim))
         rows[0], rows[1], rows[2] = direct, alone, ordered

@@ -431,7 +431,7 @@ def initial_population(
             raise ValueError(f"initial: expected shape (m, {box.dim}), got {initial.shape}")
         if len(initial) > size:
             raise ValueError(f"initial: at most {size} rows (the population), got {len(initial)}")
-        if not np.all(np.isfinite(initial)):
+        if not np.isfinite(initial).all():
             raise ValueError("initial: non-finite values")
         population[: len(initial)] = box.project(initial)
     return population
