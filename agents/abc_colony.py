@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from abc_env.agents import optimizer_kernels
+from abc_env.agents import optimizer_kernels, optimizer_loop
 from abc_env.agents.search import (
     Budget,
     OptimizeResult,
@@ -218,7 +218,7 @@ class Colony:
                  self.kept_x, self._limit, self._every, *self.compiled)  # fmt: skip
         place = functools.partial(kernels.abc_scouts_placed, sources, partner, column, u, worn,
                                   *self.compiled, batch)  # fmt: skip
-        clock = optimizer_kernels.drive(kernels.abc_scored, bound, self.counter, batch, cycles,
+        clock = optimizer_loop.drive(kernels.abc_scored, bound, self.counter, batch, cycles,
                                         rng, place)  # fmt: skip
         self.scouted += int(clock[optimizer_kernels.ABC_SCOUTED])
         self.phases = int(clock[optimizer_kernels.ABC_PHASES])

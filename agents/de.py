@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from abc_env.agents import optimizer_kernels
+from abc_env.agents import optimizer_kernels, optimizer_loop
 from abc_env.agents.checks import check_int, check_real
 from abc_env.agents.search import (
     BUDGET,
@@ -243,7 +243,7 @@ class DifferentialEvolution:
             bound = (members, costs, trials, others, uniform, forced, self.crossover,
                      self.factor, *compiled)  # fmt: skip
             if generations:
-                optimizer_kernels.drive(kernels.de_generation, bound, counter, trials,
+                optimizer_loop.drive(kernels.de_generation, bound, counter, trials,
                                         generations)  # fmt: skip
         else:
             self._generations(members, costs, counter, box, others, uniform, forced)

@@ -7,6 +7,8 @@ These kernels do the same arithmetic as loops, in the same order per element and
 no fast-math, so they give bit-identical populations (a test compares the two paths
 on several seeds and objectives). Every random number is still drawn by the callers
 from their numpy Generator, exactly as on the numpy path; the kernels only compute.
+Between two objective calls one kernel call runs (:func:`agents.optimizer_loop.drive`),
+keeping the loop's counts in the run's clock.
 
 They cover boxes whose dimensions share one pair of bounds and that either clip or wrap
 around a centred interval (the headings' (-pi, pi]); the optimizers use numpy for any
@@ -16,15 +18,13 @@ numpy.
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from abc_env.kernels import import_numba
 
-__all__ = ["KERNELS", "Kernels", "box_constants", "drive"]
+__all__ = ["CLOCK_SIZE", "KERNELS", "SCOUTS_DUE", "Kernels", "box_constants"]
 
 
 class Kernels(NamedTuple):
@@ -37,18 +37,8 @@ class Kernels(NamedTuple):
     pso_generation: Any
 
 
-def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
-    """``(periodic, lower, upper, width, 1 / width)`` of a box the kernels cover, else None.
-
-    Args:
-        box: an :class:`agents.search.SearchBox`.
-    """
-    if not box.uniform_bounds or (box.periodic and not box._centred):
-        return None
-    lower, upper, width = box._same
-    return bool(box.periodic), lower, upper, width, 1.0 / width
-
-
+# The clock's layout is declared here, beside the kernels that read it: numba freezes
+# these globals into its cached machine code, which it recompiles when this file changes.
 CLOCK_CALL, CLOCK_USED, CLOCK_ROWS, CLOCK_LIMIT, CLOCK_CALLS = range(5)
 """The fields of a run's clock, a (:data:`CLOCK_SIZE`,) int64 array its kernel keeps between
 objective calls: the generation of the next candidates (DE, PSO; ABC counts its first call
@@ -64,69 +54,22 @@ flown."""
 ABC_EMPLOYED, ABC_ONLOOKERS, ABC_LAST_SCOUTS = range(3)
 CLOCK_SIZE = 11
 SCOUTS_DUE = -2
-"""What an ABC kernel returns when scouts fly: the driver draws ``rng.random`` into the
-first ``clock[ABC_SCOUTS]`` rows of the batch and calls the placing kernel, which maps
-them into the box (as ``rng.uniform`` would have drawn them) and returns the rows to
-score."""
-
-_FLOAT64 = np.dtype(np.float64)
-_NOTHING = np.empty(0)  # the costs of the first kernel call, which nothing was scored for
+"""What an ABC kernel returns when scouts fly: the driver
+(:func:`agents.optimizer_loop.drive`) draws ``rng.random`` into the first
+``clock[ABC_SCOUTS]`` rows of the batch and calls the placing kernel, which maps them into
+the box (as ``rng.uniform`` would have drawn them) and returns the rows to score."""
 
 
-def drive(
-    kernel: Any,
-    bound: tuple[Any, ...],
-    counter: Any,
-    batch: np.ndarray,
-    rounds: int,
-    rng: np.random.Generator | None = None,
-    place: Callable[[np.ndarray], int] | None = None,
-) -> np.ndarray:
-    """Drive an optimizer kernel over its run: one compiled call between two objective calls.
-
-    The kernel is called with ``bound`` (the run's arrays and constants), the run's clock
-    and the costs of the rows of ``batch`` it asked for (none on the first call). Each
-    call selects with those costs, makes the next candidates in ``batch`` and returns how
-    many of its rows to score next (a whole population, or fewer to land on the budget
-    of ``counter``, an :class:`agents.search.Budget` brought up to date at the end), 0
-    when the run is over, or :data:`SCOUTS_DUE` (then the scouts' rows are drawn from
-    ``rng`` and ``place(clock)`` returns the rows to score). So no Python bookkeeping
-    runs between objective calls.
+def box_constants(box: Any) -> tuple[bool, float, float, float, float] | None:
+    """``(periodic, lower, upper, width, 1 / width)`` of a box the kernels cover, else None.
 
     Args:
-        kernel: the compiled step (``abc_scored``, ``de_generation``, ``pso_generation``).
-        bound: its leading arguments, the run's arrays and constants.
-        counter: the run's budget; its objective scores ``batch``'s rows.
-        batch: the candidates' array whose first rows the kernel asks to be scored.
-        rounds: the generations (or cycles) of the run, >= 1.
-        rng: ABC's generator for the scouts' rows (None: scouts are never due).
-        place: ABC's placing kernel, ``(clock) -> rows``, called after the scouts' draw.
-
-    Returns:
-        The run's clock at its end.
-
-    Raises:
-        ValueError: if the objective returns costs of another shape than asked.
+        box: an :class:`agents.search.SearchBox`.
     """
-    clock = np.zeros(CLOCK_SIZE, dtype=np.int64)
-    clock[CLOCK_LIMIT], clock[CLOCK_CALLS] = counter.limit - counter.used, rounds
-    step = functools.partial(kernel, *bound, clock)
-    objective = counter.objective
-    rows = step(_NOTHING)
-    while rows:
-        if rows > 0:
-            costs = objective(batch[:rows])
-            if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64 or costs.ndim != 1:
-                costs = counter.checked(costs, rows)
-            rows = step(costs)
-        elif rows == SCOUTS_DUE and rng is not None and place is not None:
-            rng.random(out=batch[: clock[ABC_SCOUTS]])
-            rows = place(clock)
-        else:
-            asked = clock[CLOCK_ROWS]
-            raise ValueError(f"objective: expected ({asked},) costs, got another length")
-    counter.record(int(clock[CLOCK_USED]))
-    return clock
+    if not box.uniform_bounds or (box.periodic and not box._centred):
+        return None
+    lower, upper, width = box._same
+    return bool(box.periodic), lower, upper, width, 1.0 / width
 
 
 # The kernels are module-level functions, not closures made by a factory: numba's disk
@@ -179,7 +122,7 @@ if _numba is not None:
         clock[CLOCK_ROWS] = rows
         return rows
 
-    # -- The employed bees' candidates.
+    # -- ABC's phases (abc_scored below runs them in turn): the employed bees' candidates.
 
     @_numba.njit(cache=True, fastmath=False)
     def abc_employed(sources, draws, columns, factors, worn, periodic, lower, upper, width,
@@ -188,8 +131,7 @@ if _numba is not None:
         # [scouts:scouts + count] of batch: source i with element column[i] moved by
         # eq. 9 towards/away from source k = draw[i] mapped past i; draw, column and u
         # are the cycle's rows of draws, columns and factors (cycles, 2, n; the employed
-        # bees' half 0). The run's constants come first
-        # (functools.partial binds them), then what changes between calls.
+        # bees' half 0). Called by abc_scored and abc_scouts_placed.
         dim = sources.shape[1]
         for a in range(scouts):
             sources[worn[a], :] = batch[a, :]

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from abc_env.agents import optimizer_kernels
+from abc_env.agents import optimizer_kernels, optimizer_loop
 from abc_env.agents.checks import check_int, check_real
 from abc_env.agents.search import (
     BUDGET,
@@ -160,7 +160,7 @@ class ParticleSwarm:
             bound = (positions, velocities, best_positions, best_costs, pulls, self.cognitive,
                      self.social, self.inertia, clamp, *compiled)  # fmt: skip
             if iterations:
-                optimizer_kernels.drive(kernels.pso_generation, bound, counter, positions,
+                optimizer_loop.drive(kernels.pso_generation, bound, counter, positions,
                                         iterations)  # fmt: skip
         else:
             self._iterations(positions, velocities, best_positions, best_costs, counter, box,
