@@ -159,3 +159,17 @@ def test_compiled_loops_take_costs_of_any_real_type_as_numpy_does(name, monkeypa
     monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
     assert runs == {f.__name__: _run(OPTIMIZERS[name], f, box, 3, None) for f in (as_list, as_float32)}
     assert runs["as_list"][2] == OPTIMIZERS[name]().budget  # the whole budget was spent
+
+
+@pytest.mark.parametrize("name", ["abc", "abc-one-scout", "de", "pso"])
+def test_compiled_and_numpy_runs_counted_in_iterations_agree(name, monkeypatch):
+    def run(seed: int):
+        optimizer = OPTIMIZERS[name]()
+        result = optimizer.minimize(rastrigin, BOXES["clip"], np.random.default_rng(seed),
+                                    iterations=9)  # fmt: skip
+        return result.x.tobytes(), result.cost, result.evaluations, getattr(optimizer, "last_stats", None)
+
+    compiled = [run(seed) for seed in range(3)]
+    monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
+    assert compiled == [run(seed) for seed in range(3)]
+    assert all(evaluations >= 20 * 10 for _, _, evaluations, _ in compiled)  # uncapped
