@@ -219,7 +219,7 @@ class Colony:
         place = functools.partial(kernels.abc_scouts_placed, sources, partner, column, u, worn,
                                   *self.compiled, batch)  # fmt: skip
         clock = optimizer_loop.drive(kernels.abc_scored, bound, self.counter, batch, cycles,
-                                        rng, place)  # fmt: skip
+                                     rng, place)  # fmt: skip
         self.scouted += int(clock[optimizer_kernels.ABC_SCOUTED])
         self.phases = int(clock[optimizer_kernels.ABC_PHASES])
 

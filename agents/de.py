@@ -244,7 +244,7 @@ class DifferentialEvolution:
                      self.factor, *compiled)  # fmt: skip
             if generations:
                 optimizer_loop.drive(kernels.de_generation, bound, counter, trials,
-                                        generations)  # fmt: skip
+                                     generations)  # fmt: skip
         else:
             self._generations(members, costs, counter, box, others, uniform, forced)
         # Members only ever improve, so the best member is the best row seen.

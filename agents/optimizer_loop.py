@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from abc_env.agents.optimizer_kernels import (
     SCOUTS_DUE,
 )
 
+if TYPE_CHECKING:
+    from abc_env.agents.search import Budget
+
 __all__ = ["drive"]
 
 _FLOAT64 = np.dtype(np.float64)
@@ -35,7 +38,7 @@ _NOTHING = np.empty(0)  # the costs of the first kernel call, which nothing was 
 def drive(
     kernel: Any,
     bound: tuple[Any, ...],
-    counter: Any,
+    counter: Budget,
     batch: np.ndarray,
     rounds: int,
     rng: np.random.Generator | None = None,
@@ -71,7 +74,8 @@ def drive(
     clock[CLOCK_LIMIT], clock[CLOCK_CALLS] = counter.limit - counter.used, rounds
     step = functools.partial(kernel, *bound, clock)
     objective = counter.objective
-    rows = step(_NOTHING)
+    costs = _NOTHING
+    rows = step(costs)
     while rows:
         if rows > 0:
             costs = objective(batch[:rows])
@@ -83,6 +87,6 @@ def drive(
             rows = place(clock)
         else:
             asked = clock[CLOCK_ROWS]
-            raise ValueError(f"objective: expected ({asked},) costs, got another length")
+            raise ValueError(f"objective: expected ({asked},) costs, got shape {costs.shape}")
     counter.record(int(clock[CLOCK_USED]))
     return clock

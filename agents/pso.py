@@ -161,7 +161,7 @@ class ParticleSwarm:
                      self.social, self.inertia, clamp, *compiled)  # fmt: skip
             if iterations:
                 optimizer_loop.drive(kernels.pso_generation, bound, counter, positions,
-                                        iterations)  # fmt: skip
+                                     iterations)  # fmt: skip
         else:
             self._iterations(positions, velocities, best_positions, best_costs, counter, box,
                              pulls, clamp)  # fmt: skip
