@@ -74,16 +74,26 @@ def to_goal(view: abc_env.WorldView) -> dict[str, np.ndarray]:
 
 
 def time_env_and_view(map_: abc_env.Scenario, repeats: int) -> tuple[float, abc_env.WorldView]:
-    """(seconds per env step, the mid-episode view after ``WARMUP_STEPS`` steps)."""
+    """(seconds per env step, the mid-episode view after ``WARMUP_STEPS`` steps).
+
+    The view is the same whatever ``repeats`` is: the steps timed after it only add samples.
+    """
     env = abc_env.parallel_env(map_)
     env.reset(seed=0)
     samples = []
-    for _ in range(WARMUP_STEPS + repeats):
+
+    def timed_step() -> None:
         actions = to_goal(env.world_view())
         start = time.perf_counter()
         env.step(actions)
         samples.append(time.perf_counter() - start)
-    return min(samples), env.world_view()
+
+    for _ in range(WARMUP_STEPS):
+        timed_step()
+    view = env.world_view()  # a frozen snapshot: the steps below leave it as it is
+    for _ in range(repeats):
+        timed_step()
+    return min(samples), view
 
 
 def time_planners(
