@@ -280,9 +280,9 @@ if _numba is not None:
         # 0 at the end of the run, -1 for costs of another length.
         n = len(costs)
         rows = clock_take(clock, scored)
-        phase, cycle = clock[ABC_PHASE], clock[ABC_CYCLE]
         if rows < 0:
             return -1
+        phase, cycle = clock[ABC_PHASE], clock[ABC_CYCLE]
         if clock[CLOCK_CALL] == 0:
             clock[CLOCK_CALL] = 1
             count = clock_ask(clock, n)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -25,13 +25,10 @@ from abc_env.agents.optimizer_kernels import (
     CLOCK_USED,
     SCOUTS_DUE,
 )
-
-if TYPE_CHECKING:
-    from abc_env.agents.search import Budget
+from abc_env.agents.search import FLOAT64, Budget
 
 __all__ = ["drive"]
 
-_FLOAT64 = np.dtype(np.float64)
 _NOTHING = np.empty(0)  # the costs of the first kernel call, which nothing was scored for
 
 
@@ -79,8 +76,8 @@ def drive(
     while rows:
         if rows > 0:
             costs = objective(batch[:rows])
-            if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64 or costs.ndim != 1:
-                costs = counter.checked(costs, rows)
+            if type(costs) is not np.ndarray or costs.dtype is not FLOAT64 or costs.ndim != 1:
+                costs = counter.checked(costs, rows)  # Budget.checked's own test, inlined
             rows = step(costs)
         elif rows == SCOUTS_DUE and rng is not None and place is not None:
             rng.random(out=batch[: clock[ABC_SCOUTS]])

@@ -22,6 +22,7 @@ __all__ = [
     "BUDGET",
     "EQUAL_EVALUATIONS",
     "EQUAL_ITERATIONS",
+    "FLOAT64",
     "POPULATION",
     "PROTOCOLS",
     "Budget",
@@ -335,8 +336,10 @@ def _headings_box(dim: int) -> SearchBox:
     return SearchBox(np.full(dim, -np.pi), np.full(dim, np.pi), periodic=True)
 
 
-_FLOAT64 = np.dtype(np.float64)
-"""The native float64 dtype (the singleton every float64 array of native order shares)."""
+FLOAT64 = np.dtype(np.float64)
+"""The native float64 dtype (the singleton every float64 array of native order shares): an
+objective's costs are taken as they are when ``type(costs) is np.ndarray and costs.dtype is
+FLOAT64`` (:meth:`Budget.checked`, and the compiled loops' inline test of the same)."""
 
 
 class Budget:
@@ -388,7 +391,7 @@ class Budget:
         Raises:
             ValueError: naming the shape, for costs of another shape.
         """
-        if type(costs) is not np.ndarray or costs.dtype is not _FLOAT64:
+        if type(costs) is not np.ndarray or costs.dtype is not FLOAT64:
             costs = np.asarray(costs, dtype=np.float64)
         if costs.ndim != 1 or len(costs) != count:
             raise ValueError(f"objective: expected ({count},) costs, got shape {costs.shape}")
