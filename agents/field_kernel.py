@@ -13,8 +13,14 @@ node's distance as ``min over links (final distance of the tail + weight)``, the
 float64 sums, so they give identical fields (a test compares them bit for bit). The
 compiled solver reads the grid implicitly (no sparse matrix), writes the residual
 ``F - ||node - goal||`` directly and runs goals in parallel threads (numba's
-``prange``, one goal per chunk). A relaxation reads a node's bucket slot only once its
-distance would shorten (a settled node never shortens: it is skipped there).
+``prange``, one goal per chunk). Its buckets are a ring of node stacks with lazy
+deletion: a node that gets shorter is pushed again and its older entry is skipped
+once the node is settled, which the node's distance records by its sign (negated), so
+a relaxation needs no extra read to skip settled nodes. A ring that would outgrow its
+preallocated stacks settles that goal again with twice the room. On the 100 fields of a
+1280 x 960 map at spacing 2 this is 1.25-1.33 s against 1.57-1.65 s for the doubly
+linked bucket lists it replaced (``benchmarks/bench_swarm_abc.py``'s map, seed 0, the
+same process, 4 calls each).
 
 The kernels are module-level functions, not closures of a loader: numba keys its disk
 cache on a hash of a function's closure variables, and a closure holding another
@@ -45,6 +51,9 @@ compiled_fields: Callable[..., np.ndarray] | None = None
 """The compiled field solver, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
 compiled_bilinear: Callable[..., np.ndarray] | None = None
 """The compiled residual reader of :class:`agents.geodesic.GeodesicField` lookups, or None."""
+BUCKET_ROOM = 4
+"""A bucket's first capacity, entries per grid row plus column (1280 x 960 at spacing 2:
+the fullest bucket of 100 goals held 2778 of 1122 rows plus columns)."""
 
 if _numba is not None:
 
@@ -70,116 +79,93 @@ if _numba is not None:
         return step, into_free, into_blocked, ring, reach
 
     @_numba.njit(cache=True, fastmath=False)
-    def _enqueue(sources, source_distances, distance, inverse, head, before, after, slot):
-        # The sources' distances (the least per node), each source in its bucket once.
-        # Returns the first bucket and the number of queued nodes.
-        ring = len(head)
-        for s in range(len(sources)):
+    def _settle(blocked, di, dj, step, into_free, into_blocked, ring, reach, width, sources,
+                source_distances, distance, capacity):  # fmt: skip
+        # One goal: bucket-queue Dijkstra over the implicit grid graph (links as made by
+        # _links). ``distance`` is (ny * nx,), inf on entry; on return a settled node
+        # holds minus its path length (unreachable ones stay inf). Returns False, with
+        # ``distance`` partly done, when a bucket would outgrow ``capacity`` entries.
+        ny, nx = blocked.shape
+        inverse = 1.0 / width
+        flat_blocked = blocked.ravel()
+        buckets = np.empty((ring, capacity), dtype=np.int32)  # ring of node stacks
+        sizes = np.zeros(ring, dtype=np.int64)
+        for s in range(len(sources)):  # the least of a node's source distances
             node = sources[s]
             if source_distances[s] < distance[node]:
                 distance[node] = source_distances[s]
-        first = 2**62
-        queued = 0
+        current = 2**62
         for s in range(len(sources)):
-            node = sources[s]
-            if slot[node] >= 0:
-                continue
-            bucket = int(distance[node] * inverse)
-            first = min(first, bucket)
-            b = bucket % ring
-            before[node] = -1
-            after[node] = head[b]
-            if head[b] >= 0:
-                before[head[b]] = node
-            head[b] = node
-            slot[node] = b
-            queued += 1
-        return first, queued
-
-    @_numba.njit(cache=True, fastmath=False)
-    def _settle(blocked, di, dj, step, into_free, into_blocked, ring, reach, width, sources,
-                source_distances, distance):  # fmt: skip
-        # One goal: bucket-queue Dijkstra over the implicit grid graph (links as made by
-        # _links); ``distance`` is (ny * nx,), inf on entry, path lengths on return.
-        ny, nx = blocked.shape
-        count = ny * nx
-        inverse = 1.0 / width
-        flat_blocked = blocked.ravel()
-        head = np.full(ring, -1, dtype=np.int32)
-        after = np.empty(count, dtype=np.int32)  # doubly linked bucket lists
-        before = np.empty(count, dtype=np.int32)
-        slot = np.full(count, -1, dtype=np.int32)  # bucket of a queued node; -1, -2 settled
-        first, queued = _enqueue(sources, source_distances, distance, inverse, head, before,
-                                 after, slot)  # fmt: skip
-        current = first
-        while queued > 0:
+            current = min(current, int(distance[sources[s]] * inverse))
+        pending = 0  # entries in the ring, stale ones included
+        for s in range(len(sources)):
+            b = int(distance[sources[s]] * inverse) % ring
+            if sizes[b] == capacity:
+                return False
+            buckets[b, sizes[b]] = sources[s]
+            sizes[b] += 1
+            pending += 1
+        while pending > 0:
             b = current % ring
-            while head[b] >= 0:
-                u = head[b]
-                head[b] = after[u]
-                if after[u] >= 0:
-                    before[after[u]] = -1
-                slot[u] = -2
-                queued -= 1
-                iu, ju = u // nx, u % nx
-                from_blocked = flat_blocked[u]
+            for e in range(sizes[b]):  # nothing joins the bucket being settled
+                u = buckets[b, e]
                 du = distance[u]
+                if du < 0.0:  # a stale entry: u got shorter and was settled earlier
+                    continue
+                distance[u] = -du  # settled: no candidate is < a negative distance
+                iu, ju = u // nx, u % nx
                 inner = reach <= iu < ny - reach and reach <= ju < nx - reach
+                from_blocked = flat_blocked[u]
                 for k in range(len(step)):
-                    if not inner:
+                    v = u + step[k]
+                    if inner and not from_blocked:  # most nodes: no bounds test
+                        candidate = du + (into_blocked[k] if flat_blocked[v] else into_free[k])
+                    else:
                         iv, jv = iu + di[k], ju + dj[k]
                         if iv < 0 or iv >= ny or jv < 0 or jv >= nx:
                             continue
-                    v = u + step[k]
-                    if flat_blocked[v]:
-                        candidate = du + into_blocked[k]
-                    elif from_blocked:
-                        continue
-                    else:
-                        candidate = du + into_free[k]
-                    if candidate < distance[v]:
-                        state = slot[v]  # read only for the few links that shorten
-                        if state == -2:  # a settled node keeps its final distance
+                        if flat_blocked[v]:
+                            candidate = du + into_blocked[k]
+                        elif from_blocked:
                             continue
-                        if state >= 0:  # unlink v from its bucket
-                            if before[v] >= 0:
-                                after[before[v]] = after[v]
-                            else:
-                                head[state] = after[v]
-                            if after[v] >= 0:
-                                before[after[v]] = before[v]
                         else:
-                            queued += 1
-                        distance[v] = candidate
+                            candidate = du + into_free[k]
+                    if candidate < distance[v]:
+                        distance[v] = candidate  # its older entry, if any, goes stale
                         # w >= width puts v in a later bucket; the max() guards rounding
                         nb = max(int(candidate * inverse), current + 1) % ring
-                        before[v] = -1
-                        after[v] = head[nb]
-                        if head[nb] >= 0:
-                            before[head[nb]] = v
-                        head[nb] = v
-                        slot[v] = nb
+                        if sizes[nb] == capacity:
+                            return False
+                        buckets[nb, sizes[nb]] = v
+                        sizes[nb] += 1
+                        pending += 1
+            pending -= sizes[b]
+            sizes[b] = 0
             current += 1
+        return True
 
     @_numba.njit(cache=True, fastmath=False, parallel=True)
     def _fields(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
-               source_starts, goals, xs, ys, far):  # fmt: skip
-        # (n, ny, nx) residuals F - ||node - goal||, one _settle() per goal in parallel.
+               source_starts, goals, xs, ys, far, capacity):  # fmt: skip
+        # (n, ny, nx): out[g] is the residual F - ||node - goal g||, one _settle() per goal in
+        # parallel; a goal whose buckets outgrow ``capacity`` is settled again with twice
+        # the capacity (the same distances: they do not depend on the capacity).
         ny, nx = blocked.shape
-        n = len(goals)
         step, into_free, into_blocked, ring, reach = _links(di, dj, weights, blocked_factor,
                                                             width, nx)  # fmt: skip
-        out = np.empty((n, ny, nx))
-        for g in _numba.prange(n):
+        out = np.empty((len(goals), ny, nx))  # numba's allocator: small pages (see below)
+        for g in _numba.prange(len(goals)):
             distance = np.full(ny * nx, np.inf)
             lo, hi = source_starts[g], source_starts[g + 1]
-            _settle(blocked, di, dj, step, into_free, into_blocked, ring, reach, width,
-                    sources[lo:hi], source_distances[lo:hi], distance)  # fmt: skip
+            room = capacity
+            while not _settle(blocked, di, dj, step, into_free, into_blocked, ring, reach, width,
+                              sources[lo:hi], source_distances[lo:hi], distance, room):  # fmt: skip
+                room *= 2
+                distance[:] = np.inf
             for i in range(ny):
                 for j in range(nx):
-                    d = distance[i * nx + j]
-                    if not d < np.inf:
-                        d = far
+                    d = distance[i * nx + j]  # minus its length once settled
+                    d = -d if d < np.inf else far  # never reached: walled off
                     dx, dy = xs[j] - goals[g, 0], ys[i] - goals[g, 1]
                     out[g, i, j] = d - np.sqrt(dx * dx + dy * dy)
         return out
@@ -206,13 +192,22 @@ if _numba is not None:
                 out[p, d] = r00 + r10 * fx + (r01 + r11 * fx) * fy
         return out
 
-    def _fields_one_goal_per_chunk(*args):
+    def _fields_one_goal_per_chunk(blocked, di, dj, weights, blocked_factor, width, sources,
+                                   source_distances, source_starts, goals, xs, ys, far,
+                                   capacity=None):  # fmt: skip
         # One goal per prange chunk (numba's default splits the goals in one block per
         # thread): a thread slowed by other load hands the rest to the other. Set from
         # Python, as numba cannot cache a kernel holding the chunk-size context manager.
+        # The output is allocated by numba, not numpy: numpy asks Linux for huge pages,
+        # and with this machine's THP defrag setting ("madvise") their faults made 100
+        # fields of 1280 x 960 take 1.9-2.4 s against 1.2-1.5 s. ``capacity``: entries per bucket before a goal is settled again,
+        # default BUCKET_ROOM per grid row and column.
+        ny, nx = blocked.shape
+        room = BUCKET_ROOM * (ny + nx) if capacity is None else int(capacity)
         previous = _numba.set_parallel_chunksize(1)
         try:
-            return _fields(*args)
+            return _fields(blocked, di, dj, weights, blocked_factor, width, sources,
+                           source_distances, source_starts, goals, xs, ys, far, room)  # fmt: skip
         finally:
             _numba.set_parallel_chunksize(previous)
 

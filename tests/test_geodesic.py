@@ -23,6 +23,21 @@ def test_compiled_and_scipy_fields_are_identical(neighbours):
 
 
 @needs_numba
+def test_compiled_fields_settled_again_with_more_bucket_room_are_identical(monkeypatch):
+    # Two entries per bucket overflow at once: every goal is settled again with twice
+    # the room, several times over, and must give the scipy fields all the same.
+    from functools import partial
+
+    from abc_env.agents import geodesic
+
+    scenario = random_scenario(6, 4, 4, width=400, height=300)
+    reference = GeodesicField(scenario, spacing=3.0, solver="scipy")
+    monkeypatch.setattr(geodesic, "compiled_fields", partial(compiled_fields, capacity=2))
+    retried = GeodesicField(scenario, spacing=3.0, solver="compiled")
+    np.testing.assert_array_equal(retried.residual_grids, reference.residual_grids)
+
+
+@needs_numba
 def test_compiled_field_handles_a_walled_off_goal():
     # Four walls close a box around robot 0's goal: the outside cannot reach it and
     # gets the finite "far" length in both solvers.
