@@ -12,10 +12,19 @@ rounds, one after the other within each round, so a drift of the machine's speed
 reaches both sides of a ratio; each round's ratio uses that round's floor. Lines printed:
 
 * the objective's microseconds per candidate at P = 50 (and at P = 20, with the fixed
-  cost of a call at P = 1), the best over the rounds;
+  cost of a call at P = 1), the best over the rounds, each timed call scoring its own
+  batch of uniform random headings. Beside it the rate of one batch scored over and
+  over, as this benchmark timed the floor until this release: the CPU learns a repeated
+  input (likely its branch prediction: numpy's ``cos`` of one 500-value array repeated
+  ran in half the time of 400 different arrays here), so that rate came out 3-4% below
+  the distinct batches' (2.43 against 2.52 us);
+* each planner's own batches of ``POPULATION`` rows from one step, re-scored in their
+  order: the per-candidate cost of the very evaluations a step makes (2.41-2.50 us:
+  a planner's batches resemble each other, so they too are partly learned);
 * each planner's milliseconds per step (best over the rounds) and its overhead: step
-  time divided by (evaluations x the per-candidate time at P = 50), the median over the
-  rounds and their range;
+  time divided by (evaluations x the per-candidate cost of its own batches), the median
+  over the rounds and their range; and the same ratio at the uniform P = 50 and P = 20
+  rates and at the one-repeated-batch rate;
 * mealpy's ``OriginalABC`` and scipy's ``differential_evolution(vectorized=True)`` on
   the same objective at the same number of evaluations, and our speed-up over each.
 """
@@ -111,14 +120,75 @@ def time_scipy_de(objective: HeadingObjective, repeats: int) -> tuple[str, float
     return scipy.__version__, min(runs), count[0]
 
 
-def time_floor(objective: HeadingObjective, repeats: int) -> dict[int, float]:
-    """Seconds per objective call at P = 1, 20 and 50 (uniform random headings)."""
+FLOOR_CALLS = 200
+"""Objective calls per floor sample, each on its own batch of headings."""
+
+
+def time_floor(
+    objective: HeadingObjective,
+    repeats: int,
+    sizes: tuple[int, ...] = (1, 20, 50),
+    distinct: bool = True,
+) -> dict[int, float]:
+    """Seconds per objective call at each population size of ``sizes`` (uniform headings).
+
+    Each sample is :data:`FLOOR_CALLS` calls, each on its own batch (``distinct``), as a
+    planner never scores the same batch twice; ``distinct=False`` repeats one batch, which
+    the CPU learns (numpy's ``cos`` of one 500-value array repeated ran in half the time
+    of 400 different arrays here), so that floor is too low.
+    """
     rng = np.random.default_rng(0)
     per_call = {}
-    for size in (1, 20, 50):
-        thetas = rng.uniform(-np.pi, np.pi, size=(size, objective.dim))
-        per_call[size] = best_time(lambda t=thetas: objective.evaluate(t), 200, repeats)
+    for size in sizes:
+        batches = list(rng.uniform(-np.pi, np.pi, size=(FLOOR_CALLS, size, objective.dim)))
+        if not distinct:
+            batches = [batches[0]] * FLOOR_CALLS
+
+        def calls(pool: list[np.ndarray] = batches) -> None:
+            for thetas in pool:
+                objective.evaluate(thetas)
+
+        per_call[size] = best_time(calls, 1, repeats) / FLOOR_CALLS
     return per_call
+
+
+def _name(planner: SwarmPlanner) -> str:
+    """``ABC``, ``DE`` or ``PSO``: the planner's class name without ``Planner``."""
+    return type(planner).__name__.removesuffix("Planner")
+
+
+def planner_rows(
+    planner: SwarmPlanner, observations: dict, view: abc_env.WorldView
+) -> list[np.ndarray]:
+    """The (POPULATION, D) batches one ``act`` of ``planner`` scores, in their order.
+
+    Recorded by a :class:`HeadingObjective` subclass that the planner's ``objective``
+    hook returns for this one step (the warm start's scan is not a batch: not recorded).
+    """
+    recorded: list[np.ndarray] = []
+
+    class Recording(HeadingObjective):
+        def evaluate(self, thetas: np.ndarray) -> np.ndarray:
+            recorded.append(np.array(thetas))
+            return super().evaluate(thetas)
+
+    hook = planner.objective
+    planner.objective = lambda v: Recording(v, planner.objective_config)  # type: ignore[method-assign]
+    try:
+        planner.act(observations, view)
+    finally:
+        planner.objective = hook  # type: ignore[method-assign]
+    return [rows for rows in recorded if len(rows) == POPULATION]
+
+
+def time_rows(objective: HeadingObjective, batches: list[np.ndarray], repeats: int) -> float:
+    """Seconds per candidate of scoring ``batches`` one after the other (best of repeats)."""
+
+    def calls() -> None:
+        for thetas in batches:
+            objective.evaluate(thetas)
+
+    return best_time(calls, 1, repeats) / sum(len(rows) for rows in batches)
 
 
 def time_steps(
@@ -128,7 +198,7 @@ def time_steps(
     timed = {}
     for planner in planners:
         step = best_time(lambda p=planner: p.act(observations, view), 3, repeats)
-        timed[type(planner).__name__.removesuffix("Planner")] = (step, planner.last_evaluations)
+        timed[_name(planner)] = (step, planner.last_evaluations)
     return timed
 
 
@@ -147,11 +217,15 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ]  # fmt: skip
     for planner in planners:
         planner.reset(view.scenario, 0)
-    # Floor and steps alternate, round after round, so a drift of the machine's speed
+    batches = {_name(planner): planner_rows(planner, observations, view) for planner in planners}
+    # Floors and steps alternate, round after round, so a drift of the machine's speed
     # reaches both sides of every ratio; each round's ratio uses its own floor.
-    floors, steps = [], []
+    floors, repeated, own, steps = [], [], [], []
     for _ in range(max(1, args.rounds)):
         floors.append(time_floor(objective, args.repeats))
+        repeated.append(time_floor(objective, args.repeats, (50,), distinct=False))
+        own.append({name: time_rows(objective, rows, args.repeats)
+                    for name, rows in batches.items()})  # fmt: skip
         steps.append(time_steps(planners, observations, view, args.repeats))
     per_call = {size: min(floor[size] for floor in floors) for size in floors[0]}
     per_candidate = per_call[50] / 50
@@ -163,25 +237,34 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     print(
         f"objective: {per_candidate * 1e6:.2f} us/candidate at P=50 "
         f"({per_call[20] / 20 * 1e6:.2f} at P=20; {per_call[1] * 1e6:.1f} us for one "
-        f"candidate, the fixed cost of a call; best of the rounds)"
+        f"candidate, the fixed cost of a call; best of the rounds; each call on its own "
+        f"batch; one batch repeated: {min(r[50] for r in repeated) / 50 * 1e6:.2f} at P=50)"
     )
+    print(f"the planners' own batches of {POPULATION} from one step, re-scored in order: "
+          + ", ".join(f"{name} {min(r[name] for r in own) * 1e6:.2f}" for name in batches)
+          + " us/candidate (best of the rounds)")  # fmt: skip
     timed = {}
     for name in steps[0]:
         evaluations = steps[0][name][1]
         step = timed[name] = min(run[name][0] for run in steps)
         ratios = {
-            size: [run[name][0] / (evaluations * floor[size] / size) for run, floor in
-                   zip(steps, floors, strict=True)]
-            for size in (20, 50)
+            floor: [run[name][0] / (evaluations * rate) for run, rate in zip(steps, rates,
+                                                                           strict=True)]
+            for floor, rates in (("own", [r[name] for r in own]),
+                                 ("uniform", [f[50] / 50 for f in floors]),
+                                 ("P=20", [f[20] / 20 for f in floors]),
+                                 ("repeated", [r[50] / 50 for r in repeated]))
         }  # fmt: skip
-        overhead = float(np.median(ratios[50]))
+        overhead = float(np.median(ratios["own"]))
         results[f"{name}_ms_per_step"] = step * 1e3
         results[f"{name}_overhead"] = overhead
         print(
             f"{name} planner: {step * 1e3:.2f} ms/step, {evaluations} evaluations, "
             f"step/floor {overhead:.2f} (median of the rounds, "
-            f"{min(ratios[50]):.2f}-{max(ratios[50]):.2f}; "
-            f"floor at the P=20 rate: {np.median(ratios[20]):.2f})"
+            f"{min(ratios['own']):.2f}-{max(ratios['own']):.2f}, at its own batches' rate; "
+            f"at the P=50 rate {np.median(ratios['uniform']):.2f}, at the P=20 rate "
+            f"{np.median(ratios['P=20']):.2f}, at one repeated batch's rate "
+            f"{np.median(ratios['repeated']):.2f})"
         )
     mealpy_result = time_mealpy(objective, max(1, args.repeats // 3))
     if mealpy_result is None:
