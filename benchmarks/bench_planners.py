@@ -15,9 +15,9 @@ reaches both sides of a ratio; each round's ratio uses that round's floor. Lines
   cost of a call at P = 1), the best over the rounds, each timed call scoring its own
   batch of uniform random headings. Beside it the rate of one batch scored over and
   over, as this benchmark timed the floor until this release: the CPU learns a repeated
-  input (likely its branch prediction: numpy's ``cos`` of one 500-value array repeated
-  ran in half the time of 400 different arrays here), so that rate came out 3-4% below
-  the distinct batches' (2.43 against 2.52 us);
+  input (likely its branch prediction: the ``numpy cos`` line times one 500-value array
+  repeated against 400 different ones, 3.3 against 6.5 us here), so that rate came out
+  3-4% below the distinct batches' (2.43 against 2.52 us);
 * each planner's own batches of ``POPULATION`` rows from one step, re-scored in their
   order: the per-candidate cost of the very evaluations a step makes (2.41-2.50 us:
   a planner's batches resemble each other, so they too are partly learned);
@@ -152,6 +152,25 @@ def time_floor(
     return per_call
 
 
+def time_repeated_input(repeats: int) -> tuple[float, float]:
+    """Microseconds of numpy's ``cos`` on 500 headings: one array 400 times, 400 arrays once.
+
+    The evidence for the floor's distinct batches: the same call on the same values runs
+    faster once the CPU has seen them.
+    """
+    arrays = np.random.default_rng(1).uniform(-np.pi, np.pi, size=(400, 500))
+    same = [arrays[0]] * len(arrays)
+
+    def microseconds(pool: list[np.ndarray]) -> float:
+        def calls() -> None:
+            for values in pool:
+                np.cos(values)
+
+        return best_time(calls, 1, repeats) / len(pool) * 1e6
+
+    return microseconds(same), microseconds(list(arrays))
+
+
 def _name(planner: SwarmPlanner) -> str:
     """``ABC``, ``DE`` or ``PSO``: the planner's class name without ``Planner``."""
     return type(planner).__name__.removesuffix("Planner")
@@ -239,6 +258,11 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         f"({per_call[20] / 20 * 1e6:.2f} at P=20; {per_call[1] * 1e6:.1f} us for one "
         f"candidate, the fixed cost of a call; best of the rounds; each call on its own "
         f"batch; one batch repeated: {min(r[50] for r in repeated) / 50 * 1e6:.2f} at P=50)"
+    )
+    same, different = time_repeated_input(args.repeats)
+    print(
+        f"numpy cos of 500 headings: {same:.2f} us for one array scored over and over, "
+        f"{different:.2f} us each for 400 different arrays (best of {args.repeats})"
     )
     print(f"the planners' own batches of {POPULATION} from one step, re-scored in order: "
           + ", ".join(f"{name} {min(r[name] for r in own) * 1e6:.2f}" for name in batches)

@@ -11,7 +11,8 @@ grows. Every time is the minimum over repeats (the machine may be shared). Lines
 per n:
 
 * ``env``: ms per ``env.step`` (heading mode, every robot heading at its goal);
-* ``objective``: us per candidate of ``HeadingObjective.evaluate`` at P = 50, mid-episode;
+* ``objective``: us per candidate of ``HeadingObjective.evaluate`` at P = 50, mid-episode,
+  each of 20 calls on its own batch (as ``bench_planners.py`` times it);
 * ``planner``: ms per step of ABC, DE and PSO at their defaults and of ABC geodesic (its
   field taken from the cache), on the same mid-episode view;
 * ``field``: seconds to build the geodesic distance fields of the n goals
@@ -180,8 +181,13 @@ def measure(n: int, episodes: int, geodesic: bool, repeats: int) -> dict[str, fl
     print(f"n={n:4d} env       {width:.0f} x {height:.0f}: {1e3 * env_seconds:8.2f} ms/step",
           flush=True)  # fmt: skip
     objective = HeadingObjective(view)
-    thetas = np.random.default_rng(0).uniform(-np.pi, np.pi, size=(50, objective.dim))
-    per_call = best_time(lambda: objective.evaluate(thetas), 20, repeats)
+    batches = np.random.default_rng(0).uniform(-np.pi, np.pi, size=(20, 50, objective.dim))
+
+    def calls() -> None:  # each call on its own batch (a repeated one is learned by the CPU)
+        for thetas in batches:
+            objective.evaluate(thetas)
+
+    per_call = best_time(calls, 1, repeats) / len(batches)
     costs["objective us/candidate"] = 1e6 * per_call / 50
     print(f"n={n:4d} objective {objective.dim} moving robots: "
           f"{1e6 * per_call / 50:8.2f} us/candidate at P = 50", flush=True)  # fmt: skip
@@ -209,7 +215,7 @@ def main(argv: list[str] | None = None) -> dict[int, dict[str, float]]:
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--geodesic-max", type=int, default=100,
                         help="largest n for the geodesic field, ABC geodesic, ORCA geodesic")
-    parser.add_argument("--repeats", type=int, default=3, help="samples per timing")
+    parser.add_argument("--repeats", type=int, default=7, help="samples per timing")
     parser.add_argument("--figure", type=Path, default=Path("results/bench_scale.png"))
     args = parser.parse_args(argv)
     episodes = QUICK_EPISODES if args.quick else EPISODES
