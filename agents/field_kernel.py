@@ -17,10 +17,10 @@ compiled solver reads the grid implicitly (no sparse matrix), writes the residua
 deletion: a node that gets shorter is pushed again and its older entry is skipped
 once the node is settled, which the node's distance records by its sign (negated), so
 a relaxation needs no extra read to skip settled nodes. A ring that would outgrow its
-preallocated stacks settles that goal again with twice the room. On the 100 fields of a
-1280 x 960 map at spacing 2 this is 1.25-1.33 s against 1.57-1.65 s for the doubly
-linked bucket lists it replaced (``benchmarks/bench_swarm_abc.py``'s map, seed 0, the
-same process, 4 calls each).
+preallocated stacks settles that goal again with twice the room. The 100 fields of a
+1280 x 960 map at spacing 2 (``benchmarks/bench_swarm_abc.py``'s field line, best of 3
+builds) take 1.25-1.27 s, against 1.69-1.92 s with the doubly linked bucket lists this
+replaced.
 
 The kernels are module-level functions, not closures of a loader: numba keys its disk
 cache on a hash of a function's closure variables, and a closure holding another
