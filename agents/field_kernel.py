@@ -112,7 +112,7 @@ if _numba is not None:
                 du = distance[u]
                 if du < 0.0:  # a stale entry: u got shorter and was settled earlier
                     continue
-                distance[u] = -du  # settled: no candidate is < a negative distance
+                distance[u] = -du  # settled (du >= 1e-12): no candidate is below it
                 iu, ju = u // nx, u % nx
                 inner = reach <= iu < ny - reach and reach <= ju < nx - reach
                 from_blocked = flat_blocked[u]
@@ -200,10 +200,13 @@ if _numba is not None:
         # Python, as numba cannot cache a kernel holding the chunk-size context manager.
         # The output is allocated by numba, not numpy: numpy asks Linux for huge pages,
         # and with this machine's THP defrag setting ("madvise") their faults made 100
-        # fields of 1280 x 960 take 1.9-2.4 s against 1.2-1.5 s. ``capacity``: entries per bucket before a goal is settled again,
-        # default BUCKET_ROOM per grid row and column.
+        # fields of 1280 x 960 take 1.9-2.4 s against 1.2-1.5 s. ``capacity``: entries
+        # per bucket before a goal is settled again, default BUCKET_ROOM per grid row and
+        # column.
         ny, nx = blocked.shape
         room = BUCKET_ROOM * (ny + nx) if capacity is None else int(capacity)
+        if room < 1:  # a room of 0 would never grow
+            raise ValueError(f"capacity: expected an integer >= 1, got {capacity!r}")
         previous = _numba.set_parallel_chunksize(1)
         try:
             return _fields(blocked, di, dj, weights, blocked_factor, width, sources,

@@ -16,10 +16,10 @@ reaches both sides of a ratio; each round's ratio uses that round's floor. Lines
   batch of uniform random headings. Beside it the rate of one batch scored over and
   over, as this benchmark timed the floor until this release: the CPU learns a repeated
   input (likely its branch prediction: the ``numpy cos`` line times one 500-value array
-  repeated against 400 different ones, 3.3 against 6.5 us here), so that rate came out
+  repeated against 400 different ones, 2.65 against 5.80 us here), so that rate came out
   3-4% below the distinct batches' (2.43 against 2.52 us);
 * each planner's own batches of ``POPULATION`` rows from one step, re-scored in their
-  order: the per-candidate cost of the very evaluations a step makes (2.41-2.50 us:
+  order: the per-candidate cost of the very evaluations a step makes (2.40-2.52 us:
   a planner's batches resemble each other, so they too are partly learned);
 * each planner's milliseconds per step (best over the rounds) and its overhead: step
   time divided by (evaluations x the per-candidate cost of its own batches), the median
@@ -120,6 +120,16 @@ def time_scipy_de(objective: HeadingObjective, repeats: int) -> tuple[str, float
     return scipy.__version__, min(runs), count[0]
 
 
+def time_rows(objective: HeadingObjective, batches: list[np.ndarray], repeats: int) -> float:
+    """Seconds per candidate of scoring ``batches`` one after the other (best of repeats)."""
+
+    def calls() -> None:
+        for thetas in batches:
+            objective.evaluate(thetas)
+
+    return best_time(calls, 1, repeats) / sum(len(rows) for rows in batches)
+
+
 FLOOR_CALLS = 200
 """Objective calls per floor sample, each on its own batch of headings."""
 
@@ -134,8 +144,7 @@ def time_floor(
 
     Each sample is :data:`FLOOR_CALLS` calls, each on its own batch (``distinct``), as a
     planner never scores the same batch twice; ``distinct=False`` repeats one batch, which
-    the CPU learns (numpy's ``cos`` of one 500-value array repeated ran in half the time
-    of 400 different arrays here), so that floor is too low.
+    the CPU learns (see :func:`time_repeated_input`), so that floor is too low.
     """
     rng = np.random.default_rng(0)
     per_call = {}
@@ -143,12 +152,7 @@ def time_floor(
         batches = list(rng.uniform(-np.pi, np.pi, size=(FLOOR_CALLS, size, objective.dim)))
         if not distinct:
             batches = [batches[0]] * FLOOR_CALLS
-
-        def calls(pool: list[np.ndarray] = batches) -> None:
-            for thetas in pool:
-                objective.evaluate(thetas)
-
-        per_call[size] = best_time(calls, 1, repeats) / FLOOR_CALLS
+        per_call[size] = time_rows(objective, batches, repeats) * size
     return per_call
 
 
@@ -182,7 +186,8 @@ def planner_rows(
     """The (POPULATION, D) batches one ``act`` of ``planner`` scores, in their order.
 
     Recorded by a :class:`HeadingObjective` subclass that the planner's ``objective``
-    hook returns for this one step (the warm start's scan is not a batch: not recorded).
+    hook returns for this one step (the warm start's scan is not a batch: not recorded;
+    the benchmark's planners use the Euclidean goal term, so no field is passed).
     """
     recorded: list[np.ndarray] = []
 
@@ -198,16 +203,6 @@ def planner_rows(
     finally:
         planner.objective = hook  # type: ignore[method-assign]
     return [rows for rows in recorded if len(rows) == POPULATION]
-
-
-def time_rows(objective: HeadingObjective, batches: list[np.ndarray], repeats: int) -> float:
-    """Seconds per candidate of scoring ``batches`` one after the other (best of repeats)."""
-
-    def calls() -> None:
-        for thetas in batches:
-            objective.evaluate(thetas)
-
-    return best_time(calls, 1, repeats) / sum(len(rows) for rows in batches)
 
 
 def time_steps(

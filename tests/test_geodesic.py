@@ -35,6 +35,9 @@ def test_compiled_fields_settled_again_with_more_bucket_room_are_identical(monke
     monkeypatch.setattr(geodesic, "compiled_fields", partial(compiled_fields, capacity=2))
     retried = GeodesicField(scenario, spacing=3.0, solver="compiled")
     np.testing.assert_array_equal(retried.residual_grids, reference.residual_grids)
+    monkeypatch.setattr(geodesic, "compiled_fields", partial(compiled_fields, capacity=0))
+    with pytest.raises(ValueError, match="capacity"):
+        GeodesicField(scenario, spacing=3.0, solver="compiled")
 
 
 @needs_numba
