@@ -18,7 +18,9 @@ Run: ``python benchmarks/bench_swarm_abc.py`` (defaults: 20 maps, seeds 0-19, fr
   escapes (robots the deadlock rule of :mod:`agents.deadlock` found stuck), the
   planner's mean and maximum ms per step;
 * ``total``: maps with every robot home and no contact, mean and worst ms per step,
-  and the load average (``os.getloadavg()``; the machine may be shared).
+  and the load average (``os.getloadavg()``; the machine may be shared);
+* ``steps``: the planner steps of all maps, their median and 99th percentile ms, and
+  how many took more than :data:`SLOW_STEP_MS` (and on how many maps).
 """
 
 from __future__ import annotations
@@ -34,6 +36,9 @@ import abc_env
 from abc_env.agents.geodesic import GeodesicField
 from abc_env.agents.planners import ABCPlanner
 from abc_env.random_scenarios import random_scenario
+
+SLOW_STEP_MS = 25.0
+"""The per-step cost target at 100 robots, ms: the ``steps`` line counts steps above it."""
 
 
 def episode(planner: ABCPlanner, scenario: abc_env.Scenario, seed: int) -> dict:
@@ -120,12 +125,13 @@ def main(argv: list[str] | None = None) -> None:
         options["budget"] = args.budget
     if args.deadlock_patience is not None:
         options["deadlock_patience"] = args.deadlock_patience
-    clean, means, worst = 0, [], 0.0
+    clean, means, worst, every = 0, [], 0.0, []
     for seed, scenario in zip(args.seeds, scenarios, strict=True):
         result = episode(ABCPlanner(**options), scenario, seed)
         touches = sum(result["contacts"].values())
         clean += result["home"] == 1.0 and touches == 0
         means.append(result["ms"].mean())
+        every.append(result["ms"])
         worst = max(worst, result["ms"].max())
         c = result["contacts"]
         print(f"seed {seed}: home {100 * result['home']:.0f}%, contacts {touches} "
@@ -133,9 +139,15 @@ def main(argv: list[str] | None = None) -> None:
               f"steps {result['steps']}, escapes {result['escapes']}, "
               f"ms/step mean {result['ms'].mean():.1f} "
               f"max {result['ms'].max():.1f}", flush=True)  # fmt: skip
+    steps = np.concatenate(every)
+    median, p99 = np.percentile(steps, [50, 99])
     print(f"total: {clean}/{len(args.seeds)} maps all home with 0 contacts; ms/step mean "
           f"{np.mean(means):.1f} (per-map means {min(means):.1f}-{max(means):.1f}), "
           f"max {worst:.1f}; load {_load()}")  # fmt: skip
+    slow_maps = sum(bool((ms > SLOW_STEP_MS).any()) for ms in every)
+    print(f"steps: {len(steps)}, ms median {median:.1f}, 99th percentile {p99:.1f}; "
+          f"{int((steps > SLOW_STEP_MS).sum())} above {SLOW_STEP_MS:g} ms, on {slow_maps} "
+          f"of the maps")  # fmt: skip
 
 
 if __name__ == "__main__":
