@@ -291,7 +291,7 @@ if _numba is not None:
                          inverse, batch, 0, count, 0)  # fmt: skip
             return count
         if phase == ABC_EMPLOYED:
-            onlook = min(n, clock[CLOCK_LIMIT] - clock[CLOCK_USED])
+            onlook = clock_ask(clock, n)
             abc_employed_done(sources, costs, trials, wheels, rank, spins, draws, columns,
                               factors, chosen, batch, worn, periodic, lower, upper, width,
                               inverse, scored, clock[ABC_SCOUTS], clock[ABC_COUNT], onlook,
@@ -300,7 +300,6 @@ if _numba is not None:
                 return 0
             clock[ABC_PHASES] += 1
             clock[ABC_PHASE] = ABC_ONLOOKERS
-            clock[CLOCK_ROWS] = onlook
             return onlook
         if phase == ABC_LAST_SCOUTS:
             for a in range(rows):

@@ -92,19 +92,19 @@ def configured(
     Raises:
         ValueError: for a ``config`` of another type or a name that is not a field.
     """
-    if not overrides and (config is None or isinstance(config, kind)):
-        return _default(kind) if config is None else config  # type: ignore[arg-type]
     if config is None:
-        config = kind()
+        config = _default(kind)
     elif not isinstance(config, kind):
         raise ValueError(f"config: expected a {kind.__name__}, got {type(config).__name__}")
+    if not overrides:
+        return config
     names = {f.name for f in dataclasses.fields(kind)}  # type: ignore[arg-type]
     unknown = sorted(set(overrides) - names)
     if unknown:
         raise ValueError(
             f"{unknown[0]}: not an option of {kind.__name__} (options: {', '.join(sorted(names))})"
         )
-    return dataclasses.replace(config, **overrides) if overrides else config  # type: ignore[type-var]
+    return dataclasses.replace(config, **overrides)  # type: ignore[type-var]
 
 
 @functools.cache

@@ -35,7 +35,7 @@ import argparse
 import time
 
 import numpy as np
-from timing import best_time
+from timing import best_time, best_time_each
 
 import abc_env
 from abc_env.agents.objective import HeadingObjective
@@ -122,12 +122,8 @@ def time_scipy_de(objective: HeadingObjective, repeats: int) -> tuple[str, float
 
 def time_rows(objective: HeadingObjective, batches: list[np.ndarray], repeats: int) -> float:
     """Seconds per candidate of scoring ``batches`` one after the other (best of repeats)."""
-
-    def calls() -> None:
-        for thetas in batches:
-            objective.evaluate(thetas)
-
-    return best_time(calls, 1, repeats) / sum(len(rows) for rows in batches)
+    per_batch = best_time_each(objective.evaluate, batches, repeats)
+    return per_batch * len(batches) / sum(len(rows) for rows in batches)
 
 
 FLOOR_CALLS = 200
@@ -164,15 +160,8 @@ def time_repeated_input(repeats: int) -> tuple[float, float]:
     """
     arrays = np.random.default_rng(1).uniform(-np.pi, np.pi, size=(400, 500))
     same = [arrays[0]] * len(arrays)
-
-    def microseconds(pool: list[np.ndarray]) -> float:
-        def calls() -> None:
-            for values in pool:
-                np.cos(values)
-
-        return best_time(calls, 1, repeats) / len(pool) * 1e6
-
-    return microseconds(same), microseconds(list(arrays))
+    return (best_time_each(np.cos, same, repeats) * 1e6,
+            best_time_each(np.cos, list(arrays), repeats) * 1e6)  # fmt: skip
 
 
 def _name(planner: SwarmPlanner) -> str:

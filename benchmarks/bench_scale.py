@@ -38,7 +38,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from timing import best_time
+from timing import best_time, best_time_each
 
 import abc_env
 from abc_env.agents.geodesic import geodesic_field
@@ -182,12 +182,7 @@ def measure(n: int, episodes: int, geodesic: bool, repeats: int) -> dict[str, fl
           flush=True)  # fmt: skip
     objective = HeadingObjective(view)
     batches = np.random.default_rng(0).uniform(-np.pi, np.pi, size=(20, 50, objective.dim))
-
-    def calls() -> None:  # each call on its own batch (a repeated one is learned by the CPU)
-        for thetas in batches:
-            objective.evaluate(thetas)
-
-    per_call = best_time(calls, 1, repeats) / len(batches)
+    per_call = best_time_each(objective.evaluate, list(batches), repeats)
     costs["objective us/candidate"] = 1e6 * per_call / 50
     print(f"n={n:4d} objective {objective.dim} moving robots: "
           f"{1e6 * per_call / 50:8.2f} us/candidate at P = 50", flush=True)  # fmt: skip

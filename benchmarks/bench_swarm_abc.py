@@ -125,25 +125,23 @@ def main(argv: list[str] | None = None) -> None:
         options["budget"] = args.budget
     if args.deadlock_patience is not None:
         options["deadlock_patience"] = args.deadlock_patience
-    clean, means, worst, every = 0, [], 0.0, []
+    clean, every = 0, []  # every: each map's planner step times, ms
     for seed, scenario in zip(args.seeds, scenarios, strict=True):
         result = episode(ABCPlanner(**options), scenario, seed)
         touches = sum(result["contacts"].values())
         clean += result["home"] == 1.0 and touches == 0
-        means.append(result["ms"].mean())
         every.append(result["ms"])
-        worst = max(worst, result["ms"].max())
         c = result["contacts"]
         print(f"seed {seed}: home {100 * result['home']:.0f}%, contacts {touches} "
               f"(robot {c['robot']}, obstacle {c['obstacle']}, wall {c['wall']}), "
               f"steps {result['steps']}, escapes {result['escapes']}, "
               f"ms/step mean {result['ms'].mean():.1f} "
               f"max {result['ms'].max():.1f}", flush=True)  # fmt: skip
-    steps = np.concatenate(every)
+    means, steps = [ms.mean() for ms in every], np.concatenate(every)
     median, p99 = np.percentile(steps, [50, 99])
     print(f"total: {clean}/{len(args.seeds)} maps all home with 0 contacts; ms/step mean "
           f"{np.mean(means):.1f} (per-map means {min(means):.1f}-{max(means):.1f}), "
-          f"max {worst:.1f}; load {_load()}")  # fmt: skip
+          f"max {steps.max():.1f}; load {_load()}")  # fmt: skip
     slow_maps = sum(bool((ms > SLOW_STEP_MS).any()) for ms in every)
     print(f"steps: {len(steps)}, ms median {median:.1f}, 99th percentile {p99:.1f}; "
           f"{int((steps > SLOW_STEP_MS).sum())} above {SLOW_STEP_MS:g} ms, on {slow_maps} "
