@@ -93,7 +93,7 @@ def configured(
         ValueError: for a ``config`` of another type or a name that is not a field.
     """
     if config is None:
-        config = _default(kind)
+        config = _default(kind)  # type: ignore[arg-type]
     elif not isinstance(config, kind):
         raise ValueError(f"config: expected a {kind.__name__}, got {type(config).__name__}")
     if not overrides:
