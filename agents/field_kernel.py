@@ -43,7 +43,7 @@ import numpy as np
 
 from abc_env.kernels import import_numba
 
-__all__ = ["compiled_bilinear", "compiled_fields"]
+__all__ = ["compiled_bilinear", "compiled_blocked", "compiled_fields"]
 
 
 _numba = import_numba()
@@ -51,11 +51,14 @@ compiled_fields: Callable[..., np.ndarray] | None = None
 """The compiled field solver, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
 compiled_bilinear: Callable[..., np.ndarray] | None = None
 """The compiled residual reader of :class:`agents.geodesic.GeodesicField` lookups, or None."""
+compiled_blocked: Callable[..., np.ndarray] | None = None
+"""The compiled obstacle test of the grid's nodes (:func:`_polygons_blocked`), or None."""
 BUCKET_ROOM = 4
 """A bucket's first capacity, entries per grid row plus column (1280 x 960 at spacing 2:
 the fullest bucket of 100 goals held 2778 of 1122 rows plus columns)."""
 
 if _numba is not None:
+    from abc_env.agents.objective_kernels import segment_distance
 
     @_numba.njit(cache=True, fastmath=False)
     def _links(di, dj, weights, blocked_factor, width, nx):
@@ -192,6 +195,36 @@ if _numba is not None:
                 out[p, d] = r00 + r10 * fx + (r01 + r11 * fx) * fy
         return out
 
+    @_numba.njit(cache=True, fastmath=False)
+    def _polygons_blocked(blocked, xs, ys, vertices, starts, a):  # pragma: no cover
+        # blocked[i, j] |= node (xs[j], ys[i]) is closer than ``a`` to polygon k (the
+        # vertices[starts[k]:starts[k + 1]]), for every k, tested on the nodes of the
+        # polygon's box grown by ``a`` as GeodesicField._blocked's numpy loop does:
+        # geometry.point_polygon_distance < a, i.e. strictly inside (the same crossing
+        # test) or nearer than ``a`` to an edge (the same segment distance).
+        for k in range(len(starts) - 1):
+            first, end = starts[k], starts[k + 1]
+            x_lo, y_lo = vertices[first:end, 0].min() - a, vertices[first:end, 1].min() - a
+            x_hi, y_hi = vertices[first:end, 0].max() + a, vertices[first:end, 1].max() + a
+            j0, j1 = np.searchsorted(xs, x_lo, "left"), np.searchsorted(xs, x_hi, "right")
+            i0, i1 = np.searchsorted(ys, y_lo, "left"), np.searchsorted(ys, y_hi, "right")
+            for i in range(i0, i1):
+                y = ys[i]
+                for j in range(j0, j1):
+                    if blocked[i, j]:
+                        continue  # already blocked: the union is the same
+                    x = xs[j]
+                    inside, nearest = False, np.inf
+                    for v in range(first, end):
+                        w = v + 1 if v + 1 < end else first
+                        x0, y0 = vertices[v, 0], vertices[v, 1]
+                        x1, y1 = vertices[w, 0], vertices[w, 1]
+                        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+                            inside = not inside
+                        nearest = min(nearest, segment_distance(x, y, x0, y0, x1, y1))
+                    blocked[i, j] = inside or nearest < a
+        return blocked
+
     def _fields_one_goal_per_chunk(blocked, di, dj, weights, blocked_factor, width, sources,
                                    source_distances, source_starts, goals, xs, ys, far,
                                    capacity=None):  # fmt: skip
@@ -216,3 +249,4 @@ if _numba is not None:
 
     compiled_fields = _fields_one_goal_per_chunk
     compiled_bilinear = _bilinear
+    compiled_blocked = _polygons_blocked

@@ -36,7 +36,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from abc_env import geometry
 from abc_env.agents.checks import check_real
-from abc_env.agents.field_kernel import compiled_bilinear, compiled_fields
+from abc_env.agents.field_kernel import compiled_bilinear, compiled_blocked, compiled_fields
 from abc_env.scenario import Scenario
 
 __all__ = [
@@ -198,12 +198,18 @@ class GeodesicField:
         Each polygon is tested on the nodes of its grown bounding box only, found by
         ``searchsorted`` on the sorted node coordinates (the same ``>=`` / ``<=`` tests
         as a scan of every node, without the scan: an escape field of
-        :mod:`agents.deadlock` has a polygon per parked robot).
+        :mod:`agents.deadlock` has a polygon per parked robot). With numba the polygons
+        are tested by :data:`agents.field_kernel.compiled_blocked`, the same test node by
+        node (the same mask: a test compares the two).
         """
         a = scenario.robot_radius
         xmin, ymin, xmax, ymax = scenario.bounds
         x, y = np.meshgrid(xs, ys)  # (ny, nx)
         blocked = (x < xmin + a) | (x > xmax - a) | (y < ymin + a) | (y > ymax - a)
+        if compiled_blocked is not None and obstacles:
+            vertices = np.concatenate(obstacles).astype(np.float64)
+            starts = np.cumsum([0, *(len(polygon) for polygon in obstacles)]).astype(np.int64)
+            return compiled_blocked(blocked, xs, ys, vertices, starts, float(a))
         for polygon in obstacles:
             lo, hi = polygon.min(axis=0) - a, polygon.max(axis=0) + a
             j0, j1 = np.searchsorted(xs, lo[0], "left"), np.searchsorted(xs, hi[0], "right")

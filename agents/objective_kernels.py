@@ -85,8 +85,9 @@ if _numba is not None:
         return moving, p, g, s, to_goal, parked
 
     @_numba.njit(cache=True, fastmath=False)
-    def _segment_distance(px, py, ax, ay, bx, by):  # pragma: no cover - compiled
-        # geometry.point_segment_distance of one point and one segment.
+    def segment_distance(px, py, ax, ay, bx, by):  # pragma: no cover - compiled
+        # geometry.point_segment_distance of one point and one segment (also the grid's
+        # obstacle test, agents.field_kernel).
         abx, aby = bx - ax, by - ay
         apx, apy = px - ax, py - ay
         denominator = abx * abx + aby * aby
@@ -119,7 +120,7 @@ if _numba is not None:
             edge_starts[i], point_starts[i] = m, n_points
             clearance = np.inf
             for j in range(e):
-                edge_distance[j] = _segment_distance(
+                edge_distance[j] = segment_distance(
                     px, py, edges[j, 0, 0], edges[j, 0, 1], edges[j, 1, 0], edges[j, 1, 1]
                 )
             for j in range(k):

@@ -124,6 +124,29 @@ def test_windowed_blocked_mask_equals_a_scan_of_every_node(seed, spacing):
 
 
 @needs_numba
+@pytest.mark.parametrize("spacing", [1.0, 2.0, 3.0])
+def test_compiled_and_numpy_blocked_masks_are_identical(monkeypatch, spacing):
+    from abc_env.agents import geodesic
+
+    scenario = abc_env.load_scenario("paper_o8")  # concave obstacles
+    rng = np.random.default_rng(7)
+    # grid-aligned polygons a robot radius from nodes (ties of the ``< a`` test), random
+    # triangles, 16-gons as the escape fields' parked robots, one outside the grid
+    squares = [np.array([[x, y], [x + 6, y], [x + 6, y + 6], [x, y + 6]], float)
+               for x, y in rng.integers(0, 90, size=(6, 2)) * 6]  # fmt: skip
+    triangles = list(rng.uniform(0, scenario.width, size=(20, 3, 2)))
+    discs = [c + geodesic.disc_polygon(scenario) for c in rng.uniform(0, 500, size=(20, 2))]
+    outside = [np.array([[-50.0, -50.0], [-40.0, -50.0], [-45.0, -40.0]])]
+    polygons = (*scenario.obstacles, *squares, *triangles, *discs, *outside)
+    field = GeodesicField(scenario, spacing=spacing)
+    compiled = GeodesicField._blocked(scenario, polygons, field.xs, field.ys)
+    monkeypatch.setattr(geodesic, "compiled_blocked", None)
+    reference = GeodesicField._blocked(scenario, polygons, field.xs, field.ys)
+    assert reference.any() and not reference.all()
+    np.testing.assert_array_equal(compiled, reference)
+
+
+@needs_numba
 def test_compiled_and_numpy_residual_reads_are_identical():
     scenario = random_scenario(12, 6, 3, width=400, height=300)
     compiled = GeodesicField(scenario, spacing=3.0, solver="compiled")
