@@ -58,7 +58,7 @@ BUCKET_ROOM = 4
 the fullest bucket of 100 goals held 2778 of 1122 rows plus columns)."""
 
 if _numba is not None:
-    from abc_env.agents.objective_kernels import segment_distance
+    from abc_env.agents.exact_kernels import segment_distance
 
     @_numba.njit(cache=True, fastmath=False)
     def _links(di, dj, weights, blocked_factor, width, nx):

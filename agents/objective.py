@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from abc_env import geometry
+from abc_env.agents.evaluate_kernels import EVALUATE
 from abc_env.agents.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
 from abc_env.agents.objective_geometry import as_complex, cull, pairs, static_tables
@@ -28,6 +29,7 @@ __all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveConfig", "ObjectiveTerm
 
 _FAR = 1e6  # a dummy segment this far away: every robot's reduction has one entry
 _SLACK = 1e-9  # culling keeps anything within reach plus this, world units
+_NO_RESIDUAL = np.zeros((0, 0))  # the compiled costs' residual without a field
 
 
 @dataclass(frozen=True)
@@ -368,6 +370,31 @@ class HeadingObjective:
             ValueError: for a wrong shape or non-finite headings.
         """
         thetas = self._checked(thetas)
+        cost = self._compiled_costs(thetas) if EVALUATE is not None else self._numpy_costs(thetas)
+        if not math.isfinite(cost.sum()):
+            raise ValueError("thetas: headings must be finite")
+        return cost
+
+    def _compiled_costs(self, thetas: np.ndarray) -> np.ndarray:
+        """(P,) :meth:`evaluate`'s costs by :mod:`agents.evaluate_kernels` (the same values)."""
+        assert EVALUATE is not None  # evaluate calls this only then
+        moves = EVALUATE.moves(thetas, self.step_lengths)
+        if self._field is None:
+            residual = _NO_RESIDUAL
+        else:
+            residual = self._field.residual(moves.real, moves.imag)
+        return EVALUATE.costs(
+            moves, residual, self._to_goal, self._edge_robot, self._edge_w, self._edge_e,
+            self._edge_ce, self._edge_offset, self._edge_starts, self._has_discs,
+            self._has_points, self._point_robot, self._point_w, self._point_cw,
+            self._point_threshold, self._cross_robot, self._cross_wx, self._cross_wy,
+            self._cross_ex, self._cross_ey, self._cross_we, self._team_i, self._team_j,
+            self._team_g, self.clearance, self.radius, self.obstacle_range, self.eps,
+            self.c_obs, self.c_team, self.margin, self.penalty,
+        )  # fmt: skip
+
+    def _numpy_costs(self, thetas: np.ndarray) -> np.ndarray:
+        """(P,) :meth:`evaluate`'s costs in numpy (headings checked, not yet for finiteness)."""
         moves = self._moves(thetas)
         cost = _row_sum(self._goal(moves))
         clearance = self._clearance(moves)
@@ -385,8 +412,6 @@ class HeadingObjective:
             violation += swept
         cost += violation
         cost += (violation > 0.0) * self.penalty
-        if not math.isfinite(cost.sum()):
-            raise ValueError("thetas: headings must be finite")
         return cost
 
     __call__ = evaluate

@@ -52,6 +52,7 @@ KERNELS: Kernels | None = None
 """The compiled kernels, or None when numba is missing or ``ABC_ENV_NO_NUMBA`` is set."""
 
 if _numba is not None:
+    from abc_env.agents.exact_kernels import segment_distance
 
     @_numba.njit(cache=True, fastmath=False)
     def view_arrays(positions, goals, speeds, dt, arrived):  # pragma: no cover - compiled
@@ -83,18 +84,6 @@ if _numba is not None:
             to_goal[m] = complex(rx + (0.0 * ry - 0.0), 0.0 + (0.0 + ry))
             m += 1
         return moving, p, g, s, to_goal, parked
-
-    @_numba.njit(cache=True, fastmath=False)
-    def segment_distance(px, py, ax, ay, bx, by):  # pragma: no cover - compiled
-        # geometry.point_segment_distance of one point and one segment (also the grid's
-        # obstacle test, agents.field_kernel).
-        abx, aby = bx - ax, by - ay
-        apx, apy = px - ax, py - ay
-        denominator = abx * abx + aby * aby
-        t = (apx * abx + apy * aby) / (denominator if denominator > 0 else 1.0)
-        t = min(max(t, 0.0), 1.0)
-        dx, dy = px - (ax + t * abx), py - (ay + t * aby)
-        return np.sqrt(dx * dx + dy * dy)
 
     @_numba.njit(cache=True, fastmath=False)
     def static_blocks(p, s, edges, vertices, parked, tail, along, along_inverse, offset,

@@ -123,84 +123,7 @@ _KERNEL = None
 """The compiled :func:`prioritized_headings` loop, or None (numba missing or ABC_ENV_NO_NUMBA)."""
 
 if _numba is not None:
-
-    @_numba.njit(cache=True, fastmath=False)
-    def _block_sum(values, start, n):
-        # numpy's pairwise_sum of values[start : start + n] for n <= 128: a plain loop
-        # below 8 elements, else eight strided accumulators, combined in pairs, then the
-        # remainder.
-        if n < 8:
-            total = 0.0
-            for k in range(start, start + n):
-                total += values[k]
-            return total
-        r0, r1, r2, r3 = values[start], values[start + 1], values[start + 2], values[start + 3]
-        r4, r5, r6, r7 = values[start + 4], values[start + 5], values[start + 6], values[start + 7]
-        k = start + 8
-        end, last = start + n - n % 8, start + n
-        while k < end:
-            r0 += values[k]
-            r1 += values[k + 1]
-            r2 += values[k + 2]
-            r3 += values[k + 3]
-            r4 += values[k + 4]
-            r5 += values[k + 5]
-            r6 += values[k + 6]
-            r7 += values[k + 7]
-            k += 8
-        total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-        while k < last:
-            total += values[k]
-            k += 1
-        return total
-
-    @_numba.njit(cache=True, fastmath=False)
-    def _pairwise_sum(values, start, n):
-        # numpy's pairwise_sum of values[start : start + n] (what ``sum`` does along a
-        # contiguous axis): blocks of up to 128 (_block_sum); a longer run is the sum of its
-        # two halves split at a multiple of 8. The recursion runs on an explicit stack
-        # (numba's disk cache crashes on recursive functions, numba issue 6061).
-        if n <= 128:
-            return _block_sum(values, start, n)
-        first, size = np.empty(64, np.int64), np.empty(64, np.int64)
-        stage, left = np.zeros(64, np.int64), np.empty(64)
-        top, first[0], size[0], total = 0, start, n, 0.0
-        while True:
-            if size[top] <= 128:  # a leaf: its sum goes to the parent
-                total = _block_sum(values, first[top], size[top])
-            elif stage[top] < 2:  # descend into the left (stage 0) or right (1) half
-                half = size[top] // 2
-                half -= half % 8
-                if stage[top] == 1:
-                    left[top] = total
-                stage[top] += 1
-                child_first = first[top] + (half if stage[top] == 2 else 0)
-                child_size = half if stage[top] == 1 else size[top] - half
-                top += 1
-                first[top], size[top], stage[top] = child_first, child_size, 0
-                continue
-            else:  # both halves done
-                total = left[top] + total
-            if top == 0:
-                return total
-            top -= 1
-
-    @_numba.njit(cache=True, fastmath=False)
-    def _swept_violation(gx, gy, vx, vy, reach):
-        # geometry.swept_violation of one pair, its numpy operations in order.
-        vv = vx * vx
-        vv += vy * vy
-        vv += 1e-300
-        t = gx * vx
-        t += gy * vy
-        t = -t / vv
-        t = t if t <= 1.0 or math.isnan(t) else 1.0  # np.minimum(t, 1.0)
-        t = t if t >= 0.0 or math.isnan(t) else 0.0  # np.maximum(t, 0.0)
-        closest_x = t * vx + gx
-        closest_y = t * vy + gy
-        distance = math.sqrt(closest_x * closest_x + closest_y * closest_y)
-        violation = reach - distance
-        return violation if violation >= 0.0 or math.isnan(violation) else 0.0
+    from abc_env.agents.exact_kernels import pairwise_sum, swept_violation
 
     @_numba.njit(cache=True, fastmath=False)
     def _argmin(values, masked_by):
@@ -239,12 +162,12 @@ if _numba is not None:
                 for k in range(count):
                     for n in range(m):
                         j = near[n]
-                        violations[n] = _swept_violation(
+                        violations[n] = swept_violation(
                             starts[i, 0] - starts[j, 0], starts[i, 1] - starts[j, 1],
                             dx[k, i] - move_x[j], dy[k, i] - move_y[j], reach,
                         )  # fmt: skip
                     total = 0.0
-                    total += _pairwise_sum(violations, 0, m)
+                    total += pairwise_sum(violations, 0, m)
                     depth[k] = static[k, i] + total
             feasible = False
             for k in range(count):

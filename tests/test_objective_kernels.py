@@ -8,6 +8,7 @@ from numba_cache import second_process_cache_counts
 
 import abc_env
 from abc_env.agents import objective, objective_kernels
+from abc_env.agents.geodesic import GeodesicField
 from abc_env.agents.objective import HeadingObjective
 from abc_env.world_view import WorldView
 
@@ -128,6 +129,58 @@ def test_no_moving_robots(monkeypatch):
     compiled = HeadingObjective(view)
     assert compiled.dim == 0
     assert_identical(compiled, numpy_objective(monkeypatch, view), np.random.default_rng(0))
+
+
+def numpy_costs(monkeypatch, built: HeadingObjective, thetas: np.ndarray) -> np.ndarray:
+    with monkeypatch.context() as patch:
+        patch.setattr(objective, "EVALUATE", None)
+        return built.evaluate(thetas)
+
+
+def candidates(built: HeadingObjective, rng, rows: int) -> np.ndarray:
+    """Random headings, with goal-aligned and repeated columns (exact arrivals, ties)."""
+    thetas = rng.uniform(-np.pi, np.pi, (rows, built.dim))
+    to_goal = built.goals - built.starts
+    aligned = rng.random(thetas.shape) < 0.2
+    thetas[aligned] = np.broadcast_to(np.arctan2(to_goal[:, 1], to_goal[:, 0]), thetas.shape)[aligned]
+    return thetas.astype(np.float32).astype(np.float64) if rows % 2 else thetas
+
+
+@pytest.mark.skipif(objective.EVALUATE is None, reason="the compiled evaluate is not in use")
+@pytest.mark.parametrize("seed", range(24))
+def test_compiled_evaluate_gives_the_numpy_costs(seed, monkeypatch):
+    view, options = case(seed)
+    rng = np.random.default_rng(seed)
+    field = GeodesicField(view.scenario, spacing=8.0, goals=view.goals)  # the view's goals
+    for metric, source in (("euclidean", None), ("geodesic", field)):
+        built = HeadingObjective(view, goal_metric=metric, geodesic=source, **options)
+        for rows in (1, 7, 50, 257):
+            thetas = candidates(built, rng, rows)
+            assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas),
+                             f"evaluate {metric} {rows}")  # fmt: skip
+
+
+@pytest.mark.skipif(objective.EVALUATE is None, reason="the compiled evaluate is not in use")
+def test_compiled_evaluate_on_an_escape_field_and_long_rows(monkeypatch):
+    # A robot reading its own field (agents.deadlock), and 150 robots close together:
+    # teammate pairs and kept points past 128 per row (numpy's pairwise recursion).
+    from abc_env.agents.deadlock import EscapeField
+
+    view = random_view(5, 12, 4, 12.0)
+    base = GeodesicField(view.scenario, spacing=8.0, goals=view.goals)
+    robot = int(view.moving[0])
+    own = {robot: GeodesicField(view.scenario, spacing=8.0, goals=view.goals[robot : robot + 1],
+                                discs=view.positions[view.arrived])}  # fmt: skip
+    rng = np.random.default_rng(0)
+    built = HeadingObjective(view, goal_metric="geodesic", geodesic=EscapeField(base, own))
+    thetas = candidates(built, rng, 50)
+    assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas), "escape")
+    crowd = random_view(11, 150, 20, 40.0)
+    crowd = WorldView(**{**crowd.__dict__, "positions": crowd.positions * 0.2 + 30.0})
+    built = HeadingObjective(crowd)
+    assert len(built._team_i) > 128 and len(built._point_robot) > 128
+    thetas = candidates(built, rng, 20)
+    assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas), "crowd")
 
 
 _CACHE_PROBE = """

@@ -1,0 +1,166 @@
+"""The heading objective's ``evaluate`` as compiled loops (numba, optional).
+
+:meth:`agents.objective.HeadingObjective.evaluate` is ~40 numpy calls per population;
+for the small groups of the decomposed planner (2-5 robots, 25-50 candidates) their
+fixed cost (~50 us a call) is most of a step. :func:`moves` and :func:`costs` do the
+same arithmetic candidate by candidate: every numpy operation on every element, in
+numpy's order, without fast-math, with numpy's pairwise row sums and its SIMD complex
+modulus and product (:mod:`agents.exact_kernels`), so the same costs bit for bit (a
+test compares the two on many random views). The goal term's field read stays the
+lookup's own (:class:`agents.geodesic.GeodesicField`), between the two kernels.
+
+They are used only where this numpy's complex loops are the fused ones
+(:func:`agents.exact_kernels.numpy_complex_is_fused`), with numba installed and
+``ABC_ENV_NO_NUMBA`` unset.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from abc_env.kernels import import_numba
+
+__all__ = ["EVALUATE", "Evaluate"]
+
+_numba = import_numba()
+
+
+class Evaluate:
+    """The two compiled kernels (each one's contract is the comment at its top)."""
+
+    def __init__(self, moves: Any, costs: Any) -> None:
+        self.moves, self.costs = moves, costs
+
+
+EVALUATE: Evaluate | None = None
+"""The kernels, or None (no numba, ``ABC_ENV_NO_NUMBA``, or numpy's complex loops unfused)."""
+
+if _numba is not None:
+    from abc_env.agents.exact_kernels import (
+        modulus,
+        numpy_complex_is_fused,
+        pairwise_sum,
+        product_real,
+        swept_violation,
+    )
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _moves(thetas, lengths):  # pragma: no cover - compiled
+        # HeadingObjective._moves: (P, D) complex s_d (cos theta, sin theta).
+        rows, dim = thetas.shape
+        out = np.empty((rows, dim), dtype=np.complex128)
+        for p in range(rows):
+            for d in range(dim):
+                out[p, d] = complex(np.cos(thetas[p, d]) * lengths[d],
+                                    np.sin(thetas[p, d]) * lengths[d])  # fmt: skip
+        return out
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _clearance(mx, my, lo, hi, w, e, ce, offset, has_discs):  # pragma: no cover
+        # HeadingObjective._clearance of one move over its edges lo:hi.
+        nearest = np.inf
+        for k in range(lo, hi):
+            qx, qy = mx - w[k].real, my - w[k].imag
+            t = product_real(qx, qy, ce[k].real, ce[k].imag)
+            t = max(min(t, 1.0), 0.0)  # np.minimum, then np.maximum
+            qx -= t * e[k].real
+            qy -= t * e[k].imag
+            distance = modulus(qx, qy)
+            if has_discs:
+                distance -= offset[k]
+            nearest = min(nearest, distance)
+        return nearest
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _total(row, n, gathered):  # pragma: no cover - compiled
+        # np.add.reduce(axis=1) of one row of n values. A block of P > 1 rows gathered
+        # from the moves by column (moves[:, index]) is Fortran-ordered, and numpy sums it
+        # column after column: left to right. Otherwise (one row, or C order) pairwise.
+        if not gathered or n == 0:
+            return pairwise_sum(row, 0, n)
+        total = row[0]
+        for k in range(1, n):
+            total += row[k]
+        return total
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _costs(moves, residual, to_goal, edge_robot, edge_w, edge_e, edge_ce, edge_offset,
+               edge_starts, has_discs, has_points, point_robot, point_w, point_cw, point_threshold,
+               cross_robot, cross_wx, cross_wy, cross_ex, cross_ey, cross_we, team_i, team_j,
+               team_g, clearance, radius, obstacle_range, eps, c_obs, c_team, margin,
+               penalty):  # fmt: skip  # pragma: no cover - compiled
+        # HeadingObjective.evaluate of the (P, D) moves, residual (P, D) or (0, 0) for
+        # none: each term's numpy operations in order, and its row sums in numpy's order
+        # (pairwise over the robots; over the gathered points and pairs, _total).
+        rows, dim = moves.shape
+        gathered = rows > 1
+        out = np.empty(rows)
+        edges, crosses, pairs = len(edge_robot), len(cross_robot), len(team_i)
+        points = len(point_robot) if has_points else 0
+        row_goal, row_violation, row_obstacle = np.empty(dim), np.empty(dim), np.empty(dim)
+        row_cross, row_point = np.empty(dim), np.empty(points)
+        row_team, row_swept = np.empty(pairs), np.empty(pairs)
+        ends = np.empty(dim, np.int64)  # robot d's edges: edge_starts[d]:ends[d]
+        if dim:
+            ends[: dim - 1] = edge_starts[1:]
+            ends[dim - 1] = edges
+        reach = 2.0 * radius + margin
+        for p in range(rows):
+            for d in range(dim):
+                mx, my = moves[p, d].real, moves[p, d].imag
+                goal = modulus(to_goal[d].real - mx, to_goal[d].imag - my)
+                if residual.shape[0]:
+                    goal += residual[p, d]
+                row_goal[d] = goal
+                near = _clearance(mx, my, edge_starts[d], ends[d], edge_w, edge_e, edge_ce,
+                                  edge_offset, has_discs)  # fmt: skip
+                row_violation[d] = max(clearance - near, 0.0)
+                d_obs = max(min(near - radius, obstacle_range), eps)
+                row_obstacle[d] = c_obs / d_obs
+                row_cross[d] = 0.0
+            cost = pairwise_sum(row_goal, 0, dim)
+            violation = pairwise_sum(row_violation, 0, dim)
+            cost += pairwise_sum(row_obstacle, 0, dim)
+            if points:
+                for k in range(points):
+                    z = moves[p, point_robot[k]]
+                    t = product_real(z.real, z.imag, point_cw[k].real, point_cw[k].imag)
+                    t = max(min(t, 1.0), 0.0)
+                    gap = modulus(point_w[k].real - z.real * t, point_w[k].imag - z.imag * t)
+                    row_point[k] = max(point_threshold[k] - gap, 0.0)
+                violation += _total(row_point, points, gathered)
+            if crosses:
+                for k in range(crosses):
+                    z = moves[p, cross_robot[k]]
+                    px, py = z.real, z.imag
+                    denominator = px * cross_ey[k] - py * cross_ex[k]
+                    along_e = cross_wx[k] * py - cross_wy[k] * px
+                    sign = np.sign(denominator)
+                    tau, sigma, size = cross_we[k] * sign, along_e * sign, abs(denominator)
+                    if size > 0 and 0 <= tau <= size and 0 <= sigma <= size:
+                        row_cross[cross_robot[k]] += clearance
+                    else:
+                        row_cross[cross_robot[k]] += 0.0
+                violation += pairwise_sum(row_cross, 0, dim)
+            if pairs:
+                for k in range(pairs):
+                    vx = moves[p, team_i[k]].real - moves[p, team_j[k]].real
+                    vy = moves[p, team_i[k]].imag - moves[p, team_j[k]].imag
+                    overlap = min(modulus(vx + team_g[k].real, vy + team_g[k].imag)
+                                  - 2.0 * radius, 0.0)  # fmt: skip
+                    row_team[k] = overlap * overlap
+                    row_swept[k] = swept_violation(team_g[k].real, team_g[k].imag, vx, vy,
+                                                   reach)  # fmt: skip
+                team = _total(row_team, pairs, gathered)
+                team *= c_team
+                cost += team
+                violation += _total(row_swept, pairs, gathered)
+            cost += violation
+            cost += (violation > 0.0) * penalty
+            out[p] = cost
+        return out
+
+    if numpy_complex_is_fused():
+        EVALUATE = Evaluate(_moves, _costs)
