@@ -198,3 +198,23 @@ print(sum(sum(k.stats.cache_hits.values()) for k in KERNELS),
 def test_kernels_are_loaded_from_numba_s_disk_cache_in_a_new_process():
     hits, misses, runs = second_process_cache_counts(_CACHE_PROBE)
     assert hits == len(objective_kernels.KERNELS) and misses == 0, runs
+
+
+_EVALUATE_CACHE_PROBE = """
+import numpy as np
+import abc_env
+from abc_env.agents import evaluate_kernels
+from abc_env.agents.objective import HeadingObjective
+env = abc_env.parallel_env(scenario="paper_o8", n_robots=10)
+env.reset(seed=0)
+HeadingObjective(env.unwrapped.world_view()).evaluate(np.zeros((4, 10)))
+kernels = (evaluate_kernels.EVALUATE.moves, evaluate_kernels.EVALUATE.costs)
+print(sum(sum(k.stats.cache_hits.values()) for k in kernels),
+      sum(sum(k.stats.cache_misses.values()) for k in kernels))
+"""
+
+
+@pytest.mark.skipif(objective.EVALUATE is None, reason="the compiled evaluate is not in use")
+def test_evaluate_kernels_are_loaded_from_numba_s_disk_cache_in_a_new_process():
+    hits, misses, runs = second_process_cache_counts(_EVALUATE_CACHE_PROBE)
+    assert hits == 2 and misses == 0, runs
