@@ -16,6 +16,7 @@ They are used only where this numpy's complex loops are the fused ones
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -28,10 +29,17 @@ _numba = import_numba()
 
 
 class Evaluate:
-    """The two compiled kernels (each one's contract is the comment at its top)."""
+    """The compiled kernels (each one's contract is the comment at its top).
 
-    def __init__(self, moves: Any, costs: Any) -> None:
-        self.moves, self.costs = moves, costs
+    ``moves`` and ``costs`` are :meth:`HeadingObjective.evaluate` in two calls (the
+    field read between them); ``score`` is the whole of it in one, the field read
+    being the compiled one (:mod:`agents.fused_loop` calls it); ``robot_costs`` is
+    :meth:`HeadingObjective.robot_costs_and_violation` after ``moves``.
+    """
+
+    def __init__(self, moves: Any, costs: Any, score: Any, robot_costs: Any) -> None:
+        self.moves, self.costs, self.score = moves, costs, score
+        self.robot_costs = robot_costs
 
 
 EVALUATE: Evaluate | None = None
@@ -45,6 +53,7 @@ if _numba is not None:
         product_real,
         swept_violation,
     )
+    from abc_env.agents.field_kernel import compiled_bilinear
 
     @_numba.njit(cache=True, fastmath=False)
     def _moves(thetas, lengths):  # pragma: no cover - compiled
@@ -162,5 +171,85 @@ if _numba is not None:
             out[p] = cost
         return out
 
+    @_numba.njit(cache=True, fastmath=False)
+    def _robot_costs(moves, residual, to_goal, edge_robot, edge_w, edge_e, edge_ce,
+                     edge_offset, edge_starts, has_discs, has_points, point_robot, point_w,
+                     point_cw, point_threshold, point_starts, cross_robot, cross_wx, cross_wy,
+                     cross_ex, cross_ey, cross_we, clearance, radius, obstacle_range, eps,
+                     c_obs, penalty):  # fmt: skip  # pragma: no cover - compiled
+        # HeadingObjective.robot_costs_and_violation of the (P, D) moves: (own, depth),
+        # each (P, D). A robot's kept points are summed as np.add.reduceat sums a
+        # segment: its first value, plus the pairwise sum of the rest.
+        rows, dim = moves.shape
+        own, depth = np.empty((rows, dim)), np.empty((rows, dim))
+        edges, points, crosses = len(edge_robot), len(point_robot), len(cross_robot)
+        ends = np.empty(dim, np.int64)  # robot d's edges: edge_starts[d]:ends[d]
+        point_ends = np.empty(dim, np.int64)
+        if dim:
+            ends[: dim - 1] = edge_starts[1:]
+            ends[dim - 1] = edges
+            point_ends[: dim - 1] = point_starts[1:]
+            point_ends[dim - 1] = points
+        row_point = np.empty(points)
+        for p in range(rows):
+            if has_points:
+                for k in range(points):
+                    z = moves[p, point_robot[k]]
+                    t = product_real(z.real, z.imag, point_cw[k].real, point_cw[k].imag)
+                    t = max(min(t, 1.0), 0.0)
+                    gap = modulus(point_w[k].real - z.real * t, point_w[k].imag - z.imag * t)
+                    row_point[k] = max(point_threshold[k] - gap, 0.0)
+            for d in range(dim):
+                mx, my = moves[p, d].real, moves[p, d].imag
+                goal = modulus(to_goal[d].real - mx, to_goal[d].imag - my)
+                if residual.shape[0]:
+                    goal += residual[p, d]
+                near = _clearance(mx, my, edge_starts[d], ends[d], edge_w, edge_e, edge_ce,
+                                  edge_offset, has_discs)  # fmt: skip
+                violation = max(clearance - near, 0.0)
+                if has_points:
+                    first, count = point_starts[d], point_ends[d] - point_starts[d]
+                    violation += row_point[first] + pairwise_sum(row_point, first + 1,
+                                                                 count - 1)  # fmt: skip
+                depth[p, d] = violation
+                d_obs = max(min(near - radius, obstacle_range), eps)
+                own[p, d] = goal + c_obs / d_obs
+            if crosses:
+                crossed = np.zeros(dim)
+                for k in range(crosses):
+                    z = moves[p, cross_robot[k]]
+                    denominator = z.real * cross_ey[k] - z.imag * cross_ex[k]
+                    along_e = cross_wx[k] * z.imag - cross_wy[k] * z.real
+                    sign = np.sign(denominator)
+                    tau, sigma, size = cross_we[k] * sign, along_e * sign, abs(denominator)
+                    if size > 0 and 0 <= tau <= size and 0 <= sigma <= size:
+                        crossed[cross_robot[k]] += clearance
+                    else:
+                        crossed[cross_robot[k]] += 0.0
+                for d in range(dim):
+                    depth[p, d] += crossed[d]
+            for d in range(dim):
+                if depth[p, d] > 0.0:
+                    own[p, d] += penalty + depth[p, d]
+                else:
+                    own[p, d] += 0.0
+        return own, depth
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _score(batch, rows, lengths, field, arguments):  # pragma: no cover - compiled
+        # HeadingObjective.evaluate of batch[:rows] (its costs, and whether their sum is
+        # finite: evaluate's test). ``field``: (read?, then GeodesicField._Lookup's
+        # arrays and constants for compiled_bilinear); ``arguments``: _costs' after the
+        # residual.
+        moves = _moves(batch[:rows], lengths)
+        if field[0]:
+            residual = compiled_bilinear(field[1], field[2], field[3], field[4], field[5], field[6],
+                                 field[7], field[8], moves.real, moves.imag,
+                                 np.empty(moves.shape))  # fmt: skip
+        else:
+            residual = np.empty((0, 0))
+        costs = _costs(moves, residual, *arguments)
+        return costs, math.isfinite(pairwise_sum(costs, 0, rows))  # cost.sum()
+
     if numpy_complex_is_fused():
-        EVALUATE = Evaluate(_moves, _costs)
+        EVALUATE = Evaluate(_moves, _costs, _score, _robot_costs)

@@ -327,6 +327,13 @@ class _Lookup:
         self._top_y = ny - 1 - 1e-9
         self._compiled = field.solver == "compiled" and compiled_bilinear is not None
 
+    def compiled_read(self) -> tuple[Any, ...] | None:
+        """``compiled_bilinear``'s arguments before ``dx, dy, out``, or None (numpy reads)."""
+        if not self._compiled:
+            return None
+        return (self._flat, self._nx, self._scale, self._base_x, self._base_y, self._offset,
+                self._top_x, self._top_y)  # fmt: skip
+
     def residual(self, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
         """(P, D) residual at ``origins + (dx, dy)`` ((P, D) each, world units).
 

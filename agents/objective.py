@@ -30,6 +30,8 @@ __all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveConfig", "ObjectiveTerm
 _FAR = 1e6  # a dummy segment this far away: every robot's reduction has one entry
 _SLACK = 1e-9  # culling keeps anything within reach plus this, world units
 _NO_RESIDUAL = np.zeros((0, 0))  # the compiled costs' residual without a field
+_NO_FIELD = (False, np.zeros(1), 1, 1.0, np.zeros(1), np.zeros(1), np.zeros(1, np.int64), 0.0, 0.0)
+"""The fused loop's field argument without a field (the types of a ``_Lookup``'s)."""
 
 
 @dataclass(frozen=True)
@@ -383,8 +385,32 @@ class HeadingObjective:
             residual = _NO_RESIDUAL
         else:
             residual = self._field.residual(moves.real, moves.imag)
-        return EVALUATE.costs(
-            moves, residual, self._to_goal, self._edge_robot, self._edge_w, self._edge_e,
+        return EVALUATE.costs(moves, residual, *self._kernel_arguments())
+
+    def fused_arguments(self) -> tuple[np.ndarray, tuple[Any, ...], tuple[Any, ...]] | None:
+        """What :mod:`agents.fused_loop` scores this objective with, or None.
+
+        ``(step_lengths, field, arguments)`` for ``evaluate_kernels.score``: the
+        compiled evaluate in one call, with the field read by ``compiled_bilinear``.
+        None where :meth:`evaluate` is not exactly that: a subclass (it may score
+        otherwise), no compiled evaluate, or a field read another way (numpy's reader,
+        an escaping robot's own field).
+        """
+        if type(self) is not HeadingObjective or EVALUATE is None:
+            return None
+        field: tuple[Any, ...] = _NO_FIELD
+        if self._field is not None:
+            read = getattr(self._field, "compiled_read", None)
+            arrays = None if read is None else read()
+            if arrays is None:
+                return None
+            field = (True, *arrays)
+        return self.step_lengths, field, self._kernel_arguments()
+
+    def _kernel_arguments(self) -> tuple[Any, ...]:
+        """The costs kernel's arguments after the moves and residual."""
+        return (
+            self._to_goal, self._edge_robot, self._edge_w, self._edge_e,
             self._edge_ce, self._edge_offset, self._edge_starts, self._has_discs,
             self._has_points, self._point_robot, self._point_w, self._point_cw,
             self._point_threshold, self._cross_robot, self._cross_wx, self._cross_wy,
@@ -431,7 +457,22 @@ class HeadingObjective:
         Returns:
             ``(costs, violation)``, both (P, D).
         """
-        moves = self._moves(self._checked(thetas))
+        thetas = self._checked(thetas)
+        if EVALUATE is not None:
+            moves = EVALUATE.moves(thetas, self.step_lengths)
+            residual = _NO_RESIDUAL
+            if self._field is not None:
+                residual = self._field.residual(moves.real, moves.imag)
+            return EVALUATE.robot_costs(
+                moves, residual, self._to_goal, self._edge_robot, self._edge_w,
+                self._edge_e, self._edge_ce, self._edge_offset, self._edge_starts,
+                self._has_discs, self._has_points, self._point_robot, self._point_w,
+                self._point_cw, self._point_threshold, self._point_starts, self._cross_robot,
+                self._cross_wx, self._cross_wy, self._cross_ex, self._cross_ey,
+                self._cross_we, self.clearance, self.radius, self.obstacle_range, self.eps,
+                self.c_obs, self.penalty,
+            )  # fmt: skip
+        moves = self._moves(thetas)
         clearance = self._clearance(moves)
         depth = self._static_depth(moves, clearance)
         own = self._goal(moves) + self._obstacle(clearance)

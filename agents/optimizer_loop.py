@@ -5,7 +5,8 @@ the objective (Python, numpy) scores the rows a kernel asks for, the kernel sele
 the costs and makes the next rows, and returns how many to score. The loop's counts (the
 rows asked and used, the generation or cycle, ABC's phase) live in the run's clock, an
 int64 array the kernels read and write (its layout: ``optimizer_kernels.CLOCK_*`` and
-``ABC_*``), so no Python bookkeeping runs between two objective calls.
+``ABC_*``), so no Python bookkeeping runs between two objective calls. For the heading
+objective the objective calls are compiled too (:mod:`agents.fused_loop`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from abc_env.agents.fused_loop import NONFINITE, fused_loop
 from abc_env.agents.optimizer_kernels import (
     ABC_SCOUTS,
     CLOCK_CALLS,
@@ -71,10 +73,16 @@ def drive(
     clock[CLOCK_LIMIT], clock[CLOCK_CALLS] = counter.limit - counter.used, rounds
     step = functools.partial(kernel, *bound, clock)
     objective = counter.objective
+    fused = fused_loop(kernel, objective)
     costs = _NOTHING
     rows = step(costs)
     while rows:
-        if rows > 0:
+        if rows > 0 and fused is not None:  # the kernel and the objective, compiled
+            loop, scorer = fused
+            rows = loop(bound, clock, batch, rows, *scorer)
+            if rows == NONFINITE:
+                raise ValueError("thetas: headings must be finite")  # as evaluate says
+        elif rows > 0:
             costs = objective(batch[:rows])
             if type(costs) is not np.ndarray or costs.dtype is not FLOAT64 or costs.ndim != 1:
                 costs = counter.checked(costs, rows)  # Budget.checked's own test, inlined

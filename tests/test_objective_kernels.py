@@ -137,6 +137,15 @@ def numpy_costs(monkeypatch, built: HeadingObjective, thetas: np.ndarray) -> np.
         return built.evaluate(thetas)
 
 
+def assert_robot_costs_same(monkeypatch, built: HeadingObjective, thetas, name: str) -> None:
+    got = built.robot_costs_and_violation(thetas)
+    with monkeypatch.context() as patch:
+        patch.setattr(objective, "EVALUATE", None)
+        expected = built.robot_costs_and_violation(thetas)
+    for part, (a, b) in zip(("costs", "violation"), zip(got, expected, strict=True), strict=True):
+        assert_same_bits(a, b, f"{name} robot {part}")
+
+
 def candidates(built: HeadingObjective, rng, rows: int) -> np.ndarray:
     """Random headings, with goal-aligned and repeated columns (exact arrivals, ties)."""
     thetas = rng.uniform(-np.pi, np.pi, (rows, built.dim))
@@ -158,6 +167,7 @@ def test_compiled_evaluate_gives_the_numpy_costs(seed, monkeypatch):
             thetas = candidates(built, rng, rows)
             assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas),
                              f"evaluate {metric} {rows}")  # fmt: skip
+            assert_robot_costs_same(monkeypatch, built, thetas, f"{metric} {rows}")
 
 
 @pytest.mark.skipif(objective.EVALUATE is None, reason="the compiled evaluate is not in use")
@@ -175,12 +185,15 @@ def test_compiled_evaluate_on_an_escape_field_and_long_rows(monkeypatch):
     built = HeadingObjective(view, goal_metric="geodesic", geodesic=EscapeField(base, own))
     thetas = candidates(built, rng, 50)
     assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas), "escape")
+    assert_robot_costs_same(monkeypatch, built, thetas, "escape")
     crowd = random_view(11, 150, 20, 40.0)
     crowd = WorldView(**{**crowd.__dict__, "positions": crowd.positions * 0.2 + 30.0})
     built = HeadingObjective(crowd)
     assert len(built._team_i) > 128 and len(built._point_robot) > 128
     thetas = candidates(built, rng, 20)
     assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas), "crowd")
+    assert_robot_costs_same(monkeypatch, built, thetas, "crowd")
+    assert np.diff(built._point_starts).max() > 8  # a robot's points summed past a block
 
 
 _CACHE_PROBE = """
