@@ -12,7 +12,6 @@ objective the objective calls are compiled too (:mod:`agents.fused_loop`).
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -41,7 +40,7 @@ def drive(
     batch: np.ndarray,
     rounds: int,
     rng: np.random.Generator | None = None,
-    place: Callable[[np.ndarray], int] | None = None,
+    place: functools.partial[int] | None = None,
 ) -> np.ndarray:
     """Drive an optimizer kernel over its run: one compiled call between two objective calls.
 
@@ -52,7 +51,9 @@ def drive(
     of ``counter``, an :class:`agents.search.Budget` brought up to date at the end), 0
     when the run is over, or :data:`SCOUTS_DUE` (then the scouts' rows are drawn from
     ``rng`` and ``place(clock)`` returns the rows to score). So no Python bookkeeping
-    runs between objective calls.
+    runs between objective calls. When ``counter``'s objective is a heading objective
+    with the compiled evaluate, the rest of the run is one call of its fused loop
+    (:func:`agents.fused_loop.fused_loop`): the same kernels, scores and draws.
 
     Args:
         kernel: the compiled step (``abc_scored``, ``de_generation``, ``pso_generation``).
@@ -61,7 +62,8 @@ def drive(
         batch: the candidates' array whose first rows the kernel asks to be scored.
         rounds: the generations (or cycles) of the run, >= 1.
         rng: ABC's generator for the scouts' rows (None: scouts are never due).
-        place: ABC's placing kernel, ``(clock) -> rows``, called after the scouts' draw.
+        place: ABC's placing kernel with its leading arguments bound, ``(clock) -> rows``,
+            called after the scouts' draw.
 
     Returns:
         The run's clock at its end.
@@ -77,11 +79,13 @@ def drive(
     costs = _NOTHING
     rows = step(costs)
     while rows:
-        if rows > 0 and fused is not None:  # the kernel and the objective, compiled
+        if fused is not None:  # the kernel, the objective and the scouts, compiled
             loop, scorer = fused
-            rows = loop(bound, clock, batch, rows, *scorer)
+            arguments = () if place is None else place.args
+            rows = loop(bound, arguments, rng, clock, batch, rows, *scorer)
             if rows == NONFINITE:
                 raise ValueError("thetas: headings must be finite")  # as evaluate says
+            fused = None  # the run is over (or the kernel refused its costs: below)
         elif rows > 0:
             costs = objective(batch[:rows])
             if type(costs) is not np.ndarray or costs.dtype is not FLOAT64 or costs.ndim != 1:
