@@ -9,8 +9,8 @@ modulus and product (:mod:`agents.exact_kernels`), so the same costs bit for bit
 test compares the two on many random views). The goal term's field read stays the
 lookup's own (:class:`agents.geodesic.GeodesicField`), between the two kernels.
 
-They are used only where this numpy's complex loops are the fused ones
-(:func:`agents.exact_kernels.numpy_complex_is_fused`), with numba installed and
+They are used only where this numpy's complex loops, ``cos`` and ``sin`` are the
+kernels' (:func:`agents.exact_kernels.numpy_matches_the_twins`), with numba installed and
 ``ABC_ENV_NO_NUMBA`` unset.
 """
 
@@ -43,12 +43,12 @@ class Evaluate:
 
 
 EVALUATE: Evaluate | None = None
-"""The kernels, or None (no numba, ``ABC_ENV_NO_NUMBA``, or numpy's complex loops unfused)."""
+"""The kernels, or None (no numba, ``ABC_ENV_NO_NUMBA``, or numpy not computing as they do)."""
 
 if _numba is not None:
     from abc_env.agents.exact_kernels import (
         modulus,
-        numpy_complex_is_fused,
+        numpy_matches_the_twins,
         pairwise_sum,
         product_real,
         swept_violation,
@@ -251,5 +251,5 @@ if _numba is not None:
         costs = _costs(moves, residual, *arguments)
         return costs, math.isfinite(pairwise_sum(costs, 0, rows))  # cost.sum()
 
-    if numpy_complex_is_fused():
+    if numpy_matches_the_twins():
         EVALUATE = Evaluate(_moves, _costs, _score, _robot_costs)

@@ -14,9 +14,12 @@ numpy's own float64 operations in numpy's order, without fast-math:
 * :func:`modulus` and :func:`product_real` / :func:`product_imag`: ``np.abs`` and ``*``
   of complex128 as numpy's SIMD loops compute them (``larger * sqrt(fma(r, r, 1))``
   with ``r = smaller / larger``; ``fma(ar, br, -(ai * bi))`` and ``fma(ar, bi, ai * br)``)
-  when the CPU has fused multiply-add. Whether this numpy does is measured once per
-  process by :func:`numpy_complex_is_fused`; without it the kernels that need these two
-  are not used.
+  when the CPU has fused multiply-add.
+
+numpy picks its SIMD loops by the CPU at run time, so whether its complex ``abs`` and
+``*``, and its float64 ``cos`` and ``sin`` (libm's here, which numba calls too), are
+these is measured once per process by :func:`numpy_matches_the_twins`; where they are
+not, the kernels that need them are not used.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from abc_env.kernels import import_numba
 
 __all__ = [
     "modulus",
-    "numpy_complex_is_fused",
+    "numpy_matches_the_twins",
     "pairwise_sum",
     "product_imag",
     "product_real",
@@ -164,34 +167,36 @@ if _numba is not None:
         return _fma(ar, bi, ai * br)
 
     @_numba.njit(cache=True, fastmath=False)
-    def _moduli_and_products(re, im, other_re, other_im, out):  # pragma: no cover
+    def _twins(re, im, other_re, other_im, angles, out):  # pragma: no cover - compiled
         for k in range(len(re)):
             out[0, k] = modulus(re[k], im[k])
             out[1, k] = product_real(re[k], im[k], other_re[k], other_im[k])
             out[2, k] = product_imag(re[k], im[k], other_re[k], other_im[k])
+            out[3, k] = np.cos(angles[k])
+            out[4, k] = np.sin(angles[k])
         return out
 
 
-_FUSED: bool | None = None
+_MATCHES: bool | None = None
 
 
-def numpy_complex_is_fused() -> bool:
-    """Whether this numpy's complex ``abs`` and ``*`` are :func:`modulus` and the products.
+def numpy_matches_the_twins() -> bool:
+    """Whether numpy's complex ``abs`` and ``*``, ``cos`` and ``sin`` are the kernels'.
 
-    Measured once per process on 4096 values spread over 20 decades (numpy picks its
-    SIMD loops by the CPU at run time); False without numba.
+    Measured once per process on 4096 values spread over 20 decades (angles over
+    +-1000 radians); False without numba.
     """
-    global _FUSED
-    if _FUSED is None:
-        _FUSED = False
+    global _MATCHES
+    if _MATCHES is None:
+        _MATCHES = False
         if _numba is not None:
             rng = np.random.default_rng(12345)
             z = rng.normal(size=(2, 4096)) * 10.0 ** rng.uniform(-10, 10, size=(2, 4096))
             a, b = z[0] + 1j * z[1], z[1] - 1j * z[0][::-1]
-            got = _moduli_and_products(a.real.copy(), a.imag.copy(), b.real.copy(),
-                                       b.imag.copy(), np.empty((3, len(a))))  # fmt: skip
+            angles = rng.uniform(-1000.0, 1000.0, 4096)
+            got = _twins(a.real.copy(), a.imag.copy(), b.real.copy(), b.imag.copy(), angles,
+                         np.empty((5, len(a))))  # fmt: skip
             product = a * b
-            _FUSED = bool(np.array_equal(got[0], np.abs(a))
-                          and np.array_equal(got[1], product.real)
-                          and np.array_equal(got[2], product.imag))  # fmt: skip
-    return _FUSED
+            expected = (np.abs(a), product.real, product.imag, np.cos(angles), np.sin(angles))
+            _MATCHES = all(np.array_equal(g, e) for g, e in zip(got, expected, strict=True))
+    return _MATCHES
