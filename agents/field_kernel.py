@@ -82,17 +82,13 @@ if _numba is not None:
         return step, into_free, into_blocked, ring, reach
 
     @_numba.njit(cache=True, fastmath=False)
-    def _settle(blocked, di, dj, step, into_free, into_blocked, ring, reach, width, sources,
-                source_distances, distance, capacity):  # fmt: skip
-        # One goal: bucket-queue Dijkstra over the implicit grid graph (links as made by
-        # _links). ``distance`` is (ny * nx,), inf on entry; on return a settled node
-        # holds minus its path length (unreachable ones stay inf). Returns False, with
-        # ``distance`` partly done, when a bucket would outgrow ``capacity`` entries.
-        ny, nx = blocked.shape
+    def _seed(sources, source_distances, distance, buckets, sizes, state, width, ring):
+        # A goal's run begins: ``distance`` (ny * nx,) inf, the ring ``buckets`` (ring,
+        # capacity) of node stacks with ``sizes`` 0; the sources enter, and ``state``
+        # holds [bucket to settle next, entries in the ring, 0]. False if a bucket would
+        # outgrow its capacity.
         inverse = 1.0 / width
-        flat_blocked = blocked.ravel()
-        buckets = np.empty((ring, capacity), dtype=np.int32)  # ring of node stacks
-        sizes = np.zeros(ring, dtype=np.int64)
+        capacity = buckets.shape[1]
         for s in range(len(sources)):  # the least of a node's source distances
             node = sources[s]
             if source_distances[s] < distance[node]:
@@ -108,7 +104,28 @@ if _numba is not None:
             buckets[b, sizes[b]] = sources[s]
             sizes[b] += 1
             pending += 1
+        state[0], state[1], state[2] = current, pending, 0
+        return True
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _run(blocked, di, dj, step, into_free, into_blocked, ring, reach, width, distance,
+             buckets, sizes, state, targets):  # fmt: skip
+        # Bucket-queue Dijkstra over the implicit grid graph (links as made by _links),
+        # from where ``state`` says (_seed) to the end, or, for ``targets`` (flat node
+        # indices) not empty, until they are all settled: it pauses between two buckets
+        # and goes on the same way at the next call. A settled node holds minus its path
+        # length; unreachable ones stay inf. Returns 1 at the end (state[2] = 1), 2 when
+        # paused, 0 when a bucket would outgrow its capacity (``distance`` part done).
+        ny, nx = blocked.shape
+        inverse = 1.0 / width
+        flat_blocked = blocked.ravel()
+        capacity = buckets.shape[1]
+        current, pending, waiting = state[0], state[1], 0
         while pending > 0:
+            while waiting < len(targets) and distance[targets[waiting]] < 0.0:
+                waiting += 1
+            if len(targets) and waiting == len(targets):
+                break  # every target settled: pause before this bucket
             b = current % ring
             for e in range(sizes[b]):  # nothing joins the bucket being settled
                 u = buckets[b, e]
@@ -138,14 +155,39 @@ if _numba is not None:
                         # w >= width puts v in a later bucket; the max() guards rounding
                         nb = max(int(candidate * inverse), current + 1) % ring
                         if sizes[nb] == capacity:
-                            return False
+                            return 0
                         buckets[nb, sizes[nb]] = v
                         sizes[nb] += 1
                         pending += 1
             pending -= sizes[b]
             sizes[b] = 0
             current += 1
-        return True
+        state[0], state[1] = current, pending
+        if pending > 0:
+            return 2
+        state[2] = 1
+        return 1
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _settle(blocked, di, dj, step, into_free, into_blocked, ring, reach, width, sources,
+                source_distances, distance, capacity):  # fmt: skip
+        # One goal settled to the end (_seed, then _run); False, with ``distance`` partly
+        # done, when a bucket would outgrow ``capacity`` entries.
+        buckets = np.empty((ring, capacity), dtype=np.int32)  # ring of node stacks
+        sizes = np.zeros(ring, dtype=np.int64)
+        state = np.zeros(3, dtype=np.int64)
+        if not _seed(sources, source_distances, distance, buckets, sizes, state, width, ring):
+            return False
+        return _run(blocked, di, dj, step, into_free, into_blocked, ring, reach, width,
+                    distance, buckets, sizes, state, np.zeros(0, np.int64)) != 0  # fmt: skip
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _node_residual(distance, node, nx, xs, ys, goal_x, goal_y, far):  # pragma: no cover
+        # The residual F - ||node - goal|| of a node once settled (or never reached: far).
+        d = distance[node]  # minus its length once settled
+        d = -d if d < np.inf else far  # never reached: walled off
+        dx, dy = xs[node % nx] - goal_x, ys[node // nx] - goal_y
+        return d - np.sqrt(dx * dx + dy * dy)
 
     @_numba.njit(cache=True, fastmath=False, parallel=True)
     def _fields(blocked, di, dj, weights, blocked_factor, width, sources, source_distances,
@@ -167,10 +209,8 @@ if _numba is not None:
                 distance[:] = np.inf
             for i in range(ny):
                 for j in range(nx):
-                    d = distance[i * nx + j]  # minus its length once settled
-                    d = -d if d < np.inf else far  # never reached: walled off
-                    dx, dy = xs[j] - goals[g, 0], ys[i] - goals[g, 1]
-                    out[g, i, j] = d - np.sqrt(dx * dx + dy * dy)
+                    out[g, i, j] = _node_residual(distance, i * nx + j, nx, xs, ys, goals[g, 0],
+                                                  goals[g, 1], far)  # fmt: skip
         return out
 
     @_numba.njit(cache=True, fastmath=False)
