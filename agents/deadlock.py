@@ -28,11 +28,12 @@ from typing import Any
 import numpy as np
 
 from abc_env.agents.checks import check_int, check_real
+from abc_env.agents.field_kernel import GoalRun, compiled_fields
 from abc_env.agents.geodesic import GeodesicField
 from abc_env.agents.objective import HeadingObjective
 from abc_env.scenario import Scenario
 
-__all__ = ["DeadlockConfig", "DeadlockMonitor", "EscapeField", "parked_field"]
+__all__ = ["DeadlockConfig", "DeadlockMonitor", "EscapeField", "LazyGoalField", "parked_field"]
 
 
 @dataclass(frozen=True)
@@ -121,18 +122,64 @@ class _MixedLookup:
         return out
 
 
+class LazyGoalField(GeodesicField):
+    """A one-goal :class:`~agents.geodesic.GeodesicField` settled as far as it is read.
+
+    The same grid, blocked nodes and sources as the eager field, and the same Dijkstra
+    (:class:`agents.field_kernel.GoalRun`, numba), run only until the nodes of the cells
+    read so far are settled: an escaping robot reads its own field near its path, and a
+    settled node's distance is final, so every read is the read of the eager field
+    (tests compare them). ``residual_grids`` completes the run.
+    """
+
+    def _solve(self, nodes: np.ndarray, sources: np.ndarray, source_distances: np.ndarray,
+               source_starts: np.ndarray, far: float) -> None:  # fmt: skip
+        if self.solver != "compiled" or len(self.goals) != 1:
+            raise ValueError("LazyGoalField: needs the compiled solver and exactly one goal")
+        self.run = GoalRun(self.blocked, *self._links(), self.blocked_factor, self.spacing,
+                           sources, source_distances, self.goals[0], self.xs, self.ys,
+                           far)  # fmt: skip
+
+    def __getattr__(self, name: str) -> Any:
+        # The eager field's grids, on first use: the run completed.
+        if name in ("residual_grids", "_flat"):
+            self.residual_grids = self.run.grid()[None]
+            self._flat = np.ascontiguousarray(self.residual_grids.ravel())
+            return getattr(self, name)
+        raise AttributeError(name)
+
+    def _lookup(self, robots: np.ndarray, origins: np.ndarray) -> Any:
+        return _LazyLookup(self, origins)
+
+
+class _LazyLookup:
+    """The bilinear reads of :class:`agents.geodesic.GeodesicField`'s lookups, lazily."""
+
+    def __init__(self, field: LazyGoalField, origins: np.ndarray) -> None:
+        ny, nx = field.shape
+        h = field.spacing
+        self._run, self._scale = field.run, 1.0 / h
+        self._base_x = (origins[:, 0] - field.xs[0]) / h  # (D,) origin in grid units
+        self._base_y = (origins[:, 1] - field.ys[0]) / h
+        self._top_x, self._top_y = nx - 1 - 1e-9, ny - 1 - 1e-9  # as _Lookup's
+
+    def residual(self, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+        """(P, D) residual at ``origins + (dx, dy)`` ((P, D) each, world units)."""
+        return self._run.read(self._scale, self._base_x, self._base_y, self._top_x,
+                              self._top_y, dx, dy)  # fmt: skip
+
+
 def parked_field(scenario: Scenario, robot: int, parked: np.ndarray, spacing: float) -> Any:
     """The distance field of ``robot``'s goal with the ``parked`` (m, 2) robots as obstacles.
 
     One goal's field on the scenario's grid, the parked robots blocking as robot-sized
-    16-gons (:func:`agents.geodesic.disc_polygon`). Built from the scenario directly,
-    with no one-goal scenario to validate, each polygon tested on its own window of the
-    grid: 0.13 s on 1280 x 960 with 79 parked robots, against 1.63 s for the first
-    release's build (every node tested against every polygon's box), both measured at
-    load average 7 on 2 cores.
+    16-gons (:func:`agents.geodesic.disc_polygon`), each polygon tested on its own
+    window of the grid. With numba it is a :class:`LazyGoalField`, settled as far as
+    it is read; without, the whole field.
     """
     goal = scenario.goals[robot : robot + 1]
-    return GeodesicField(scenario, spacing=spacing, goals=goal, discs=parked.reshape(-1, 2))
+    kind = LazyGoalField if compiled_fields is not None else GeodesicField
+    return kind(scenario, spacing=spacing, goals=goal, discs=parked.reshape(-1, 2))
 
 
 class DeadlockMonitor:

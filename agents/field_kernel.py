@@ -43,7 +43,7 @@ import numpy as np
 
 from abc_env.kernels import import_numba
 
-__all__ = ["compiled_bilinear", "compiled_blocked", "compiled_fields"]
+__all__ = ["GoalRun", "compiled_bilinear", "compiled_blocked", "compiled_fields"]
 
 
 _numba = import_numba()
@@ -265,6 +265,55 @@ if _numba is not None:
                     blocked[i, j] = inside or nearest < a
         return blocked
 
+    @_numba.njit(cache=True, fastmath=False)
+    def _lazy_bilinear(blocked, di, dj, step, into_free, into_blocked, ring, reach, width,
+                       distance, buckets, sizes, state, xs, ys, goal_x, goal_y, far, nx, scale,
+                       base_x, base_y, top_x, top_y, dx, dy, out):  # fmt: skip
+        # _bilinear on one goal's field being settled (_run from its state): the cells'
+        # corners are settled first (the run goes on until they are), then read as the
+        # field's residual grid would hold them (_node_residual). False if a bucket
+        # would outgrow its capacity (then nothing is read).
+        rows, columns = dx.shape
+        corners = np.empty(4 * rows * columns, np.int64)
+        k = 0
+        for p in range(rows):
+            for d in range(columns):
+                gx = min(max(dx[p, d] * scale + base_x[d], 0.0), top_x)
+                gy = min(max(dy[p, d] * scale + base_y[d], 0.0), top_y)
+                index = int(gy) * nx + int(gx)
+                corners[k], corners[k + 1] = index, index + 1
+                corners[k + 2], corners[k + 3] = index + nx, index + nx + 1
+                k += 4
+        if state[2] == 0 and _run(blocked, di, dj, step, into_free, into_blocked, ring, reach,
+                                  width, distance, buckets, sizes, state, corners) == 0:
+            return False  # fmt: skip
+        k = 0
+        for p in range(rows):
+            for d in range(columns):
+                gx = min(max(dx[p, d] * scale + base_x[d], 0.0), top_x)
+                gy = min(max(dy[p, d] * scale + base_y[d], 0.0), top_y)
+                fx, fy = gx - int(gx), gy - int(gy)
+                r00 = _node_residual(distance, corners[k], nx, xs, ys, goal_x, goal_y, far)
+                r10 = _node_residual(distance, corners[k + 1], nx, xs, ys, goal_x, goal_y, far)
+                r01 = _node_residual(distance, corners[k + 2], nx, xs, ys, goal_x, goal_y, far)
+                r11 = _node_residual(distance, corners[k + 3], nx, xs, ys, goal_x, goal_y, far)
+                k += 4
+                r10 -= r00
+                r11 -= r01
+                r01 -= r00
+                r11 -= r10
+                out[p, d] = r00 + r10 * fx + (r01 + r11 * fx) * fy
+        return True
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _grid(distance, ny, nx, xs, ys, goal_x, goal_y, far):  # pragma: no cover - compiled
+        # (ny, nx) the residual of every node (_fields' output for one goal).
+        out = np.empty((ny, nx))
+        for i in range(ny):
+            for j in range(nx):
+                out[i, j] = _node_residual(distance, i * nx + j, nx, xs, ys, goal_x, goal_y, far)
+        return out
+
     def _fields_one_goal_per_chunk(blocked, di, dj, weights, blocked_factor, width, sources,
                                    source_distances, source_starts, goals, xs, ys, far,
                                    capacity=None):  # fmt: skip
@@ -290,3 +339,73 @@ if _numba is not None:
     compiled_fields = _fields_one_goal_per_chunk
     compiled_bilinear = _bilinear
     compiled_blocked = _polygons_blocked
+
+
+class GoalRun:
+    """One goal's Dijkstra on the grid, settled only as far as it has been read (numba).
+
+    The arguments are :data:`compiled_fields`' for one goal (``goal`` (2,), its
+    ``sources`` and ``source_distances``). :meth:`read` settles the nodes of the cells it
+    reads first, pausing the run between two buckets once they are settled; a settled
+    node's distance is final, so every read is the read of the full field (and
+    :meth:`grid` completes the run: ``compiled_fields``' residual grid for this goal).
+    """
+
+    def __init__(self, blocked: np.ndarray, di: np.ndarray, dj: np.ndarray,
+                 weights: np.ndarray, blocked_factor: float, width: float,
+                 sources: np.ndarray, source_distances: np.ndarray, goal: np.ndarray,
+                 xs: np.ndarray, ys: np.ndarray, far: float, capacity: int | None = None,
+                 ) -> None:  # fmt: skip
+        if _numba is None:
+            raise ValueError("GoalRun: needs numba (pip install -e '.[fast]')")
+        ny, nx = blocked.shape
+        room = BUCKET_ROOM * (ny + nx) if capacity is None else int(capacity)
+        if room < 1:  # a room of 0 would never grow
+            raise ValueError(f"capacity: expected an integer >= 1, got {capacity!r}")
+        self._graph = (blocked, di, dj, *_links(di, dj, weights, blocked_factor, width, nx))
+        self._width, self._room = float(width), room
+        self._sources, self._source_distances = sources, source_distances
+        self._goal = (xs, ys, float(goal[0]), float(goal[1]), float(far))
+        self._start()
+
+    def _start(self) -> None:
+        """The run from its sources, its ring ``_room`` entries a bucket (doubled as needed)."""
+        blocked, _, _, _, _, _, ring, _ = self._graph
+        while True:
+            self.distance = np.full(blocked.size, np.inf)
+            self._buckets = np.empty((ring, self._room), dtype=np.int32)
+            self._sizes = np.zeros(ring, dtype=np.int64)
+            self._state = np.zeros(3, dtype=np.int64)
+            if _seed(self._sources, self._source_distances, self.distance, self._buckets,
+                     self._sizes, self._state, self._width, ring):  # fmt: skip
+                return
+            self._room *= 2
+
+    @property
+    def settled(self) -> int:
+        """Nodes settled so far."""
+        return int(np.count_nonzero(self.distance < 0.0))
+
+    def read(self, scale: float, base_x: np.ndarray, base_y: np.ndarray, top_x: float,
+             top_y: float, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:  # fmt: skip
+        """(P, D) :data:`compiled_bilinear`'s read of this goal's grid (offsets 0)."""
+        blocked, di, dj, step, into_free, into_blocked, ring, reach = self._graph
+        out = np.empty(np.shape(dx))
+        while not _lazy_bilinear(blocked, di, dj, step, into_free, into_blocked, ring, reach,
+                                 self._width, self.distance, self._buckets, self._sizes,
+                                 self._state, *self._goal, blocked.shape[1], scale, base_x,
+                                 base_y, top_x, top_y, dx, dy, out):  # fmt: skip
+            self._room *= 2  # settled again from the start, with more room
+            self._start()
+        return out
+
+    def grid(self) -> np.ndarray:
+        """(ny, nx) the residual of every node, the run completed."""
+        blocked, di, dj, step, into_free, into_blocked, ring, reach = self._graph
+        while self._state[2] == 0:
+            if _run(blocked, di, dj, step, into_free, into_blocked, ring, reach, self._width,
+                    self.distance, self._buckets, self._sizes, self._state,
+                    np.zeros(0, np.int64)) == 0:  # fmt: skip
+                self._room *= 2
+                self._start()
+        return _grid(self.distance, *blocked.shape, *self._goal)

@@ -171,22 +171,30 @@ class GeodesicField:
         sources, source_distances, source_starts = self._sources(nodes)
         xmin, ymin = self.xs[0], self.ys[0]
         far = 10.0 * (self.xs[-1] - xmin + self.ys[-1] - ymin)  # walled-off nodes: finite
+        self._solve(nodes, sources, source_distances, source_starts, far)
+
+    def _links(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The grid's link offsets (rows, columns) and weights, both ways, world units."""
+        half = NEIGHBOURHOODS[self.neighbours]
+        offsets = np.concatenate([half, -half])
+        weights = np.array([self.spacing * float(np.hypot(di, dj)) for di, dj in offsets])
+        return offsets[:, 0].copy(), offsets[:, 1].copy(), weights
+
+    def _solve(self, nodes: np.ndarray, sources: np.ndarray, source_distances: np.ndarray,
+               source_starts: np.ndarray, far: float) -> None:  # fmt: skip
+        """Every goal's field: ``residual_grids`` (see :meth:`_sources` for the sources)."""
         if self.solver == "compiled":
             assert compiled_fields is not None  # _solver picks "compiled" only with numba
-            half = NEIGHBOURHOODS[self.neighbours]
-            offsets = np.concatenate([half, -half])
-            weights = np.array([h * float(np.hypot(di, dj)) for di, dj in offsets])
             self.residual_grids = compiled_fields(
-                self.blocked, offsets[:, 0].copy(), offsets[:, 1].copy(), weights,
-                self.blocked_factor, h, sources, source_distances, source_starts,
-                self.goals, self.xs, self.ys, far,
+                self.blocked, *self._links(), self.blocked_factor, self.spacing, sources,
+                source_distances, source_starts, self.goals, self.xs, self.ys, far,
             )  # fmt: skip
         else:
             distances = self._distances(sources, source_distances, source_starts)
             distances[~np.isfinite(distances)] = far
             self.residual_grids = (
                 distances - np.linalg.norm(nodes[None] - self.goals[:, None], axis=-1)
-            ).reshape(-1, ny, nx)
+            ).reshape(-1, *self.shape)
         self._flat = np.ascontiguousarray(self.residual_grids.ravel())
 
     @staticmethod
@@ -308,7 +316,11 @@ class GeodesicField:
         gap = np.abs(self.goals[robots] - goals)  # as np.allclose(atol=1e-9), ~10x cheaper
         if not gap.max(initial=0.0) <= 1e-9:
             raise ValueError("goals: the view's goals differ from this field's scenario goals")
-        return _Lookup(self, robots, np.asarray(origins, dtype=np.float64))
+        return self._lookup(robots, np.asarray(origins, dtype=np.float64))
+
+    def _lookup(self, robots: np.ndarray, origins: np.ndarray) -> Any:
+        """:meth:`for_robots`' reader, its arguments checked."""
+        return _Lookup(self, robots, origins)
 
 
 class _Lookup:

@@ -177,3 +177,52 @@ def test_goals_and_discs_are_validated():
     one = GeodesicField(scenario, spacing=8.0, goals=scenario.goals[2:3], discs=np.zeros((0, 2)))
     every = GeodesicField(scenario, spacing=8.0)
     np.testing.assert_array_equal(one.residual_grids[0], every.residual_grids[2])
+
+
+@needs_numba
+@pytest.mark.parametrize("capacity", [None, 3])
+def test_a_lazy_field_reads_what_the_eager_field_holds(capacity, monkeypatch):
+    # Reads that reach ever farther from the goal, so the run pauses and goes on many
+    # times (and, with a room of 3 entries a bucket, starts again with more room).
+    from functools import partial
+
+    from abc_env.agents import deadlock, field_kernel
+
+    if capacity is not None:
+        monkeypatch.setattr(deadlock, "GoalRun", partial(field_kernel.GoalRun, capacity=capacity))
+    scenario = random_scenario(30, 8, 3, width=640, height=480)
+    parked = scenario.goals[1:20]
+    lazy = deadlock.parked_field(scenario, 0, parked, 3.0)
+    eager = GeodesicField(scenario, spacing=3.0, goals=scenario.goals[:1], discs=parked)
+    assert isinstance(lazy, deadlock.LazyGoalField)
+    np.testing.assert_array_equal(lazy.blocked, eager.blocked)
+    rng = np.random.default_rng(0)
+    goal = scenario.goals[:1]
+    settled = []
+    for reach in (5.0, 30.0, 120.0, 400.0, 900.0):
+        origins = goal + rng.uniform(-reach, reach, (1, 2))
+        dx, dy = rng.uniform(-20, 20, (2, 40, 1))
+        read = lazy.for_robots(np.zeros(1, np.int64), goal, origins).residual(dx, dy)
+        expected = eager.for_robots(np.zeros(1, np.int64), goal, origins).residual(dx, dy)
+        np.testing.assert_array_equal(read, expected)
+        settled.append(lazy.run.settled)
+    assert settled[0] < settled[-1] < eager.blocked.size  # paused, then went on
+    np.testing.assert_array_equal(lazy.residual_grids, eager.residual_grids)
+    np.testing.assert_array_equal(lazy.distance(scenario.starts, 0), eager.distance(scenario.starts, 0))
+
+
+@needs_numba
+def test_a_lazy_field_reads_a_walled_off_node_as_the_eager_field():
+    from abc_env.agents.deadlock import LazyGoalField
+
+    wall = np.array([[100.0, 0.0], [110.0, 0.0], [110.0, 300.0], [100.0, 300.0]])
+    scenario = abc_env.Scenario(starts=[[50.0, 150.0]], goals=[[50.0, 150.0]],
+                                obstacles=(wall,), width=400.0, height=300.0)  # fmt: skip
+    lazy = LazyGoalField(scenario, spacing=4.0)
+    eager = GeodesicField(scenario, spacing=4.0)
+    far_side = np.array([[300.0, 150.0]])
+    read = lazy.distance(far_side, 0)
+    assert read[0] > 1000.0 and lazy.run.settled < eager.blocked.size
+    np.testing.assert_array_equal(read, eager.distance(far_side, 0))
+    with pytest.raises(ValueError, match="exactly one goal"):
+        LazyGoalField(random_scenario(3, 2, 0, width=400, height=300), spacing=8.0)
