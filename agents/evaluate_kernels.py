@@ -55,6 +55,8 @@ if _numba is not None:
     )
     from abc_env.agents.field_kernel import compiled_bilinear
 
+    _read_field: Any = compiled_bilinear  # set whenever numba is (Optional to mypy)
+
     @_numba.njit(cache=True, fastmath=False)
     def _moves(thetas, lengths):  # pragma: no cover - compiled
         # HeadingObjective._moves: (P, D) complex s_d (cos theta, sin theta).
@@ -243,7 +245,7 @@ if _numba is not None:
         # residual.
         moves = _moves(batch[:rows], lengths)
         if field[0]:
-            residual = compiled_bilinear(field[1], field[2], field[3], field[4], field[5], field[6],
+            residual = _read_field(field[1], field[2], field[3], field[4], field[5], field[6],
                                  field[7], field[8], moves.real, moves.imag,
                                  np.empty(moves.shape))  # fmt: skip
         else:

@@ -25,6 +25,7 @@ not, the kernels that need them are not used.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -46,13 +47,14 @@ if _numba is not None:
     from numba.core import types as _types
     from numba.extending import intrinsic as _intrinsic
 
-    @_intrinsic
-    def _fma(typingctx, a, b, c):  # pragma: no cover - compiled
+    def _fma_typing(typingctx, a, b, c):  # pragma: no cover - compiled
         # LLVM's fused multiply-add of three float64: a * b + c with one rounding.
         def codegen(context, builder, signature, args):
             return builder.fma(*args)
 
         return _types.float64(_types.float64, _types.float64, _types.float64), codegen
+
+    _fma: Any = _intrinsic(_fma_typing)
 
     @_numba.njit(cache=True, fastmath=False)
     def _block_sum(values, start, n):
