@@ -16,7 +16,8 @@ for ``deadlock_patience`` steps; it then *escapes* for ``deadlock_hold`` steps: 
 group's obstacle weight is multiplied by ``deadlock_obstacle_scale`` (the hard
 feasibility constraints stay, so no contact is allowed), and its goal term reads a
 distance field of its own goal built with every parked robot as an obstacle (a disc of
-radius a, so the field avoids passages that parked robots close). Used by
+radius a, so the field avoids passages that parked robots close), settled only as far
+as it is read (:class:`LazyGoalField`, with numba). Used by
 :func:`agents.decomposition.decomposed_headings` only: the paper's planner never sees it.
 """
 

@@ -23,7 +23,17 @@ import numpy as np
 
 from abc_env.kernels import import_numba
 
-__all__ = ["EVALUATE", "Evaluate"]
+__all__ = ["ARRAYS", "EVALUATE", "Evaluate"]
+
+ARRAYS = (
+    "_to_goal", "_edge_robot", "_edge_w", "_edge_e", "_edge_ce", "_edge_offset",
+    "_edge_starts", "_has_discs", "_has_points", "_point_robot", "_point_w", "_point_cw",
+    "_point_threshold", "_point_starts", "_cross_robot", "_cross_wx", "_cross_wy",
+    "_cross_ex", "_cross_ey", "_cross_we", "_team_i", "_team_j", "_team_g", "clearance",
+    "radius", "obstacle_range", "eps", "c_obs", "c_team", "margin", "penalty",
+)  # fmt: skip
+"""The attributes of a :class:`~agents.objective.HeadingObjective` the kernels read, in
+the order of their ``arrays`` argument."""
 
 _numba = import_numba()
 
@@ -97,14 +107,15 @@ if _numba is not None:
         return total
 
     @_numba.njit(cache=True, fastmath=False)
-    def _costs(moves, residual, to_goal, edge_robot, edge_w, edge_e, edge_ce, edge_offset,
-               edge_starts, has_discs, has_points, point_robot, point_w, point_cw, point_threshold,
-               cross_robot, cross_wx, cross_wy, cross_ex, cross_ey, cross_we, team_i, team_j,
-               team_g, clearance, radius, obstacle_range, eps, c_obs, c_team, margin,
-               penalty):  # fmt: skip  # pragma: no cover - compiled
+    def _costs(moves, residual, arrays):  # pragma: no cover - compiled
         # HeadingObjective.evaluate of the (P, D) moves, residual (P, D) or (0, 0) for
-        # none: each term's numpy operations in order, and its row sums in numpy's order
-        # (pairwise over the robots; over the gathered points and pairs, _total).
+        # none, ``arrays`` the objective's (ARRAYS): each term's numpy operations in
+        # order, and its row sums in numpy's order (pairwise over the robots; over the
+        # gathered points and pairs, _total).
+        (to_goal, edge_robot, edge_w, edge_e, edge_ce, edge_offset, edge_starts, has_discs,
+         has_points, point_robot, point_w, point_cw, point_threshold, _, cross_robot,
+         cross_wx, cross_wy, cross_ex, cross_ey, cross_we, team_i, team_j, team_g,
+         clearance, radius, obstacle_range, eps, c_obs, c_team, margin, penalty) = arrays
         rows, dim = moves.shape
         gathered = rows > 1
         out = np.empty(rows)
@@ -174,14 +185,14 @@ if _numba is not None:
         return out
 
     @_numba.njit(cache=True, fastmath=False)
-    def _robot_costs(moves, residual, to_goal, edge_robot, edge_w, edge_e, edge_ce,
-                     edge_offset, edge_starts, has_discs, has_points, point_robot, point_w,
-                     point_cw, point_threshold, point_starts, cross_robot, cross_wx, cross_wy,
-                     cross_ex, cross_ey, cross_we, clearance, radius, obstacle_range, eps,
-                     c_obs, penalty):  # fmt: skip  # pragma: no cover - compiled
+    def _robot_costs(moves, residual, arrays):  # pragma: no cover - compiled
         # HeadingObjective.robot_costs_and_violation of the (P, D) moves: (own, depth),
         # each (P, D). A robot's kept points are summed as np.add.reduceat sums a
         # segment: its first value, plus the pairwise sum of the rest.
+        (to_goal, edge_robot, edge_w, edge_e, edge_ce, edge_offset, edge_starts, has_discs,
+         has_points, point_robot, point_w, point_cw, point_threshold, point_starts,
+         cross_robot, cross_wx, cross_wy, cross_ex, cross_ey, cross_we, _, _, _, clearance,
+         radius, obstacle_range, eps, c_obs, _, _, penalty) = arrays
         rows, dim = moves.shape
         own, depth = np.empty((rows, dim)), np.empty((rows, dim))
         edges, points, crosses = len(edge_robot), len(point_robot), len(cross_robot)
@@ -241,8 +252,8 @@ if _numba is not None:
     def _score(batch, rows, lengths, field, arguments):  # pragma: no cover - compiled
         # HeadingObjective.evaluate of batch[:rows] (its costs, and whether their sum is
         # finite: evaluate's test). ``field``: (read?, then GeodesicField._Lookup's
-        # arrays and constants for compiled_bilinear); ``arguments``: _costs' after the
-        # residual.
+        # arrays and constants for compiled_bilinear); ``arguments``: the objective's
+        # ARRAYS.
         moves = _moves(batch[:rows], lengths)
         if field[0]:
             residual = _read_field(field[1], field[2], field[3], field[4], field[5], field[6],
@@ -250,7 +261,7 @@ if _numba is not None:
                                  np.empty(moves.shape))  # fmt: skip
         else:
             residual = np.empty((0, 0))
-        costs = _costs(moves, residual, *arguments)
+        costs = _costs(moves, residual, arguments)
         return costs, math.isfinite(pairwise_sum(costs, 0, rows))  # cost.sum()
 
     if numpy_matches_the_twins():

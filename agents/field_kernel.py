@@ -32,6 +32,12 @@ release was recompiled (about 2 s) at the first field build of every run.
 call on a (25, 6) population against ~3 us compiled), with the numpy reader's
 operations in the same order, so the same values (a test compares them).
 
+:data:`compiled_blocked` is the grid's obstacle test (``GeodesicField._blocked``'s
+numpy loop node by node, the same mask: a test compares them): 2.6-3.4 ms against 20-22
+ms for an escape field's 71 polygons on 1280 x 960. :class:`GoalRun` is one goal's run
+that pauses between two buckets once the nodes a read needs are settled (``_run``;
+``_settle`` is the same run to the end), for the escape fields of :mod:`agents.deadlock`.
+
 Install with ``pip install -e ".[fast]"``; ``ABC_ENV_NO_NUMBA=1`` selects scipy.
 """
 

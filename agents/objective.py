@@ -4,7 +4,8 @@ Bhattacharjee, Rakshit, Goswami, Konar, Nagar, "Multi-robot path-planning using
 artificial bee colony optimization algorithm", NaBIC 2011, eq. 1-7 as reconstructed in
 docs/model.md, section "Objective". A candidate is one heading per moving robot; :meth:`evaluate`
 scores a whole population ``(P, D)`` in one numpy pass, with no Python loop over
-candidates or robots.
+candidates or robots, or, with numba, in the compiled loops of
+:mod:`agents.evaluate_kernels` that give the same costs bit for bit.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from abc_env import geometry
-from abc_env.agents.evaluate_kernels import EVALUATE
+from abc_env.agents.evaluate_kernels import ARRAYS, EVALUATE
 from abc_env.agents.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective_config import GOAL_METRICS, ObjectiveConfig
 from abc_env.agents.objective_geometry import as_complex, cull, pairs, static_tables
@@ -160,6 +161,7 @@ class HeadingObjective:
             self._field = field.for_robots(self.moving, goals, p)
         self._build_static(view, p, s, parked, a, r)
         self._build_team(p, s, a)
+        self._kernel_arrays: tuple[Any, ...] | None = None
 
     # -- per-step precomputation ---------------------------------------------------
     # Points and moves are complex numbers x + iy: one numpy call per vector operation.
@@ -380,12 +382,15 @@ class HeadingObjective:
     def _compiled_costs(self, thetas: np.ndarray) -> np.ndarray:
         """(P,) :meth:`evaluate`'s costs by :mod:`agents.evaluate_kernels` (the same values)."""
         assert EVALUATE is not None  # evaluate calls this only then
+        return EVALUATE.costs(*self._compiled_moves(thetas), self._kernel_arguments())
+
+    def _compiled_moves(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P, D) complex moves (compiled) and the field's (P, D) residual at them, or (0, 0)."""
+        assert EVALUATE is not None  # the compiled paths call this only then
         moves = EVALUATE.moves(thetas, self.step_lengths)
         if self._field is None:
-            residual = _NO_RESIDUAL
-        else:
-            residual = self._field.residual(moves.real, moves.imag)
-        return EVALUATE.costs(moves, residual, *self._kernel_arguments())
+            return moves, _NO_RESIDUAL
+        return moves, self._field.residual(moves.real, moves.imag)
 
     def fused_arguments(self) -> tuple[np.ndarray, tuple[Any, ...], tuple[Any, ...]] | None:
         """What :mod:`agents.fused_loop` scores this objective with, or None.
@@ -408,16 +413,10 @@ class HeadingObjective:
         return self.step_lengths, field, self._kernel_arguments()
 
     def _kernel_arguments(self) -> tuple[Any, ...]:
-        """The costs kernel's arguments after the moves and residual."""
-        return (
-            self._to_goal, self._edge_robot, self._edge_w, self._edge_e,
-            self._edge_ce, self._edge_offset, self._edge_starts, self._has_discs,
-            self._has_points, self._point_robot, self._point_w, self._point_cw,
-            self._point_threshold, self._cross_robot, self._cross_wx, self._cross_wy,
-            self._cross_ex, self._cross_ey, self._cross_we, self._team_i, self._team_j,
-            self._team_g, self.clearance, self.radius, self.obstacle_range, self.eps,
-            self.c_obs, self.c_team, self.margin, self.penalty,
-        )  # fmt: skip
+        """The kernels' ``arrays`` argument (:data:`agents.evaluate_kernels.ARRAYS`)."""
+        if self._kernel_arrays is None:  # made once: the arrays do not change
+            self._kernel_arrays = tuple(getattr(self, name) for name in ARRAYS)
+        return self._kernel_arrays
 
     def _numpy_costs(self, thetas: np.ndarray) -> np.ndarray:
         """(P,) :meth:`evaluate`'s costs in numpy (headings checked, not yet for finiteness)."""
@@ -458,20 +457,8 @@ class HeadingObjective:
             ``(costs, violation)``, both (P, D).
         """
         thetas = self._checked(thetas)
-        if EVALUATE is not None:
-            moves = EVALUATE.moves(thetas, self.step_lengths)
-            residual = _NO_RESIDUAL
-            if self._field is not None:
-                residual = self._field.residual(moves.real, moves.imag)
-            return EVALUATE.robot_costs(
-                moves, residual, self._to_goal, self._edge_robot, self._edge_w,
-                self._edge_e, self._edge_ce, self._edge_offset, self._edge_starts,
-                self._has_discs, self._has_points, self._point_robot, self._point_w,
-                self._point_cw, self._point_threshold, self._point_starts, self._cross_robot,
-                self._cross_wx, self._cross_wy, self._cross_ex, self._cross_ey,
-                self._cross_we, self.clearance, self.radius, self.obstacle_range, self.eps,
-                self.c_obs, self.penalty,
-            )  # fmt: skip
+        if EVALUATE is not None:  # the same values, compiled
+            return EVALUATE.robot_costs(*self._compiled_moves(thetas), self._kernel_arguments())
         moves = self._moves(thetas)
         clearance = self._clearance(moves)
         depth = self._static_depth(moves, clearance)
