@@ -95,6 +95,40 @@ if _numba is not None:
         return nearest
 
     @_numba.njit(cache=True, fastmath=False)
+    def _ends(starts, count):  # pragma: no cover - compiled
+        # Where each segment of a reduceat with ``starts`` ends (the last at ``count``).
+        ends = np.empty(len(starts), np.int64)
+        if len(starts):
+            ends[:-1] = starts[1:]
+            ends[-1] = count
+        return ends
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _point_depths(moves, p, robot, cw, w, threshold, out):  # pragma: no cover
+        # HeadingObjective._point_depth's (before its sums) for candidate p, into ``out``.
+        for k in range(len(robot)):
+            z = moves[p, robot[k]]
+            t = product_real(z.real, z.imag, cw[k].real, cw[k].imag)
+            t = max(min(t, 1.0), 0.0)  # np.minimum, then np.maximum
+            gap = modulus(w[k].real - z.real * t, w[k].imag - z.imag * t)
+            out[k] = max(threshold[k] - gap, 0.0)
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _crossed(moves, p, robot, wx, wy, ex, ey, we, clearance, out):  # pragma: no cover
+        # HeadingObjective._cross_depth's row for candidate p: ``out`` (D,) zeros, then
+        # np.add.at's accumulation in the entries' order.
+        for k in range(len(robot)):
+            z = moves[p, robot[k]]
+            denominator = z.real * ey[k] - z.imag * ex[k]  # cross(d, e)
+            along_e = wx[k] * z.imag - wy[k] * z.real  # cross(w, d)
+            sign = np.sign(denominator)
+            tau, sigma, size = we[k] * sign, along_e * sign, abs(denominator)
+            if size > 0 and 0 <= tau <= size and 0 <= sigma <= size:
+                out[robot[k]] += clearance
+            else:
+                out[robot[k]] += 0.0
+
+    @_numba.njit(cache=True, fastmath=False)
     def _total(row, n, gathered):  # pragma: no cover - compiled
         # np.add.reduce(axis=1) of one row of n values. A block of P > 1 rows gathered
         # from the moves by column (moves[:, index]) is Fortran-ordered, and numpy sums it
@@ -124,10 +158,7 @@ if _numba is not None:
         row_goal, row_violation, row_obstacle = np.empty(dim), np.empty(dim), np.empty(dim)
         row_cross, row_point = np.empty(dim), np.empty(points)
         row_team, row_swept = np.empty(pairs), np.empty(pairs)
-        ends = np.empty(dim, np.int64)  # robot d's edges: edge_starts[d]:ends[d]
-        if dim:
-            ends[: dim - 1] = edge_starts[1:]
-            ends[dim - 1] = edges
+        ends = _ends(edge_starts, edges)  # robot d's edges: edge_starts[d]:ends[d]
         reach = 2.0 * radius + margin
         for p in range(rows):
             for d in range(dim):
@@ -146,25 +177,12 @@ if _numba is not None:
             violation = pairwise_sum(row_violation, 0, dim)
             cost += pairwise_sum(row_obstacle, 0, dim)
             if points:
-                for k in range(points):
-                    z = moves[p, point_robot[k]]
-                    t = product_real(z.real, z.imag, point_cw[k].real, point_cw[k].imag)
-                    t = max(min(t, 1.0), 0.0)
-                    gap = modulus(point_w[k].real - z.real * t, point_w[k].imag - z.imag * t)
-                    row_point[k] = max(point_threshold[k] - gap, 0.0)
+                _point_depths(moves, p, point_robot, point_cw, point_w, point_threshold,
+                              row_point)  # fmt: skip
                 violation += _total(row_point, points, gathered)
             if crosses:
-                for k in range(crosses):
-                    z = moves[p, cross_robot[k]]
-                    px, py = z.real, z.imag
-                    denominator = px * cross_ey[k] - py * cross_ex[k]
-                    along_e = cross_wx[k] * py - cross_wy[k] * px
-                    sign = np.sign(denominator)
-                    tau, sigma, size = cross_we[k] * sign, along_e * sign, abs(denominator)
-                    if size > 0 and 0 <= tau <= size and 0 <= sigma <= size:
-                        row_cross[cross_robot[k]] += clearance
-                    else:
-                        row_cross[cross_robot[k]] += 0.0
+                _crossed(moves, p, cross_robot, cross_wx, cross_wy, cross_ex, cross_ey,
+                         cross_we, clearance, row_cross)  # fmt: skip
                 violation += pairwise_sum(row_cross, 0, dim)
             if pairs:
                 for k in range(pairs):
@@ -196,22 +214,13 @@ if _numba is not None:
         rows, dim = moves.shape
         own, depth = np.empty((rows, dim)), np.empty((rows, dim))
         edges, points, crosses = len(edge_robot), len(point_robot), len(cross_robot)
-        ends = np.empty(dim, np.int64)  # robot d's edges: edge_starts[d]:ends[d]
-        point_ends = np.empty(dim, np.int64)
-        if dim:
-            ends[: dim - 1] = edge_starts[1:]
-            ends[dim - 1] = edges
-            point_ends[: dim - 1] = point_starts[1:]
-            point_ends[dim - 1] = points
+        ends = _ends(edge_starts, edges)  # robot d's edges: edge_starts[d]:ends[d]
+        point_ends = _ends(point_starts, points)
         row_point = np.empty(points)
         for p in range(rows):
             if has_points:
-                for k in range(points):
-                    z = moves[p, point_robot[k]]
-                    t = product_real(z.real, z.imag, point_cw[k].real, point_cw[k].imag)
-                    t = max(min(t, 1.0), 0.0)
-                    gap = modulus(point_w[k].real - z.real * t, point_w[k].imag - z.imag * t)
-                    row_point[k] = max(point_threshold[k] - gap, 0.0)
+                _point_depths(moves, p, point_robot, point_cw, point_w, point_threshold,
+                              row_point)  # fmt: skip
             for d in range(dim):
                 mx, my = moves[p, d].real, moves[p, d].imag
                 goal = modulus(to_goal[d].real - mx, to_goal[d].imag - my)
@@ -229,16 +238,8 @@ if _numba is not None:
                 own[p, d] = goal + c_obs / d_obs
             if crosses:
                 crossed = np.zeros(dim)
-                for k in range(crosses):
-                    z = moves[p, cross_robot[k]]
-                    denominator = z.real * cross_ey[k] - z.imag * cross_ex[k]
-                    along_e = cross_wx[k] * z.imag - cross_wy[k] * z.real
-                    sign = np.sign(denominator)
-                    tau, sigma, size = cross_we[k] * sign, along_e * sign, abs(denominator)
-                    if size > 0 and 0 <= tau <= size and 0 <= sigma <= size:
-                        crossed[cross_robot[k]] += clearance
-                    else:
-                        crossed[cross_robot[k]] += 0.0
+                _crossed(moves, p, cross_robot, cross_wx, cross_wy, cross_ex, cross_ey,
+                         cross_we, clearance, crossed)  # fmt: skip
                 for d in range(dim):
                     depth[p, d] += crossed[d]
             for d in range(dim):

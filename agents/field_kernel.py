@@ -220,6 +220,16 @@ if _numba is not None:
         return out
 
     @_numba.njit(cache=True, fastmath=False)
+    def _interpolate(r00, r10, r01, r11, fx, fy):  # pragma: no cover - compiled
+        # The bilinear value of a cell's corners (x first) at (fx, fy) in [0, 1)^2: the
+        # numpy reader's operations in its order.
+        r10 -= r00
+        r11 -= r01
+        r01 -= r00
+        r11 -= r10
+        return r00 + r10 * fx + (r01 + r11 * fx) * fy
+
+    @_numba.njit(cache=True, fastmath=False)
     def _bilinear(flat, nx, scale, base_x, base_y, offset, top_x, top_y, dx, dy, out):
         # out[p, d] = the bilinear read of grid offset[d] at base + (dx, dy) * scale, in
         # grid units clipped to [0, top]: the numpy reader's operations, element by
@@ -232,13 +242,8 @@ if _numba is not None:
                 ix, iy = int(gx), int(gy)
                 fx, fy = gx - ix, gy - iy
                 index = iy * nx + ix + offset[d]
-                r00, r10 = flat[index], flat[index + 1]
-                r01, r11 = flat[index + nx], flat[index + nx + 1]
-                r10 -= r00
-                r11 -= r01
-                r01 -= r00
-                r11 -= r10
-                out[p, d] = r00 + r10 * fx + (r01 + r11 * fx) * fy
+                out[p, d] = _interpolate(flat[index], flat[index + 1], flat[index + nx],
+                                         flat[index + nx + 1], fx, fy)  # fmt: skip
         return out
 
     @_numba.njit(cache=True, fastmath=False)
@@ -299,16 +304,13 @@ if _numba is not None:
                 gx = min(max(dx[p, d] * scale + base_x[d], 0.0), top_x)
                 gy = min(max(dy[p, d] * scale + base_y[d], 0.0), top_y)
                 fx, fy = gx - int(gx), gy - int(gy)
-                r00 = _node_residual(distance, corners[k], nx, xs, ys, goal_x, goal_y, far)
-                r10 = _node_residual(distance, corners[k + 1], nx, xs, ys, goal_x, goal_y, far)
-                r01 = _node_residual(distance, corners[k + 2], nx, xs, ys, goal_x, goal_y, far)
-                r11 = _node_residual(distance, corners[k + 3], nx, xs, ys, goal_x, goal_y, far)
+                goal = (nx, xs, ys, goal_x, goal_y, far)
+                out[p, d] = _interpolate(_node_residual(distance, corners[k], *goal),
+                                         _node_residual(distance, corners[k + 1], *goal),
+                                         _node_residual(distance, corners[k + 2], *goal),
+                                         _node_residual(distance, corners[k + 3], *goal),
+                                         fx, fy)  # fmt: skip
                 k += 4
-                r10 -= r00
-                r11 -= r01
-                r01 -= r00
-                r11 -= r10
-                out[p, d] = r00 + r10 * fx + (r01 + r11 * fx) * fy
         return True
 
     @_numba.njit(cache=True, fastmath=False)

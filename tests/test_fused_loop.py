@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from numba_cache import second_process_cache_counts
+from planner_runs import sent_headings
 
 import abc_env
 from abc_env.agents import fused_loop
@@ -12,18 +13,6 @@ from abc_env.agents.objective import HeadingObjective
 from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
 
 pytestmark = pytest.mark.skipif(not fused_loop._LOOPS, reason="no fused loops (numba, fma)")
-
-
-def _headings(planner, scenario: str, steps: int) -> list[list[tuple[str, bytes]]]:
-    env = abc_env.parallel_env(scenario=scenario, n_robots=10)
-    observations, _ = env.reset(seed=5)
-    planner.reset(env.unwrapped.scenario, 5)
-    sent = []
-    for _ in range(steps):
-        actions = planner.act(observations, env.unwrapped.world_view())
-        sent.append(sorted((agent, a.tobytes()) for agent, a in actions.items()))
-        observations, *_ = env.step(actions)
-    return sent
 
 
 class _Counting:
@@ -42,20 +31,19 @@ class _Counting:
 def test_fused_and_python_loops_send_the_same_headings(planner_type, options, monkeypatch):
     counted = {kernel: _Counting(loop) for kernel, loop in fused_loop._LOOPS.items()}
     monkeypatch.setattr(fused_loop, "_LOOPS", counted)
-    fused = _headings(planner_type(**options), "paper_o8", 6)
+    fused = sent_headings(planner_type(**options), 6)
     assert sum(loop.calls for loop in counted.values()) > 0
     monkeypatch.setattr(fused_loop, "_LOOPS", {})
-    assert _headings(planner_type(**options), "paper_o8", 6) == fused
+    assert sent_headings(planner_type(**options), 6) == fused
 
 
 def test_the_decomposed_planner_is_the_same_fused():
     planner = ABCPlanner(goal_metric="geodesic", field_spacing=6.0)
-    fused = _headings(planner, "paper_o8", 8)
+    fused = sent_headings(planner, 8)
     loops = fused_loop._LOOPS
     try:
         fused_loop._LOOPS = {}
-        assert _headings(ABCPlanner(goal_metric="geodesic", field_spacing=6.0), "paper_o8",
-                         8) == fused  # fmt: skip
+        assert sent_headings(ABCPlanner(goal_metric="geodesic", field_spacing=6.0), 8) == fused
     finally:
         fused_loop._LOOPS = loops
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from numba_cache import second_process_cache_counts
+from planner_runs import sent_headings
 
-import abc_env
 from abc_env.agents import optimizer_kernels
 from abc_env.agents.abc import ArtificialBeeColony
 from abc_env.agents.de import DifferentialEvolution, _distinct_others
@@ -82,24 +82,11 @@ def test_compiled_distinct_picks_are_the_numpy_ones(monkeypatch):
         assert all(len(set(row)) == count + 1 for row in rows.reshape(-1, count + 1).tolist())
 
 
-def _headings(planner_type, steps: int = 12) -> list[list[tuple[str, bytes]]]:
-    env = abc_env.parallel_env(scenario="paper_o8", n_robots=10)
-    observations, _ = env.reset(seed=5)
-    planner = planner_type()
-    planner.reset(env.unwrapped.scenario, 5)
-    sent = []
-    for _ in range(steps):
-        actions = planner.act(observations, env.unwrapped.world_view())
-        sent.append(sorted((agent, a.tobytes()) for agent, a in actions.items()))
-        observations, *_ = env.step(actions)
-    return sent
-
-
 @pytest.mark.parametrize("planner_type", [ABCPlanner, DEPlanner, PSOPlanner])
 def test_planners_send_the_same_headings_on_both_paths(planner_type, monkeypatch):
-    compiled = _headings(planner_type)
+    compiled = sent_headings(planner_type(), 12)
     monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
-    assert _headings(planner_type) == compiled
+    assert sent_headings(planner_type(), 12) == compiled
 
 
 _CACHE_PROBE = """
