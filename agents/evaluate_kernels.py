@@ -44,12 +44,14 @@ class Evaluate:
     ``moves`` and ``costs`` are :meth:`HeadingObjective.evaluate` in two calls (the
     field read between them); ``score`` is the whole of it in one, the field read
     being the compiled one (:mod:`agents.fused_loop` calls it); ``robot_costs`` is
-    :meth:`HeadingObjective.robot_costs_and_violation` after ``moves``.
+    :meth:`HeadingObjective.robot_costs_and_violation` after ``moves``;
+    ``displacements`` is :meth:`HeadingObjective.displacements`.
     """
 
-    def __init__(self, moves: Any, costs: Any, score: Any, robot_costs: Any) -> None:
+    def __init__(self, moves: Any, costs: Any, score: Any, robot_costs: Any,
+                 displacements: Any) -> None:  # fmt: skip
         self.moves, self.costs, self.score = moves, costs, score
-        self.robot_costs = robot_costs
+        self.robot_costs, self.displacements = robot_costs, displacements
 
 
 EVALUATE: Evaluate | None = None
@@ -77,6 +79,17 @@ if _numba is not None:
                 out[p, d] = complex(np.cos(thetas[p, d]) * lengths[d],
                                     np.sin(thetas[p, d]) * lengths[d])  # fmt: skip
         return out
+
+    @_numba.njit(cache=True, fastmath=False)
+    def _displacements(thetas, lengths):  # pragma: no cover - compiled
+        # HeadingObjective.displacements: (P, D) s_d cos theta and s_d sin theta.
+        rows, dim = thetas.shape
+        dx, dy = np.empty((rows, dim)), np.empty((rows, dim))
+        for p in range(rows):
+            for d in range(dim):
+                dx[p, d] = lengths[d] * np.cos(thetas[p, d])
+                dy[p, d] = lengths[d] * np.sin(thetas[p, d])
+        return dx, dy
 
     @_numba.njit(cache=True, fastmath=False)
     def _clearance(mx, my, lo, hi, w, e, ce, offset, has_discs):  # pragma: no cover
@@ -266,4 +279,4 @@ if _numba is not None:
         return costs, math.isfinite(pairwise_sum(costs, 0, rows))  # cost.sum()
 
     if numpy_matches_the_twins():
-        EVALUATE = Evaluate(_moves, _costs, _score, _robot_costs)
+        EVALUATE = Evaluate(_moves, _costs, _score, _robot_costs, _displacements)

@@ -138,12 +138,16 @@ def numpy_costs(monkeypatch, built: HeadingObjective, thetas: np.ndarray) -> np.
 
 
 def assert_robot_costs_same(monkeypatch, built: HeadingObjective, thetas, name: str) -> None:
-    got = built.robot_costs_and_violation(thetas)
+    """robot_costs_and_violation, displacements and next_positions on both paths."""
+    got = (*built.robot_costs_and_violation(thetas), *built.displacements(thetas),
+           built.next_positions(thetas))  # fmt: skip
     with monkeypatch.context() as patch:
         patch.setattr(objective, "EVALUATE", None)
-        expected = built.robot_costs_and_violation(thetas)
-    for part, (a, b) in zip(("costs", "violation"), zip(got, expected, strict=True), strict=True):
-        assert_same_bits(a, b, f"{name} robot {part}")
+        expected = (*built.robot_costs_and_violation(thetas), *built.displacements(thetas),
+                    built.next_positions(thetas))  # fmt: skip
+    parts = ("robot costs", "robot violation", "dx", "dy", "next positions")
+    for part, (a, b) in zip(parts, zip(got, expected, strict=True), strict=True):
+        assert_same_bits(a, b, f"{name} {part}")
 
 
 def candidates(built: HeadingObjective, rng, rows: int) -> np.ndarray:
@@ -220,8 +224,12 @@ from abc_env.agents import evaluate_kernels
 from abc_env.agents.objective import HeadingObjective
 env = abc_env.parallel_env(scenario="paper_o8", n_robots=10)
 env.reset(seed=0)
-HeadingObjective(env.unwrapped.world_view()).evaluate(np.zeros((4, 10)))
-kernels = (evaluate_kernels.EVALUATE.moves, evaluate_kernels.EVALUATE.costs)
+built = HeadingObjective(env.unwrapped.world_view())
+built.evaluate(np.zeros((4, 10)))
+built.robot_costs_and_violation(np.zeros((4, 10)))
+built.displacements(np.zeros((4, 10)))
+kernels = (evaluate_kernels.EVALUATE.costs, evaluate_kernels.EVALUATE.moves,
+           evaluate_kernels.EVALUATE.robot_costs, evaluate_kernels.EVALUATE.displacements)
 print(sum(sum(k.stats.cache_hits.values()) for k in kernels),
       sum(sum(k.stats.cache_misses.values()) for k in kernels))
 """
@@ -230,4 +238,4 @@ print(sum(sum(k.stats.cache_hits.values()) for k in kernels),
 @pytest.mark.skipif(objective.EVALUATE is None, reason="the compiled evaluate is not in use")
 def test_evaluate_kernels_are_loaded_from_numba_s_disk_cache_in_a_new_process():
     hits, misses, runs = second_process_cache_counts(_EVALUATE_CACHE_PROBE)
-    assert hits == 2 and misses == 0, runs
+    assert hits == 4 and misses == 0, runs
