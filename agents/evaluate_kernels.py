@@ -1,13 +1,13 @@
-"""The heading objective's ``evaluate`` as compiled loops (numba, optional).
+"""The heading objective's evaluation as compiled loops (numba, optional).
 
-:meth:`agents.objective.HeadingObjective.evaluate` is ~40 numpy calls per population;
-for the small groups of the decomposed planner (2-5 robots, 25-50 candidates) their
-fixed cost (~50 us a call) is most of a step. :func:`moves` and :func:`costs` do the
-same arithmetic candidate by candidate: every numpy operation on every element, in
-numpy's order, without fast-math, with numpy's pairwise row sums and its SIMD complex
-modulus and product (:mod:`agents.exact_kernels`), so the same costs bit for bit (a
-test compares the two on many random views). The goal term's field read stays the
-lookup's own (:class:`agents.geodesic.GeodesicField`), between the two kernels.
+:meth:`agents.objective.HeadingObjective.evaluate` is ~40 numpy calls per population,
+whose fixed cost (~50 us a call) is most of a small group's score. The kernels of
+:data:`EVALUATE` do the same arithmetic candidate by candidate: every numpy operation on
+every element, in numpy's order, without fast-math, with numpy's row sums (pairwise, or
+left to right over the blocks numpy gathers in Fortran order) and its SIMD complex modulus
+and product (:mod:`agents.exact_kernels`), so the same costs bit for bit (tests compare
+the two on many random views). ``benchmarks/bench_planners.py``'s objective line: 0.86
+against 2.51 us per candidate at 10 robots; ``bench_scale.py``'s: 4.35 against 9.0 at 100.
 
 They are used only where this numpy's complex loops, ``cos`` and ``sin`` are the
 kernels' (:func:`agents.exact_kernels.numpy_matches_the_twins`), with numba installed and
