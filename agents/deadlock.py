@@ -157,17 +157,11 @@ class _LazyLookup:
     """The bilinear reads of :class:`agents.geodesic.GeodesicField`'s lookups, lazily."""
 
     def __init__(self, field: LazyGoalField, origins: np.ndarray) -> None:
-        ny, nx = field.shape
-        h = field.spacing
-        self._run, self._scale = field.run, 1.0 / h
-        self._base_x = (origins[:, 0] - field.xs[0]) / h  # (D,) origin in grid units
-        self._base_y = (origins[:, 1] - field.ys[0]) / h
-        self._top_x, self._top_y = nx - 1 - 1e-9, ny - 1 - 1e-9  # as _Lookup's
+        self._run, self._frame = field.run, field.frame(origins)
 
     def residual(self, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
         """(P, D) residual at ``origins + (dx, dy)`` ((P, D) each, world units)."""
-        return self._run.read(self._scale, self._base_x, self._base_y, self._top_x,
-                              self._top_y, dx, dy)  # fmt: skip
+        return self._run.read(*self._frame, dx, dy)
 
 
 def parked_field(scenario: Scenario, robot: int, parked: np.ndarray, spacing: float) -> Any:

@@ -17,7 +17,7 @@ kernels' (:func:`agents.exact_kernels.numpy_matches_the_twins`), with numba inst
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -38,7 +38,7 @@ the order of their ``arrays`` argument."""
 _numba = import_numba()
 
 
-class Evaluate:
+class Evaluate(NamedTuple):
     """The compiled kernels (each one's contract is the comment at its top).
 
     ``moves`` and ``costs`` are :meth:`HeadingObjective.evaluate` in two calls (the
@@ -48,10 +48,11 @@ class Evaluate:
     ``displacements`` is :meth:`HeadingObjective.displacements`.
     """
 
-    def __init__(self, moves: Any, costs: Any, score: Any, robot_costs: Any,
-                 displacements: Any) -> None:  # fmt: skip
-        self.moves, self.costs, self.score = moves, costs, score
-        self.robot_costs, self.displacements = robot_costs, displacements
+    moves: Any
+    costs: Any
+    score: Any
+    robot_costs: Any
+    displacements: Any
 
 
 EVALUATE: Evaluate | None = None
@@ -229,7 +230,7 @@ if _numba is not None:
         edges, points, crosses = len(edge_robot), len(point_robot), len(cross_robot)
         ends = _ends(edge_starts, edges)  # robot d's edges: edge_starts[d]:ends[d]
         point_ends = _ends(point_starts, points)
-        row_point = np.empty(points)
+        row_point, crossed = np.empty(points), np.empty(dim)
         for p in range(rows):
             if has_points:
                 _point_depths(moves, p, point_robot, point_cw, point_w, point_threshold,
@@ -250,7 +251,7 @@ if _numba is not None:
                 d_obs = max(min(near - radius, obstacle_range), eps)
                 own[p, d] = goal + c_obs / d_obs
             if crosses:
-                crossed = np.zeros(dim)
+                crossed[:] = 0.0
                 _crossed(moves, p, cross_robot, cross_wx, cross_wy, cross_ex, cross_ey,
                          cross_we, clearance, crossed)  # fmt: skip
                 for d in range(dim):

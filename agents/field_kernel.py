@@ -286,31 +286,29 @@ if _numba is not None:
         # would outgrow its capacity (then nothing is read).
         rows, columns = dx.shape
         corners = np.empty(4 * rows * columns, np.int64)
+        fractions = np.empty(2 * rows * columns)  # each read's (fx, fy) in its cell
         k = 0
         for p in range(rows):
             for d in range(columns):
                 gx = min(max(dx[p, d] * scale + base_x[d], 0.0), top_x)
                 gy = min(max(dy[p, d] * scale + base_y[d], 0.0), top_y)
                 index = int(gy) * nx + int(gx)
-                corners[k], corners[k + 1] = index, index + 1
-                corners[k + 2], corners[k + 3] = index + nx, index + nx + 1
-                k += 4
+                corners[4 * k], corners[4 * k + 1] = index, index + 1
+                corners[4 * k + 2], corners[4 * k + 3] = index + nx, index + nx + 1
+                fractions[2 * k], fractions[2 * k + 1] = gx - int(gx), gy - int(gy)
+                k += 1
         if state[2] == 0 and _run(blocked, di, dj, step, into_free, into_blocked, ring, reach,
                                   width, distance, buckets, sizes, state, corners) == 0:
             return False  # fmt: skip
-        k = 0
-        for p in range(rows):
-            for d in range(columns):
-                gx = min(max(dx[p, d] * scale + base_x[d], 0.0), top_x)
-                gy = min(max(dy[p, d] * scale + base_y[d], 0.0), top_y)
-                fx, fy = gx - int(gx), gy - int(gy)
-                goal = (nx, xs, ys, goal_x, goal_y, far)
-                out[p, d] = _interpolate(_node_residual(distance, corners[k], *goal),
-                                         _node_residual(distance, corners[k + 1], *goal),
-                                         _node_residual(distance, corners[k + 2], *goal),
-                                         _node_residual(distance, corners[k + 3], *goal),
-                                         fx, fy)  # fmt: skip
-                k += 4
+        goal = (nx, xs, ys, goal_x, goal_y, far)
+        for k in range(rows * columns):
+            out[k // columns, k % columns] = _interpolate(
+                _node_residual(distance, corners[4 * k], *goal),
+                _node_residual(distance, corners[4 * k + 1], *goal),
+                _node_residual(distance, corners[4 * k + 2], *goal),
+                _node_residual(distance, corners[4 * k + 3], *goal),
+                fractions[2 * k], fractions[2 * k + 1],
+            )  # fmt: skip
         return True
 
     @_numba.njit(cache=True, fastmath=False)
@@ -334,9 +332,7 @@ if _numba is not None:
         # per bucket before a goal is settled again, default BUCKET_ROOM per grid row and
         # column.
         ny, nx = blocked.shape
-        room = BUCKET_ROOM * (ny + nx) if capacity is None else int(capacity)
-        if room < 1:  # a room of 0 would never grow
-            raise ValueError(f"capacity: expected an integer >= 1, got {capacity!r}")
+        room = _room(capacity, ny, nx)
         previous = _numba.set_parallel_chunksize(1)
         try:
             return _fields(blocked, di, dj, weights, blocked_factor, width, sources,
@@ -347,6 +343,18 @@ if _numba is not None:
     compiled_fields = _fields_one_goal_per_chunk
     compiled_bilinear = _bilinear
     compiled_blocked = _polygons_blocked
+
+
+def _room(capacity: int | None, ny: int, nx: int) -> int:
+    """A bucket's first capacity: ``capacity``, or BUCKET_ROOM per grid row and column.
+
+    Raises:
+        ValueError: for a capacity below 1 (a room of 0 would never grow).
+    """
+    room = BUCKET_ROOM * (ny + nx) if capacity is None else int(capacity)
+    if room < 1:
+        raise ValueError(f"capacity: expected an integer >= 1, got {capacity!r}")
+    return room
 
 
 class GoalRun:
@@ -367,9 +375,7 @@ class GoalRun:
         if _numba is None:
             raise ValueError("GoalRun: needs numba (pip install -e '.[fast]')")
         ny, nx = blocked.shape
-        room = BUCKET_ROOM * (ny + nx) if capacity is None else int(capacity)
-        if room < 1:  # a room of 0 would never grow
-            raise ValueError(f"capacity: expected an integer >= 1, got {capacity!r}")
+        room = _room(capacity, ny, nx)
         self._graph = (blocked, di, dj, *_links(di, dj, weights, blocked_factor, width, nx))
         self._width, self._room = float(width), room
         self._sources, self._source_distances = sources, source_distances

@@ -322,21 +322,28 @@ class GeodesicField:
         """:meth:`for_robots`' reader, its arguments checked."""
         return _Lookup(self, robots, origins)
 
+    def frame(self, origins: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, float, float]:
+        """A reader's grid frame: ``(1 / spacing, base_x, base_y, top_x, top_y)``.
+
+        ``base``: the (D,) ``origins`` ((D, 2), world units) in grid units; ``top``: the
+        largest grid coordinate a read is clipped to (the cell index stays <= n - 2).
+        """
+        ny, nx = self.shape
+        h = self.spacing
+        base_x = (origins[:, 0] - self.xs[0]) / h
+        base_y = (origins[:, 1] - self.ys[0]) / h
+        return 1.0 / h, base_x, base_y, nx - 1 - 1e-9, ny - 1 - 1e-9
+
 
 class _Lookup:
     """Bilinear reads of the residual fields for displacements from fixed origins."""
 
     def __init__(self, field: GeodesicField, robots: np.ndarray, origins: np.ndarray) -> None:
         ny, nx = field.shape
-        h = field.spacing
         self._flat = field._flat
         self._nx = nx
-        self._scale = 1.0 / h
-        self._base_x = (origins[:, 0] - field.xs[0]) / h  # (D,) origin in grid units
-        self._base_y = (origins[:, 1] - field.ys[0]) / h
+        self._scale, self._base_x, self._base_y, self._top_x, self._top_y = field.frame(origins)
         self._offset = robots * (ny * nx)
-        self._top_x = nx - 1 - 1e-9  # keep the cell index <= nx - 2
-        self._top_y = ny - 1 - 1e-9
         self._compiled = field.solver == "compiled" and compiled_bilinear is not None
 
     def compiled_read(self) -> tuple[Any, ...] | None:

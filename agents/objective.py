@@ -162,7 +162,6 @@ class HeadingObjective:
         self._build_static(view, p, s, parked, a, r)
         self._build_team(p, s, a)
         self._kernel_arrays: tuple[Any, ...] | None = None
-        self._scorer_arguments: tuple[Any, ...] | bool | None = False  # False: not yet made
 
     # -- per-step precomputation ---------------------------------------------------
     # Points and moves are complex numbers x + iy: one numpy call per vector operation.
@@ -387,23 +386,6 @@ class HeadingObjective:
         assert EVALUATE is not None  # evaluate calls this only then
         return EVALUATE.costs(*self._compiled_moves(thetas), self._kernel_arguments())
 
-    def _scorer(self) -> tuple[np.ndarray, tuple[Any, ...], tuple[Any, ...]] | None:
-        """``evaluate_kernels.score``'s arguments after the batch, or None (made once).
-
-        None without the compiled evaluate, or for a field read another way than by
-        ``compiled_bilinear`` (numpy's reader, an escaping robot's own field).
-        """
-        if self._scorer_arguments is False:
-            self._scorer_arguments = None
-            field: tuple[Any, ...] | None = _NO_FIELD
-            if self._field is not None:
-                read = getattr(self._field, "compiled_read", None)
-                arrays = None if read is None else read()
-                field = None if arrays is None else (True, *arrays)
-            if EVALUATE is not None and field is not None:
-                self._scorer_arguments = (self.step_lengths, field, self._kernel_arguments())
-        return self._scorer_arguments  # type: ignore[return-value]
-
     def _compiled_moves(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(P, D) complex moves (compiled) and the field's (P, D) residual at them, or (0, 0)."""
         assert EVALUATE is not None  # the compiled paths call this only then
@@ -421,7 +403,16 @@ class HeadingObjective:
         otherwise), no compiled evaluate, or a field read another way (numpy's reader,
         an escaping robot's own field).
         """
-        return self._scorer() if type(self) is HeadingObjective else None
+        if type(self) is not HeadingObjective or EVALUATE is None:
+            return None
+        field: tuple[Any, ...] = _NO_FIELD
+        if self._field is not None:
+            read = getattr(self._field, "compiled_read", None)
+            arrays = None if read is None else read()
+            if arrays is None:
+                return None
+            field = (True, *arrays)
+        return self.step_lengths, field, self._kernel_arguments()
 
     def _kernel_arguments(self) -> tuple[Any, ...]:
         """The kernels' ``arrays`` argument (:data:`agents.evaluate_kernels.ARRAYS`)."""
