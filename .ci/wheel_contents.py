@@ -23,8 +23,11 @@ def main(path: str) -> None:
     names = zipfile.ZipFile(path).namelist()
     tops = sorted({name.split("/", 1)[0] for name in names})
     dist_info = [top for top in tops if top.endswith(".dist-info")]
-    problems = [f"unexpected top-level entry {top!r}" for top in tops
-                if top != "abc_env" and top not in dist_info]
+    problems = [
+        f"unexpected top-level entry {top!r}"
+        for top in tops
+        if top != "abc_env" and top not in dist_info
+    ]
     if len(dist_info) != 1 or not dist_info[0].startswith("abc_env-"):
         problems.append(f"expected one abc_env-*.dist-info, got {dist_info}")
     problems += [f"missing {name}" for name in REQUIRED if name not in names]

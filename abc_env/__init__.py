@@ -11,18 +11,20 @@ parallel and AEC registries (see :mod:`abc_env.registration`).
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _distribution_version
 
-from abc_env.env import MultiRobotEnv, env, parallel_env
-from abc_env.random_scenarios import random_scenario
+from abc_env import moved_modules
+from abc_env.envs.parallel import MultiRobotEnv, env, parallel_env
 from abc_env.registration import ENV_ID, ENV_ID_V0, register_envs
-from abc_env.scenario import Scenario
-from abc_env.scenario_files import BUILTIN_SCENARIOS, load_scenario
-from abc_env.world_view import WorldView
+from abc_env.scenarios.files import BUILTIN_SCENARIOS, load_scenario
+from abc_env.scenarios.random_maps import random_scenario
+from abc_env.scenarios.scenario import Scenario
+from abc_env.world.view import WorldView
 
 try:
     __version__: str = _distribution_version("abc_env")
 except PackageNotFoundError:  # a source tree on sys.path, not installed
     __version__ = "0+unknown"
 
+moved_modules.install()
 register_envs()
 
 __all__ = [

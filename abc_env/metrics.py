@@ -27,9 +27,9 @@ from functools import lru_cache
 import numpy as np
 from scipy import stats
 
-from abc_env import geometry
-from abc_env.scenario import Scenario
-from abc_env.shortest_path import ShortestPaths
+from abc_env.scenarios.scenario import Scenario
+from abc_env.scenarios.shortest_path import ShortestPaths
+from abc_env.world import geometry
 
 __all__ = [
     "apt",
@@ -73,7 +73,7 @@ def ideal_path_lengths(scenario: Scenario) -> np.ndarray:
 
     Obstacles are grown by the robot radius (rounded corners included) and the walls
     shrink the world by it; the path is the shortest on the tangent visibility graph of
-    the grown obstacles (:class:`abc_env.shortest_path.ShortestPaths`), which is the
+    the grown obstacles (:class:`abc_env.scenarios.shortest_path.ShortestPaths`), which is the
     straight line when nothing is in the way. Cached per scenario.
 
     Args:

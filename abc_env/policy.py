@@ -6,8 +6,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from abc_env.scenario import Scenario
-from abc_env.world_view import WorldView
+from abc_env.scenarios.scenario import Scenario
+from abc_env.world.view import WorldView
 
 __all__ = ["Policy"]
 
@@ -21,7 +21,7 @@ class Policy(Protocol):
 
     * ``action_mode`` (class attribute, default ``"heading"``): ``"velocity"`` for a
       policy that sends ``[heading, speed fraction]``; the evaluator builds the env in
-      that action mode (see :class:`abc_env.env.MultiRobotEnv`).
+      that action mode (see :class:`abc_env.envs.parallel.MultiRobotEnv`).
     * ``step_stats() -> Mapping[str, float | None]``, called after every ``act``: numbers
       the policy reports about its last step (e.g. a planner's scouts per step); the
       evaluator averages each name over the steps into the record's ``step_stats``.
@@ -30,9 +30,7 @@ class Policy(Protocol):
     def reset(self, scenario: Scenario, seed: int | None) -> None:
         """Prepare for a new episode on ``scenario``; all randomness comes from ``seed``."""
 
-    def act(
-        self, observations: dict[str, np.ndarray], view: WorldView
-    ) -> dict[str, np.ndarray]:
+    def act(self, observations: dict[str, np.ndarray], view: WorldView) -> dict[str, np.ndarray]:
         """Return ``{agent: array([theta])}`` (float32 radians) for every live agent.
 
         In ``"velocity"`` action mode each value is ``array([theta, fraction])`` with

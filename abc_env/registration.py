@@ -14,10 +14,10 @@ The default observation has not changed since v0, so the neighbours' goals are a
 with an id of its own rather than a new version of ``MultiRobot``.
 
 Each id is registered three times: Gymnasium (``gymnasium.make(id, ...)``: the centralized
-single-agent :class:`~abc_env.centralized.CentralizedEnv`), and PettingZoo's parallel and
+single-agent :class:`~abc_env.envs.centralized.CentralizedEnv`), and PettingZoo's parallel and
 AEC registries (``pettingzoo.make("parallel" | "aec", id, max_cycles=k, ...)``, PettingZoo
 1.28+; ``max_cycles`` replaces the scenario's ``max_steps``). Keyword arguments go to
-:class:`~abc_env.env.MultiRobotEnv` (``scenario``, ``n_robots``, ...).
+:class:`~abc_env.envs.parallel.MultiRobotEnv` (``scenario``, ``n_robots``, ...).
 """
 
 from __future__ import annotations
@@ -45,7 +45,10 @@ ENV_KWARGS: dict[str, dict[str, Any]] = {
 
 __all__ = ["ENV_ID", "ENV_ID_NEIGHBOUR_GOALS", "ENV_ID_V0", "ENV_KWARGS", "register_envs"]
 
-_ENTRY_POINTS = {"parallel": "abc_env.env:parallel_env", "aec": "abc_env.env:env"}
+_ENTRY_POINTS = {
+    "parallel": "abc_env.envs.parallel:parallel_env",
+    "aec": "abc_env.envs.parallel:env",
+}
 
 
 def register_envs() -> None:
@@ -56,7 +59,7 @@ def register_envs() -> None:
     for env_id, kwargs in ENV_KWARGS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(
-                id=env_id, entry_point="abc_env.centralized:CentralizedEnv", kwargs=kwargs
+                id=env_id, entry_point="abc_env.envs.centralized:CentralizedEnv", kwargs=kwargs
             )
     if getattr(pettingzoo, "register", None) is None:
         return

@@ -13,12 +13,12 @@ from typing import Any
 __all__ = ["ABCPlanner", "DEPlanner", "GreedyPolicy", "HeadingObjective", "PSOPlanner", "RLPolicy"]
 
 _HOMES = {
-    "ABCPlanner": "abc_env.agents.planners",
-    "DEPlanner": "abc_env.agents.planners",
-    "PSOPlanner": "abc_env.agents.planners",
-    "GreedyPolicy": "abc_env.agents.greedy",
-    "HeadingObjective": "abc_env.agents.objective",
-    "RLPolicy": "abc_env.agents.rl",
+    "ABCPlanner": "abc_env.agents.planning.planners",
+    "DEPlanner": "abc_env.agents.planning.planners",
+    "PSOPlanner": "abc_env.agents.planning.planners",
+    "GreedyPolicy": "abc_env.agents.baselines.greedy",
+    "HeadingObjective": "abc_env.agents.objective.heading",
+    "RLPolicy": "abc_env.agents.rl.policy",
 }
 
 

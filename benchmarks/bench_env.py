@@ -92,22 +92,26 @@ def main() -> None:
         if theirs_run is not None:
             theirs.append(theirs_run())
     total = args.rounds * args.steps
-    from abc_env import kernels
+    from abc_env.envs import observation_kernels as kernels
 
     path = "numba kernels" if kernels.compiled_lidar is not None else "numpy"
     print(f"abc_env paper_o8 n=10 random headings ({path} observations): "
           f"best {max(ours):,.0f} steps/s, median {statistics.median(ours):,.0f} "
           f"({total} steps)")  # fmt: skip
     if peer is None or theirs_run is None:
-        print(f"mpe2 not installed or without {' / '.join(MPE2_SIMPLE_SPREAD)}: "
-              "no side-by-side figure (pip install mpe2)")
+        print(
+            f"mpe2 not installed or without {' / '.join(MPE2_SIMPLE_SPREAD)}: "
+            "no side-by-side figure (pip install mpe2)"
+        )
         return
     version, name, _ = peer
     print(f"mpe2 {version} {name} N=10 continuous: best {max(theirs):,.0f} steps/s, "
           f"median {statistics.median(theirs):,.0f} ({total} steps)")  # fmt: skip
     ratios = [a / b for a, b in zip(ours, theirs, strict=True)]
-    print(f"ratio abc_env / mpe2: best-to-best {max(ours) / max(theirs):.1f}x, "
-          f"median of per-round ratios {statistics.median(ratios):.1f}x (target >= 10x)")
+    print(
+        f"ratio abc_env / mpe2: best-to-best {max(ours) / max(theirs):.1f}x, "
+        f"median of per-round ratios {statistics.median(ratios):.1f}x (target >= 10x)"
+    )
 
 
 if __name__ == "__main__":

@@ -38,8 +38,14 @@ import numpy as np
 from timing import best_time, best_time_each
 
 import abc_env
-from abc_env.agents.objective import HeadingObjective
-from abc_env.agents.planners import POPULATION, ABCPlanner, DEPlanner, PSOPlanner, SwarmPlanner
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.planning.planners import (
+    POPULATION,
+    ABCPlanner,
+    DEPlanner,
+    PSOPlanner,
+    SwarmPlanner,
+)
 
 SCENARIO = "paper_o8"
 N_ROBOTS = 10

@@ -41,10 +41,10 @@ import numpy as np
 from timing import best_time, best_time_each
 
 import abc_env
-from abc_env.agents.geodesic import geodesic_field
-from abc_env.agents.objective import HeadingObjective
-from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
-from abc_env.agents.registry import agent_factory, available_agents
+from abc_env.agents.cli.registry import agent_factory, available_agents
+from abc_env.agents.fields.geodesic import geodesic_field
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 from abc_env.evaluation import play_episode
 
 SIZES = (10, 30, 100, 300)
@@ -208,8 +208,12 @@ def main(argv: list[str] | None = None) -> dict[int, dict[str, float]]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one episode per size")
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
-    parser.add_argument("--geodesic-max", type=int, default=100,
-                        help="largest n for the geodesic field, ABC geodesic, ORCA geodesic")
+    parser.add_argument(
+        "--geodesic-max",
+        type=int,
+        default=100,
+        help="largest n for the geodesic field, ABC geodesic, ORCA geodesic",
+    )
     parser.add_argument("--repeats", type=int, default=7, help="samples per timing")
     parser.add_argument("--figure", type=Path, default=Path("results/bench_scale.png"))
     args = parser.parse_args(argv)

@@ -1,12 +1,12 @@
 """Resident memory per reset over a long run: abc_env beside a bare pymunk Space.
 
 Run: ``python benchmarks/bench_soak.py [--resets 10000 --warmup 2000 --steps 3]``.
-A 10-robot ``paper_o8`` :class:`~abc_env.env.MultiRobotEnv` is reset ``warmup`` times
+A 10-robot ``paper_o8`` :class:`~abc_env.envs.parallel.MultiRobotEnv` is reset ``warmup`` times
 (not counted: allocator pools and caches fill), then ``resets`` times, each reset
 followed by ``steps`` steps of random headings; the growth of the resident set size
 (``/proc/self/statm``, after ``gc.collect()``) over the counted resets, divided by
 their number, is the KB per reset. The same loop then builds a bare pymunk Space the
-way :class:`~abc_env.physics.PhysicsWorld` does (the same obstacles, walls, discs,
+way :class:`~abc_env.world.physics.PhysicsWorld` does (the same obstacles, walls, discs,
 kinematic drives with pivot joints and collision handlers whose callbacks are bound
 methods) and steps it as often, as the figure that pymunk itself sets. Linux only.
 """
@@ -23,7 +23,7 @@ import numpy as np
 import pymunk
 
 import abc_env
-from abc_env import geometry
+from abc_env.world import geometry
 
 _PAGE_KB = os.sysconf("SC_PAGE_SIZE") / 1024
 
@@ -80,8 +80,15 @@ def bare_space_loop(steps: int, seed: int) -> Callable[[], None]:
     substeps = math.ceil(float(scenario.speeds.max()) / (0.5 * scenario.robot_radius)) + 2
     pieces = [piece for polygon in scenario.obstacles for piece in geometry.convex_pieces(polygon)]
     w, h, t = scenario.width, scenario.height, 50.0
-    walls = [[(x0, y0), (x1, y0), (x1, y1), (x0, y1)] for x0, y0, x1, y1 in
-             ((-t, -t, w + t, 0), (-t, h, w + t, h + t), (-t, 0, 0, h), (w, 0, w + t, h))]
+    walls = [
+        [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+        for x0, y0, x1, y1 in (
+            (-t, -t, w + t, 0),
+            (-t, h, w + t, h + t),
+            (-t, 0, 0, h),
+            (w, 0, w + t, h),
+        )
+    ]
 
     def run_once() -> None:
         space = pymunk.Space()

@@ -33,9 +33,9 @@ import numpy as np
 from timing import best_time
 
 import abc_env
-from abc_env.agents.geodesic import GeodesicField
-from abc_env.agents.planners import ABCPlanner
-from abc_env.random_scenarios import random_scenario
+from abc_env.agents.fields.geodesic import GeodesicField
+from abc_env.agents.planning.planners import ABCPlanner
+from abc_env.scenarios.random_maps import random_scenario
 
 SLOW_STEP_MS = 25.0
 """The per-step cost target at 100 robots, ms: the ``steps`` line counts steps above it."""

@@ -37,16 +37,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     register_env("abc_env", make_env)  # for PPOConfig().environment("abc_env", env_config=...)
-    env = make_env({"scenario": args.scenario, "n_robots": args.robots,
-                    "max_cycles": args.max_cycles})
+    env = make_env(
+        {"scenario": args.scenario, "n_robots": args.robots, "max_cycles": args.max_cycles}
+    )
     rng = np.random.default_rng(args.seed)
     obs, _ = env.reset(seed=args.seed)
     done: set[str] = set()
     returns: dict[str, float] = dict.fromkeys(obs, 0.0)
     steps = 0
     while True:  # actions for the robots not done yet, as RLlib's env runners send them
-        actions = {a: rng.uniform(-np.pi, np.pi, 1).astype(np.float32)
-                   for a in obs if a not in done}
+        actions = {
+            a: rng.uniform(-np.pi, np.pi, 1).astype(np.float32) for a in obs if a not in done
+        }
         obs, rewards, terminateds, truncateds, _ = env.step(actions)
         steps += 1
         for agent, reward in rewards.items():

@@ -5,7 +5,7 @@ shape (n,); ``use_mask=True`` masks robots that have arrived, ``done_on_any=Fals
 the episode when every robot is done (arrived, or truncated at ``max_cycles``). The env's
 infos are flat numbers (``abc_env/MultiRobot-v1``), so TorchRL specs them as tensors
 under ``("robot", "info", key)``. TorchRL passes an action for every robot of the group,
-arrived ones included: :class:`abc_env.wrappers.IgnoreArrivedActions` drops those.
+arrived ones included: :class:`abc_env.envs.wrappers.IgnoreArrivedActions` drops those.
 
 Run::
 
@@ -21,7 +21,7 @@ import torch
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
 import abc_env  # noqa: F401  (registers abc_env/MultiRobot-v1 with PettingZoo)
-from abc_env.wrappers import IgnoreArrivedActions
+from abc_env.envs.wrappers import IgnoreArrivedActions
 
 
 def make_env(scenario: str, robots: int, max_cycles: int) -> PettingZooWrapper:
@@ -50,8 +50,10 @@ def main(argv: list[str] | None = None) -> None:
     print(f"steps: {rollout.shape[0]}")
     print(f"episode return per robot: {[round(r, 3) for r in returns.tolist()]}")
     print(f"arrived: {final['robot', 'info', 'arrived'].tolist()}")
-    print(f"done: {bool(final['done'].item())}, "
-          f"truncated: {final['robot', 'truncated'].flatten().tolist()}")
+    print(
+        f"done: {bool(final['done'].item())}, "
+        f"truncated: {final['robot', 'truncated'].flatten().tolist()}"
+    )
 
 
 if __name__ == "__main__":

@@ -10,8 +10,8 @@ import pytest
 from time_limit_scenarios import K, last_step_arrival
 
 import abc_env
-from abc_env.infos import FLAT_INFO_KEYS
-from abc_env.wrappers import IgnoreArrivedActions
+from abc_env.envs.infos import FLAT_INFO_KEYS
+from abc_env.envs.wrappers import IgnoreArrivedActions
 
 EAST = np.array([0.0], dtype=np.float32)
 
@@ -82,7 +82,9 @@ def test_robot_arriving_on_the_last_step_ends_the_episode_for_every_wrapper():
     assert terminations == {"robot_0": True, "robot_1": False}
     assert truncations == {"robot_0": True, "robot_1": True}
     assert infos["robot_0"]["arrived"] and (infos["robot_0"]["x"], infos["robot_0"]["y"]) == (
-        20.0 + 12.0 * K, 30.0)
+        20.0 + 12.0 * K,
+        30.0,
+    )
     # what RLlib / TorchRL reduce to "__all__": every agent of the step is done
     assert all(terminations[a] or truncations[a] for a in terminations)
     assert all(truncations.values())
@@ -142,8 +144,9 @@ def test_unknown_info_layout_is_rejected():
         abc_env.parallel_env("paper_o4", 2, info_layout="tree")
 
 
-@pytest.mark.parametrize(("env_id", "layout"), [
-    ("abc_env/MultiRobot-v1", "flat"), ("abc_env/MultiRobot-v0", "nested")])
+@pytest.mark.parametrize(
+    ("env_id", "layout"), [("abc_env/MultiRobot-v1", "flat"), ("abc_env/MultiRobot-v0", "nested")]
+)
 def test_gymnasium_ids(env_id, layout):
     env = gymnasium.make(env_id, scenario="paper_o2", n_robots=2)
     assert env.unwrapped.parallel_env.info_layout == layout

@@ -9,7 +9,7 @@ import pytest
 
 import abc_env
 from abc_env import Scenario
-from abc_env.centralized import CentralizedEnv
+from abc_env.envs.centralized import CentralizedEnv
 
 # Robots 0 and 1 drive head-on into each other, robot 2 into the top wall for its first
 # steps, robot 3 parks on its goal in two steps and robot 0 then meets it on its way.
@@ -170,8 +170,17 @@ def centralized_play(env, steps, seed=None):
     for _ in range(steps):
         theta = headings(inner.parallel_env, inner.np_random).astype(np.float32)
         observation, reward, terminated, truncated, info = env.step(theta)
-        records.append((observation, reward, terminated, truncated, info,
-                        world_record(inner.parallel_env), inner.np_random.bit_generator.state))
+        records.append(
+            (
+                observation,
+                reward,
+                terminated,
+                truncated,
+                info,
+                world_record(inner.parallel_env),
+                inner.np_random.bit_generator.state,
+            )
+        )
         if terminated or truncated:
             break
     return records
@@ -189,7 +198,9 @@ def centralized_at(point, made):
 
 
 CENTRALIZED_COPIES = [
-    (made, how) for made in (False, True) for how in COPIES
+    (made, how)
+    for made in (False, True)
+    for how in COPIES
     if not (made and how == "copy")  # gymnasium's wrappers copy.copy shallowly: see below
 ]
 

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 import abc_env
-from abc_env.crossing_scenarios import CROSSING_LAYOUTS, crossing_scenario
-from abc_env.random_scenarios import random_scenario
-from abc_env.train.curriculum import Curriculum
+from abc_env.scenarios.crossing import CROSSING_LAYOUTS, crossing_scenario
+from abc_env.scenarios.random_maps import random_scenario
+from abc_env.train.envs.curriculum import Curriculum
 
 
 @pytest.mark.parametrize("layout", CROSSING_LAYOUTS)

@@ -19,8 +19,9 @@ def heading_to_goal(view, index):
 
 
 def corridor(**changes):
-    kwargs = dict(width=200.0, height=60.0, starts=[[20.0, 30.0]], goals=[[100.0, 30.0]],
-                  max_steps=20)
+    kwargs = dict(
+        width=200.0, height=60.0, starts=[[20.0, 30.0]], goals=[[100.0, 30.0]], max_steps=20
+    )
     kwargs.update(changes)
     return Scenario(**kwargs)
 
@@ -53,7 +54,9 @@ def test_gymnasium_check_env_on_centralized(name, n):
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
         check_env(env.unwrapped)
     assert env.action_space.shape == (n,)
-    assert env.observation_space.shape == (n * env.unwrapped.parallel_env.observation_space("robot_0").shape[0],)
+    assert env.observation_space.shape == (
+        n * env.unwrapped.parallel_env.observation_space("robot_0").shape[0],
+    )
 
 
 def rollout(seed, steps=300, name="paper_o8"):
@@ -93,7 +96,7 @@ def test_spaces_are_documented_shapes():
     state = env.state()
     assert state.shape == (42,) and env.state_space.contains(state)
     info = infos["robot_0"]
-    assert tuple(info) == abc_env.infos.FLAT_INFO_KEYS  # flat numeric infos (v1)
+    assert tuple(info) == abc_env.envs.infos.FLAT_INFO_KEYS  # flat numeric infos (v1)
     assert {"contacts_robot", "contacts_obstacle", "contacts_wall"} <= set(info)
 
 
@@ -110,9 +113,12 @@ def test_observation_contents_goal_vector_and_lidar():
 
 
 def test_neighbours_are_nearest_first_and_zero_padded():
-    scenario = Scenario(width=300.0, height=300.0,
-                        starts=[[100.0, 100.0], [130.0, 100.0], [100.0, 160.0]],
-                        goals=[[250.0, 250.0], [250.0, 50.0], [50.0, 250.0]])
+    scenario = Scenario(
+        width=300.0,
+        height=300.0,
+        starts=[[100.0, 100.0], [130.0, 100.0], [100.0, 160.0]],
+        goals=[[250.0, 250.0], [250.0, 50.0], [50.0, 250.0]],
+    )
     env = abc_env.parallel_env(scenario, lidar_rays=4, lidar_range=100.0, k_nearest=3)
     obs, _ = env.reset()
     block = obs["robot_0"][9:].reshape(3, 4)
@@ -145,8 +151,12 @@ def test_arrival_terminates_parks_and_removes_agent():
 
 
 def test_arrived_agent_stays_as_an_obstacle_and_rejects_actions():
-    scenario = Scenario(width=200.0, height=60.0, starts=[[20.0, 30.0], [100.0, 30.0]],
-                        goals=[[40.0, 30.0], [180.0, 30.0]])
+    scenario = Scenario(
+        width=200.0,
+        height=60.0,
+        starts=[[20.0, 30.0], [100.0, 30.0]],
+        goals=[[40.0, 30.0], [180.0, 30.0]],
+    )
     env = abc_env.parallel_env(scenario)
     env.reset()
     env.step({"robot_0": np.array([0.0]), "robot_1": np.array([np.pi])})
@@ -189,13 +199,20 @@ def snapshot(env):
         ({"robot_0": np.array([0.0]), "robot_9": np.array([0.0])}, r"unknown agent 'robot_9'"),
         ({"robot_0": np.array([0.0]), "bob": np.array([0.0])}, r"unknown agent 'bob'"),
         ({"robot_0": np.array([0.0])}, r"no action for live agent\(s\) \['robot_1'\]"),
-        ({"robot_0": np.array([0.0, 1.0]), "robot_1": np.array([0.0])},
-         r"actions\['robot_0'\]: expected shape \(1,\), got shape \(2,\)"),
+        (
+            {"robot_0": np.array([0.0, 1.0]), "robot_1": np.array([0.0])},
+            r"actions\['robot_0'\]: expected shape \(1,\), got shape \(2,\)",
+        ),
         ({"robot_0": np.array([[0.0]]), "robot_1": np.array([0.0])}, r"got shape \(1, 1\)"),
-        ({"robot_0": np.array([np.nan]), "robot_1": np.array([0.0])},
-         r"actions\['robot_0'\]: heading must be finite, got nan"),
+        (
+            {"robot_0": np.array([np.nan]), "robot_1": np.array([0.0])},
+            r"actions\['robot_0'\]: heading must be finite, got nan",
+        ),
         ({"robot_0": np.array([0.0]), "robot_1": np.array([np.inf])}, r"actions\['robot_1'\].*inf"),
-        ({"robot_0": "north", "robot_1": np.array([0.0])}, r"actions\['robot_0'\]: expected a heading"),
+        (
+            {"robot_0": "north", "robot_1": np.array([0.0])},
+            r"actions\['robot_0'\]: expected a heading",
+        ),
         ([0.0, 0.0], r"actions: expected a dict"),
     ],
 )

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from abc_env.agents.evaluate_cli import main
-from abc_env.agents.paper import SuiteConfig, run_paper_suite, suite_plan
-from abc_env.agents.registry import agent_factory, available_agents
+from abc_env.agents.cli.evaluate import main
+from abc_env.agents.cli.registry import agent_factory, available_agents
+from abc_env.agents.experiments.paper import SuiteConfig, run_paper_suite, suite_plan
 from abc_env.evaluation import TIMING_FIELDS, read_jsonl
 
 TINY_TOML = """
@@ -122,7 +122,7 @@ def test_a_killed_run_resumes_where_it_stopped(tiny, tmp_path):
     log = out / "runs.jsonl"
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     process = subprocess.Popen(
-        [sys.executable, "-m", "abc_env.agents.evaluate_cli", *argv],
+        [sys.executable, "-m", "abc_env.agents.cli.evaluate", *argv],
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -190,7 +190,7 @@ def test_paper_suite_on_small_sweeps_writes_figures_and_report(tmp_path):
 
 
 def test_warm_start_option_reaches_the_planners():
-    from abc_env.agents.evaluate_cli import _warm_start, build_parser
+    from abc_env.agents.cli.evaluate import _warm_start, build_parser
 
     assert agent_factory("abc", warm_start=False)().warm_start is False
     assert agent_factory("abc")().warm_start is True  # the planners' default

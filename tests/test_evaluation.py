@@ -233,8 +233,12 @@ def test_write_csv_and_run_key(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("how", "error"), [("exit", WorkerDied), ("sigkill", WorkerDied), ("raise", ValueError)])
-def test_a_failing_worker_fails_loudly_and_resume_completes_without_duplicates(tmp_path, how, error):
+@pytest.mark.parametrize(
+    ("how", "error"), [("exit", WorkerDied), ("sigkill", WorkerDied), ("raise", ValueError)]
+)
+def test_a_failing_worker_fails_loudly_and_resume_completes_without_duplicates(
+    tmp_path, how, error
+):
     marker, log_path = tmp_path / "failed", tmp_path / "runs.jsonl"
     policies = {"a": functools.partial(FailsInWorker, str(marker), 3, how)}  # run 2 (seed 3)
     message = "worker process died abruptly" if error is WorkerDied else "on purpose"

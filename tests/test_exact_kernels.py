@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from abc_env.agents import exact_kernels
+from abc_env.agents.objective import exact_kernels
 
 pytestmark = pytest.mark.skipif(
     exact_kernels._numba is None, reason="the twins are compiled (numba, the fast extra)"

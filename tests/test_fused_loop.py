@@ -8,9 +8,9 @@ from numba_cache import second_process_cache_counts
 from planner_runs import sent_headings
 
 import abc_env
-from abc_env.agents import fused_loop
-from abc_env.agents.objective import HeadingObjective
-from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.optimizers import fused_loop
+from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 
 pytestmark = pytest.mark.skipif(not fused_loop._LOOPS, reason="no fused loops (numba, fma)")
 
@@ -74,9 +74,9 @@ def test_only_the_objective_s_own_evaluate_is_fused():
 def test_non_finite_scores_raise_as_evaluate_does(monkeypatch):
     # The optimizers' rows stay in the box, so this is evaluate's own guard: the scorer
     # says a batch's sum is not finite, and the run raises evaluate's error.
-    from abc_env.agents.abc import ArtificialBeeColony
-    from abc_env.agents.evaluate_kernels import EVALUATE
-    from abc_env.agents.search import headings_box
+    from abc_env.agents.objective.evaluate_kernels import EVALUATE
+    from abc_env.agents.optimizers.abc import ArtificialBeeColony
+    from abc_env.agents.optimizers.base import headings_box
 
     built = _objective()
     lengths, field, arguments = built.fused_arguments()
@@ -96,8 +96,8 @@ def test_non_finite_scores_raise_as_evaluate_does(monkeypatch):
 
 _CACHE_PROBE = """
 import abc_env
-from abc_env.agents import fused_loop
-from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
+from abc_env.agents.optimizers import fused_loop
+from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 env = abc_env.parallel_env(scenario="paper_o8", n_robots=10)
 env.reset(seed=0)
 for planner in (ABCPlanner(), DEPlanner(), PSOPlanner()):

@@ -5,9 +5,9 @@ import pytest
 from numba_cache import second_process_cache_counts
 
 import abc_env
-from abc_env.agents.field_kernel import compiled_fields
-from abc_env.agents.geodesic import GeodesicField
-from abc_env.random_scenarios import random_scenario
+from abc_env.agents.fields.dijkstra import compiled_fields
+from abc_env.agents.fields.geodesic import GeodesicField
+from abc_env.scenarios.random_maps import random_scenario
 
 needs_numba = pytest.mark.skipif(compiled_fields is None, reason="numba not installed")
 
@@ -28,7 +28,7 @@ def test_compiled_fields_settled_again_with_more_bucket_room_are_identical(monke
     # the room, several times over, and must give the scipy fields all the same.
     from functools import partial
 
-    from abc_env.agents import geodesic
+    from abc_env.agents.fields import geodesic
 
     scenario = random_scenario(6, 4, 4, width=400, height=300)
     reference = GeodesicField(scenario, spacing=3.0, solver="scipy")
@@ -69,8 +69,8 @@ def test_solver_is_validated():
 
 _CACHE_PROBE = """
 import abc_env
-from abc_env.agents.field_kernel import _fields
-from abc_env.agents.geodesic import GeodesicField
+from abc_env.agents.fields.dijkstra import _fields
+from abc_env.agents.fields.geodesic import GeodesicField
 GeodesicField(abc_env.load_scenario("paper_o2"), spacing=8.0, solver="compiled")
 print(sum(_fields.stats.cache_hits.values()),
       sum(_fields.stats.cache_misses.values()))
@@ -88,7 +88,7 @@ def test_compiled_solver_is_loaded_from_numba_s_disk_cache_in_a_new_process():
 
 def _blocked_by_scan(scenario, xs, ys):
     # The first release's mask: every node tested against every grown bounding box.
-    from abc_env import geometry
+    from abc_env.world import geometry
 
     a = scenario.robot_radius
     xmin, ymin, xmax, ymax = scenario.bounds
@@ -106,7 +106,7 @@ def _blocked_by_scan(scenario, xs, ys):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("spacing", [2.0, 3.0, 4.5])
 def test_windowed_blocked_mask_equals_a_scan_of_every_node(seed, spacing):
-    from abc_env.agents.deadlock import parked_field
+    from abc_env.agents.planning.deadlock import parked_field
 
     scenario = random_scenario(40, 8, seed, width=640, height=480)
     field = GeodesicField(scenario, spacing=spacing)
@@ -126,7 +126,7 @@ def test_windowed_blocked_mask_equals_a_scan_of_every_node(seed, spacing):
 @needs_numba
 @pytest.mark.parametrize("spacing", [1.0, 2.0, 3.0])
 def test_compiled_and_numpy_blocked_masks_are_identical(monkeypatch, spacing):
-    from abc_env.agents import geodesic
+    from abc_env.agents.fields import geodesic
 
     scenario = abc_env.load_scenario("paper_o8")  # concave obstacles
     rng = np.random.default_rng(7)
@@ -186,7 +186,8 @@ def test_a_lazy_field_reads_what_the_eager_field_holds(capacity, monkeypatch):
     # times (and, with a room of 3 entries a bucket, starts again with more room).
     from functools import partial
 
-    from abc_env.agents import deadlock, field_kernel
+    from abc_env.agents.fields import dijkstra as field_kernel
+    from abc_env.agents.planning import deadlock
 
     if capacity is not None:
         monkeypatch.setattr(deadlock, "GoalRun", partial(field_kernel.GoalRun, capacity=capacity))
@@ -208,12 +209,14 @@ def test_a_lazy_field_reads_what_the_eager_field_holds(capacity, monkeypatch):
         settled.append(lazy.run.settled)
     assert settled[0] < settled[-1] < eager.blocked.size  # paused, then went on
     np.testing.assert_array_equal(lazy.residual_grids, eager.residual_grids)
-    np.testing.assert_array_equal(lazy.distance(scenario.starts, 0), eager.distance(scenario.starts, 0))
+    np.testing.assert_array_equal(
+        lazy.distance(scenario.starts, 0), eager.distance(scenario.starts, 0)
+    )
 
 
 @needs_numba
 def test_a_lazy_field_reads_a_walled_off_node_as_the_eager_field():
-    from abc_env.agents.deadlock import LazyGoalField
+    from abc_env.agents.planning.deadlock import LazyGoalField
 
     wall = np.array([[100.0, 0.0], [110.0, 0.0], [110.0, 300.0], [100.0, 300.0]])
     scenario = abc_env.Scenario(starts=[[50.0, 150.0]], goals=[[50.0, 150.0]],

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from abc_env.agents import ABCPlanner, DEPlanner, GreedyPolicy
 from abc_env.evaluation import TIMING_FIELDS, evaluate
-from abc_env.random_scenarios import random_scenario
+from abc_env.scenarios.random_maps import random_scenario
 
 GOLDEN = Path(__file__).parent / "data" / "golden_records.jsonl"
 """The pinned records, one JSON object a line, timing fields dropped."""

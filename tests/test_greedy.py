@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import abc_env
-from abc_env.agents.greedy import GreedyPolicy
-from abc_env.agents.objective import HeadingObjective
-from abc_env.scenario import Scenario
+from abc_env.agents.baselines.greedy import GreedyPolicy
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.scenarios.scenario import Scenario
 
 
 def view_of(scenario, seed=0):

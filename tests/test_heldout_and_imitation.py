@@ -3,11 +3,12 @@ import json
 import numpy as np
 import pytest
 
-from abc_env.agents.rl import RLPolicy
-from abc_env.geometry import wrap_angle
-from abc_env.scenario import Scenario
-from abc_env.train import heldout, imitation
-from abc_env.train.curriculum import FixedScenario
+from abc_env.agents.experiments import heldout
+from abc_env.agents.rl.policy import RLPolicy
+from abc_env.scenarios.scenario import Scenario
+from abc_env.train.envs.curriculum import FixedScenario
+from abc_env.train.sb3 import imitation
+from abc_env.world.geometry import wrap_angle
 
 
 def test_agent_specs_carry_options_and_reject_bad_ones():

@@ -2,8 +2,8 @@
 
 ``abc_env/`` (the environment, metrics, rendering, the agent-agnostic evaluator) never
 imports ``abc_env.agents`` or ``abc_env.train``; ``agents/`` never imports ``train``;
-pymunk lives in ``abc_env/physics.py``, pygame and matplotlib in ``abc_env/render/``,
-torch and stable-baselines3 in ``agents/rl.py``, ``agents/rl_actor.py`` and ``train/``. Read from the source
+pymunk lives in ``abc_env/world/physics.py``, pygame and matplotlib in ``abc_env/render/``,
+torch and stable-baselines3 in ``agents/rl/policy.py``, ``agents/rl/actor.py`` and ``train/``. Read from the source
 with :mod:`ast`, so a lazy import inside a function counts too.
 """
 
@@ -86,11 +86,11 @@ def test_no_relative_imports():
 @pytest.mark.parametrize(
     ("library", "owners"),
     [
-        ("pymunk", ("abc_env/physics.py",)),
+        ("pymunk", ("abc_env/world/physics.py",)),
         ("pygame", ("abc_env/render/",)),
         ("matplotlib", ("abc_env/render/",)),
-        ("torch", ("agents/rl.py", "agents/rl_actor.py", "train/")),
-        ("stable_baselines3", ("agents/rl.py", "agents/rl_actor.py", "train/")),
+        ("torch", ("agents/rl/policy.py", "agents/rl/actor.py", "train/")),
+        ("stable_baselines3", ("agents/rl/policy.py", "agents/rl/actor.py", "train/")),
     ],
 )
 def test_one_owner_per_foreign_library(library, owners):
@@ -104,9 +104,13 @@ def test_the_check_sees_a_banned_import(tmp_path):
     """The checker itself finds an import of the agents layer, eager or lazy."""
     module = tmp_path / "m.py"
     module.write_text(
-        "import abc_env.agents.planners\n"
+        "import abc_env.agents.planning.planners\n"
         "def f():\n    from abc_env.train import ppo\n"
-        "    importlib.import_module('abc_env.agents.rl')\n"
+        "    importlib.import_module('abc_env.agents.rl.policy')\n"
     )
     names = _imports(module)
-    assert {"abc_env.agents.planners", "abc_env.train", "abc_env.agents.rl"} <= names
+    assert {
+        "abc_env.agents.planning.planners",
+        "abc_env.train",
+        "abc_env.agents.rl.policy",
+    } <= names

@@ -1,8 +1,8 @@
-"""The shared geometry of moving discs and headings (abc_env.geometry)."""
+"""The shared geometry of moving discs and headings (abc_env.world.geometry)."""
 
 import numpy as np
 
-from abc_env import geometry
+from abc_env.world import geometry
 
 
 def test_swept_distance_matches_dense_time_sampling():
@@ -20,7 +20,9 @@ def test_swept_distance_matches_dense_time_sampling():
     assert np.all(exact <= brute + 1e-12)
     assert np.all(brute - exact <= speed * (0.5 / 5000) + 1e-9)
     # Crossing through each other reaches 0 (up to rounding).
-    crossing = np.flatnonzero(np.linalg.norm(move[50:100], axis=1) >= np.linalg.norm(gap[50:100], axis=1))
+    crossing = np.flatnonzero(
+        np.linalg.norm(move[50:100], axis=1) >= np.linalg.norm(gap[50:100], axis=1)
+    )
     assert np.all(exact[50 + crossing] < 1e-9)
 
 

@@ -7,8 +7,8 @@ import pytest
 import shapely
 
 import abc_env
-from abc_env.agents.objective import HeadingObjective
-from abc_env.world_view import WorldView
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.world.view import WorldView
 
 # -- a plain reference: one candidate, one robot at a time, shapely for the geometry ----
 
@@ -81,7 +81,7 @@ def free_point(rng, scenario, taken, clearance, near=None):
             continue
         if any(np.linalg.norm(point - t) < 2 * a + 0.5 for t in taken):
             continue
-        if all(abc_env.geometry.point_polygon_distance(point[None], p)[0] >= clearance
+        if all(abc_env.world.geometry.point_polygon_distance(point[None], p)[0] >= clearance
                for p in scenario.obstacles):  # fmt: skip
             return point
     raise AssertionError("no free point")
@@ -186,7 +186,7 @@ def test_matches_reference_with_swapped_weights_and_no_margin():
 
 def test_geodesic_term_matches_its_field():
     view = crowded_view(4)
-    from abc_env.agents.geodesic import geodesic_field
+    from abc_env.agents.fields.geodesic import geodesic_field
 
     field = geodesic_field(view.scenario)
     goals = view.scenario.goals

@@ -7,10 +7,11 @@ import pytest
 from numba_cache import second_process_cache_counts
 
 import abc_env
-from abc_env.agents import objective, objective_kernels
-from abc_env.agents.geodesic import GeodesicField
-from abc_env.agents.objective import HeadingObjective
-from abc_env.world_view import WorldView
+from abc_env.agents.fields.geodesic import GeodesicField
+from abc_env.agents.objective import heading as objective
+from abc_env.agents.objective import setup_kernels as objective_kernels
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.world.view import WorldView
 
 pytestmark = pytest.mark.skipif(
     objective_kernels.KERNELS is None,
@@ -62,7 +63,9 @@ def assert_same_bits(got, expected, name: str) -> None:
 
 def assert_identical(compiled: HeadingObjective, numpy: HeadingObjective, rng) -> None:
     names = [name for name in vars(numpy) if name not in ("view", "config", "_field")]
-    assert sorted(names) == sorted(n for n in vars(compiled) if n not in ("view", "config", "_field"))
+    assert sorted(names) == sorted(
+        n for n in vars(compiled) if n not in ("view", "config", "_field")
+    )
     for name in names:
         assert_same_bits(getattr(compiled, name), getattr(numpy, name), name)
     thetas = rng.uniform(-np.pi, np.pi, (40, compiled.dim))
@@ -81,7 +84,10 @@ def case(seed: int) -> tuple[WorldView, dict]:
     n_robots = [1, 2, 5, 10, 30, 100][seed % 6]
     parked = 0 if seed % 3 == 0 else int(rng.integers(0, n_robots))
     speed = [12.0, 40.0][seed % 2]  # 40: steps longer than 2r, the crossing test
-    options = {"obstacle_range": [40.0, np.inf, 10.0][seed % 3], "margin": [0.1, 0.0][seed % 4 // 3]}
+    options = {
+        "obstacle_range": [40.0, np.inf, 10.0][seed % 3],
+        "margin": [0.1, 0.0][seed % 4 // 3],
+    }
     return random_view(seed, n_robots, parked, speed), options
 
 
@@ -155,7 +161,9 @@ def candidates(built: HeadingObjective, rng, rows: int) -> np.ndarray:
     thetas = rng.uniform(-np.pi, np.pi, (rows, built.dim))
     to_goal = built.goals - built.starts
     aligned = rng.random(thetas.shape) < 0.2
-    thetas[aligned] = np.broadcast_to(np.arctan2(to_goal[:, 1], to_goal[:, 0]), thetas.shape)[aligned]
+    thetas[aligned] = np.broadcast_to(np.arctan2(to_goal[:, 1], to_goal[:, 0]), thetas.shape)[
+        aligned
+    ]
     return thetas.astype(np.float32).astype(np.float64) if rows % 2 else thetas
 
 
@@ -178,7 +186,7 @@ def test_compiled_evaluate_gives_the_numpy_costs(seed, monkeypatch):
 def test_compiled_evaluate_on_an_escape_field_and_long_rows(monkeypatch):
     # A robot reading its own field (agents.deadlock), and 150 robots close together:
     # teammate pairs and kept points past 128 per row (numpy's pairwise recursion).
-    from abc_env.agents.deadlock import EscapeField
+    from abc_env.agents.planning.deadlock import EscapeField
 
     view = random_view(5, 12, 4, 12.0)
     base = GeodesicField(view.scenario, spacing=8.0, goals=view.goals)
@@ -202,8 +210,8 @@ def test_compiled_evaluate_on_an_escape_field_and_long_rows(monkeypatch):
 
 _CACHE_PROBE = """
 import abc_env
-from abc_env.agents.objective import HeadingObjective
-from abc_env.agents.objective_kernels import KERNELS
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.objective.setup_kernels import KERNELS
 env = abc_env.parallel_env(scenario="paper_o8", n_robots=10)
 env.reset(seed=0)
 HeadingObjective(env.unwrapped.world_view())
@@ -220,8 +228,8 @@ def test_kernels_are_loaded_from_numba_s_disk_cache_in_a_new_process():
 _EVALUATE_CACHE_PROBE = """
 import numpy as np
 import abc_env
-from abc_env.agents import evaluate_kernels
-from abc_env.agents.objective import HeadingObjective
+from abc_env.agents.objective import evaluate_kernels
+from abc_env.agents.objective.heading import HeadingObjective
 env = abc_env.parallel_env(scenario="paper_o8", n_robots=10)
 env.reset(seed=0)
 built = HeadingObjective(env.unwrapped.world_view())

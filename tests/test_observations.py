@@ -2,15 +2,19 @@ import numpy as np
 import pytest
 
 import abc_env
-from abc_env import geometry
-from abc_env.observations import ObservationModel
+from abc_env.envs.observations import ObservationModel
+from abc_env.world import geometry
 
 
 def reference_lidar(scenario, directions, positions, lidar_range):
     """One ray, one segment or disc at a time: the definition, without vectorization."""
     w, h, a = scenario.width, scenario.height, scenario.robot_radius
-    box = [np.array([[0, 0], [w, 0]]), np.array([[w, 0], [w, h]]),
-           np.array([[w, h], [0, h]]), np.array([[0, h], [0, 0]])]
+    box = [
+        np.array([[0, 0], [w, 0]]),
+        np.array([[w, 0], [w, h]]),
+        np.array([[w, h], [0, h]]),
+        np.array([[0, h], [0, 0]]),
+    ]
     segments = list(scenario.obstacle_edges) + box
     out = np.zeros((len(positions), len(directions)))
     for i, p in enumerate(positions):
@@ -44,8 +48,9 @@ def test_lidar_matches_the_definition(name):
     model = ObservationModel(scenario, lidar_rays=16, lidar_range=120.0)
     rng = np.random.default_rng(0)
     for _ in range(5):
-        positions = np.clip(scenario.starts + rng.normal(0, 80, scenario.starts.shape),
-                            7.0, [633.0, 473.0])
+        positions = np.clip(
+            scenario.starts + rng.normal(0, 80, scenario.starts.shape), 7.0, [633.0, 473.0]
+        )
         clear = np.ones(len(positions), dtype=bool)
         for polygon in scenario.obstacles:
             clear &= geometry.point_polygon_distance(positions, polygon) >= 6.0
@@ -64,15 +69,17 @@ def test_observations_lie_in_their_space():
         assert model.space.contains(row)
 
 
-@pytest.mark.parametrize(("field", "value"), [("lidar_rays", 0), ("lidar_range", -1.0),
-                                              ("k_nearest", -2), ("lidar_range", float("nan"))])
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("lidar_rays", 0), ("lidar_range", -1.0), ("k_nearest", -2), ("lidar_range", float("nan"))],
+)
 def test_bad_observation_settings(field, value):
     with pytest.raises(ValueError, match=field):
         ObservationModel(abc_env.load_scenario("paper_o2"), **{field: value})
 
 
 def test_compiled_kernels_give_the_numpy_values():
-    from abc_env import kernels
+    from abc_env.envs import observation_kernels as kernels
 
     if kernels.compiled_lidar is None:
         pytest.skip("the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA")
@@ -83,17 +90,19 @@ def test_compiled_kernels_give_the_numpy_values():
             compiled = ObservationModel(scenario, k_nearest=k, compiled=True)
             rng = np.random.default_rng(k)
             for trial in range(10):
-                positions = np.clip(scenario.starts + rng.normal(0, 80, scenario.starts.shape),
-                                    7.0, [633.0, 473.0])
+                positions = np.clip(
+                    scenario.starts + rng.normal(0, 80, scenario.starts.shape), 7.0, [633.0, 473.0]
+                )
                 if trial == 0:  # equal distances: ties go to the lower index in both
                     positions[3], positions[4] = positions[1] + [5, 0], positions[1] - [5, 0]
                 velocities = rng.normal(0.0, 5.0, positions.shape)
-                np.testing.assert_array_equal(compiled(positions, velocities),
-                                              plain(positions, velocities))
+                np.testing.assert_array_equal(
+                    compiled(positions, velocities), plain(positions, velocities)
+                )
 
 
 def test_compiled_is_the_default_when_numba_is_there():
-    from abc_env import kernels
+    from abc_env.envs import observation_kernels as kernels
 
     model = ObservationModel(abc_env.load_scenario("paper_o2"))
     assert model.compiled == (kernels.compiled_lidar is not None)
@@ -104,8 +113,10 @@ def reference_neighbour_goals(scenario, positions, k):
     n = len(positions)
     out = np.zeros((n, 2 * k))
     for i in range(n):
-        others = sorted((j for j in range(n) if j != i),
-                        key=lambda j: (float(np.sum((positions[j] - positions[i]) ** 2)), j))
+        others = sorted(
+            (j for j in range(n) if j != i),
+            key=lambda j: (float(np.sum((positions[j] - positions[i]) ** 2)), j),
+        )
         for m, j in enumerate(others[:k]):
             to_goal = scenario.goals[j] - positions[j]
             length = np.hypot(*to_goal)
@@ -116,14 +127,15 @@ def reference_neighbour_goals(scenario, positions, k):
 @pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize(("n_robots", "k"), [(10, 4), (3, 4), (6, 0), (10, 9)])
 def test_neighbour_goals_match_the_definition(compiled, n_robots, k):
-    from abc_env import kernels
+    from abc_env.envs import observation_kernels as kernels
 
     if compiled and kernels.compiled_lidar is None:
         pytest.skip("the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA")
     scenario = abc_env.load_scenario("paper_o4", n_robots)
     base = ObservationModel(scenario, k_nearest=k, compiled=compiled)
-    model = ObservationModel(scenario, k_nearest=k, compiled=compiled,
-                             observation="neighbour_goals")
+    model = ObservationModel(
+        scenario, k_nearest=k, compiled=compiled, observation="neighbour_goals"
+    )
     assert model.dim == 5 + 16 + 6 * k and model.space.shape == (model.dim,)
     rng = np.random.default_rng(n_robots + k)
     positions = scenario.starts + rng.normal(0.0, 30.0, scenario.starts.shape)
@@ -144,21 +156,24 @@ def test_neighbour_goals_match_the_definition(compiled, n_robots, k):
 
 
 def test_compiled_neighbour_goals_give_the_numpy_values():
-    from abc_env import kernels
+    from abc_env.envs import observation_kernels as kernels
 
     if kernels.compiled_lidar is None:
         pytest.skip("the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA")
     scenario = abc_env.load_scenario("paper_o8")
     for k in (1, 4, 12):
-        plain, compiled = (ObservationModel(scenario, k_nearest=k, compiled=c,
-                                            observation="neighbour_goals") for c in (False, True))
+        plain, compiled = (
+            ObservationModel(scenario, k_nearest=k, compiled=c, observation="neighbour_goals")
+            for c in (False, True)
+        )
         rng = np.random.default_rng(k)
         for _ in range(5):
             positions = scenario.starts + rng.normal(0, 60, scenario.starts.shape)
             positions[3], positions[4] = positions[1] + [5, 0], positions[1] - [5, 0]  # ties
             velocities = rng.normal(0.0, 5.0, positions.shape)
-            np.testing.assert_array_equal(compiled(positions, velocities),
-                                          plain(positions, velocities))
+            np.testing.assert_array_equal(
+                compiled(positions, velocities), plain(positions, velocities)
+            )
 
 
 def test_bad_observation_layout_is_named():

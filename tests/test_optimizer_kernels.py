@@ -7,12 +7,12 @@ import pytest
 from numba_cache import second_process_cache_counts
 from planner_runs import sent_headings
 
-from abc_env.agents import optimizer_kernels
-from abc_env.agents.abc import ArtificialBeeColony
-from abc_env.agents.de import DifferentialEvolution, _distinct_others
-from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
-from abc_env.agents.pso import ParticleSwarm
-from abc_env.agents.search import SearchBox, headings_box
+from abc_env.agents.optimizers import kernels as optimizer_kernels
+from abc_env.agents.optimizers.abc import ArtificialBeeColony
+from abc_env.agents.optimizers.base import SearchBox, headings_box
+from abc_env.agents.optimizers.de import DifferentialEvolution, _distinct_others
+from abc_env.agents.optimizers.pso import ParticleSwarm
+from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 
 pytestmark = pytest.mark.skipif(
     optimizer_kernels.KERNELS is None,
@@ -52,7 +52,12 @@ OPTIMIZERS = {
 def _run(make, function, box, seed, initial):
     optimizer = make()
     result = optimizer.minimize(function, box, np.random.default_rng(seed), initial)
-    return result.x.tobytes(), result.cost, result.evaluations, getattr(optimizer, "last_stats", None)
+    return (
+        result.x.tobytes(),
+        result.cost,
+        result.evaluations,
+        getattr(optimizer, "last_stats", None),
+    )
 
 
 @pytest.mark.parametrize("box", sorted(BOXES))
@@ -78,7 +83,9 @@ def test_compiled_distinct_picks_are_the_numpy_ones(monkeypatch):
         numpy = _distinct_others(np.random.default_rng(count), 7, 9, count)
         monkeypatch.undo()
         np.testing.assert_array_equal(compiled, numpy)
-        rows = np.concatenate([compiled, np.broadcast_to(np.arange(9)[None, :, None], (7, 9, 1))], 2)
+        rows = np.concatenate(
+            [compiled, np.broadcast_to(np.arange(9)[None, :, None], (7, 9, 1))], 2
+        )
         assert all(len(set(row)) == count + 1 for row in rows.reshape(-1, count + 1).tolist())
 
 
@@ -91,11 +98,11 @@ def test_planners_send_the_same_headings_on_both_paths(planner_type, monkeypatch
 
 _CACHE_PROBE = """
 import numpy as np
-from abc_env.agents import optimizer_kernels
-from abc_env.agents.abc import ArtificialBeeColony
-from abc_env.agents.de import DifferentialEvolution
-from abc_env.agents.pso import ParticleSwarm
-from abc_env.agents.search import headings_box
+from abc_env.agents.optimizers import kernels as optimizer_kernels
+from abc_env.agents.optimizers.abc import ArtificialBeeColony
+from abc_env.agents.optimizers.de import DifferentialEvolution
+from abc_env.agents.optimizers.pso import ParticleSwarm
+from abc_env.agents.optimizers.base import headings_box
 for make in (ArtificialBeeColony, DifferentialEvolution, ParticleSwarm):
     make(budget=300).minimize(lambda x: np.sum(x * x, axis=1), headings_box(4),
                               np.random.default_rng(0))
@@ -144,7 +151,9 @@ def test_compiled_loops_take_costs_of_any_real_type_as_numpy_does(name, monkeypa
     box = BOXES["clip"]
     runs = {f.__name__: _run(OPTIMIZERS[name], f, box, 3, None) for f in (as_list, as_float32)}
     monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
-    assert runs == {f.__name__: _run(OPTIMIZERS[name], f, box, 3, None) for f in (as_list, as_float32)}
+    assert runs == {
+        f.__name__: _run(OPTIMIZERS[name], f, box, 3, None) for f in (as_list, as_float32)
+    }
     assert runs["as_list"][2] == OPTIMIZERS[name]().budget  # the whole budget was spent
 
 
@@ -154,7 +163,12 @@ def test_compiled_and_numpy_runs_counted_in_iterations_agree(name, monkeypatch):
         optimizer = OPTIMIZERS[name]()
         result = optimizer.minimize(rastrigin, BOXES["clip"], np.random.default_rng(seed),
                                     iterations=9)  # fmt: skip
-        return result.x.tobytes(), result.cost, result.evaluations, getattr(optimizer, "last_stats", None)
+        return (
+            result.x.tobytes(),
+            result.cost,
+            result.evaluations,
+            getattr(optimizer, "last_stats", None),
+        )
 
     compiled = [run(seed) for seed in range(3)]
     monkeypatch.setattr(optimizer_kernels, "KERNELS", None)

@@ -5,17 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from abc_env.agents.abc import (
+from abc_env.agents.optimizers.abc import (
     LIMIT,
     ABCConfig,
     ArtificialBeeColony,
     abc_fitness,
     rank_fitness,
 )
-from abc_env.agents.abc_colony import Colony, sorted_median
-from abc_env.agents.de import MUTATIONS, DifferentialEvolution
-from abc_env.agents.pso import ParticleSwarm
-from abc_env.agents.search import Budget, SearchBox, headings_box
+from abc_env.agents.optimizers.abc_colony import Colony, sorted_median
+from abc_env.agents.optimizers.base import Budget, SearchBox, headings_box
+from abc_env.agents.optimizers.de import MUTATIONS, DifferentialEvolution
+from abc_env.agents.optimizers.pso import ParticleSwarm
 
 BUDGET = 4000
 DIM = 10
@@ -322,8 +322,10 @@ def test_uniform_draws_with_shared_bounds_equal_the_per_dimension_draws(bounds):
         arrays = np.random.default_rng(seed).uniform(lower, upper, size=(37, 9))
         assert scalar.tobytes() == arrays.tobytes()
         velocity = 0.2 * box.width  # PSO's draw of its first velocities
-        assert np.random.default_rng(seed).uniform(-velocity[0], velocity[0], (37, 9)).tobytes() \
+        assert (
+            np.random.default_rng(seed).uniform(-velocity[0], velocity[0], (37, 9)).tobytes()
             == np.random.default_rng(seed).uniform(-velocity, velocity, (37, 9)).tobytes()
+        )
 
 
 def test_budget_refuses_to_overrun():

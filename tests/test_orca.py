@@ -6,10 +6,10 @@ import pytest
 pytest.importorskip("pyrvo")
 
 import abc_env
-from abc_env.agents.orca import ORCAHeadingPolicy, ORCAPolicy
-from abc_env.agents.registry import agent_factory, agent_options
+from abc_env.agents.baselines.orca import ORCAHeadingPolicy, ORCAPolicy
+from abc_env.agents.cli.registry import agent_factory, agent_options
 from abc_env.evaluation import evaluate, play_episode
-from abc_env.scenario import Scenario
+from abc_env.scenarios.scenario import Scenario
 
 
 def total_contacts(episode) -> int:

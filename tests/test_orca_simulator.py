@@ -8,11 +8,11 @@ pytest.importorskip("pyrvo")
 import pyrvo
 
 import abc_env
-from abc_env import geometry
-from abc_env.agents.orca import ORCAPolicy
-from abc_env.agents.rvo_simulator import EpisodeSimulator, obstacle_polygons, octagon
+from abc_env.agents.baselines.orca import ORCAPolicy
+from abc_env.agents.baselines.rvo_simulator import EpisodeSimulator, obstacle_polygons, octagon
 from abc_env.evaluation import play_episode
-from abc_env.scenario import Scenario
+from abc_env.scenarios.scenario import Scenario
+from abc_env.world import geometry
 
 
 def fresh_velocities(policy, view, current):
@@ -43,9 +43,7 @@ def fresh_velocities(policy, view, current):
 
 
 @pytest.mark.parametrize(("seed", "preference"), [(0, "geodesic"), (1, "euclidean")])
-def test_episode_simulator_gives_the_velocities_of_a_fresh_simulator_every_step(
-    seed, preference
-):
+def test_episode_simulator_gives_the_velocities_of_a_fresh_simulator_every_step(seed, preference):
     scenario = abc_env.random_scenario(12, 4, seed, max_steps=200)
     env = abc_env.parallel_env(scenario, action_mode="velocity")
     observations, _ = env.reset(seed=seed)
@@ -80,7 +78,7 @@ def test_simulator_is_built_at_reset_and_on_parking_steps_only(monkeypatch):
             builds.append(self)  # kept alive, so their ids stay distinct
             return original(self)
 
-    monkeypatch.setattr("abc_env.agents.rvo_simulator.pyrvo.RVOSimulator", Counting)
+    monkeypatch.setattr("abc_env.agents.baselines.rvo_simulator.pyrvo.RVOSimulator", Counting)
     env = abc_env.parallel_env(scenario, action_mode="velocity")
     observations, _ = env.reset(seed=0)
     policy = ORCAPolicy()

@@ -4,25 +4,36 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import abc_env
-from abc_env import Scenario, geometry
-from abc_env.physics import PhysicsWorld
+from abc_env import Scenario
+from abc_env.world import geometry
+from abc_env.world.physics import PhysicsWorld
 
 
 def overlaps(world, scenario):
     """Deepest overlaps after a step: (robot-obstacle, robot-robot, outside the world)."""
     p, a = world.positions, scenario.robot_radius
-    obstacle = max([a - geometry.point_polygon_distance(p, poly).min() for poly in scenario.obstacles],
-                   default=-np.inf)
+    obstacle = max(
+        [a - geometry.point_polygon_distance(p, poly).min() for poly in scenario.obstacles],
+        default=-np.inf,
+    )
     gaps = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.eye(len(p)) * 1e9
     robot = 2 * a - gaps.min() if len(p) > 1 else -np.inf
-    outside = max(a - p[:, 0].min(), a - p[:, 1].min(),
-                  p[:, 0].max() - (scenario.width - a), p[:, 1].max() - (scenario.height - a))
+    outside = max(
+        a - p[:, 0].min(),
+        a - p[:, 1].min(),
+        p[:, 0].max() - (scenario.width - a),
+        p[:, 1].max() - (scenario.height - a),
+    )
     return obstacle, robot, outside
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), map_seed=st.integers(0, 50),
-       n=st.integers(2, 10), k=st.integers(0, 8))
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    map_seed=st.integers(0, 50),
+    n=st.integers(2, 10),
+    k=st.integers(0, 8),
+)
 def test_random_headings_at_four_radii_per_step_never_overlap(seed, map_seed, n, k):
     scenario = abc_env.random_scenario(n, k, map_seed).replace(speed=24.0)  # four radii per step
     world = PhysicsWorld(scenario)
@@ -38,8 +49,14 @@ def test_random_headings_at_four_radii_per_step_never_overlap(seed, map_seed, n,
 def test_no_robot_passes_through_a_wall_two_units_thick(seed, y):
     wall = [[99.0, 2.0], [101.0, 2.0], [101.0, 98.0], [99.0, 98.0]]
     starts = [[40.0, y], [40.0, 100.0 - y if abs(100.0 - 2 * y) >= 13 else y + 13.0]]
-    scenario = Scenario(width=200.0, height=100.0, starts=starts,
-                        goals=[[160.0, 50.0], [160.0, 20.0]], obstacles=(wall,), speed=24.0)
+    scenario = Scenario(
+        width=200.0,
+        height=100.0,
+        starts=starts,
+        goals=[[160.0, 50.0], [160.0, 20.0]],
+        obstacles=(wall,),
+        speed=24.0,
+    )
     world = PhysicsWorld(scenario)
     rng = np.random.default_rng(seed)
     for _ in range(40):
@@ -51,8 +68,13 @@ def test_no_robot_passes_through_a_wall_two_units_thick(seed, y):
 
 @pytest.mark.parametrize("speed", [3.0, 12.0, 24.0, 47.0])
 def test_free_space_step_is_exact(speed):
-    scenario = Scenario(width=1000.0, height=1000.0, starts=[[500.0, 500.0], [300.0, 600.0]],
-                        goals=[[900.0, 900.0], [100.0, 900.0]], speed=speed)
+    scenario = Scenario(
+        width=1000.0,
+        height=1000.0,
+        starts=[[500.0, 500.0], [300.0, 600.0]],
+        goals=[[900.0, 900.0], [100.0, 900.0]],
+        speed=speed,
+    )
     world = PhysicsWorld(scenario)
     rng = np.random.default_rng(0)
     for _ in range(5):
@@ -75,17 +97,21 @@ def test_last_step_lands_on_the_goal_when_aligned():
 
 def test_substeps_move_at_most_half_a_radius():
     for speed in (6.0, 12.0, 24.0, 25.0):
-        scenario = Scenario(width=200.0, height=100.0, starts=[[20.0, 50.0]],
-                            goals=[[150.0, 50.0]], speed=speed)
+        scenario = Scenario(
+            width=200.0, height=100.0, starts=[[20.0, 50.0]], goals=[[150.0, 50.0]], speed=speed
+        )
         world = PhysicsWorld(scenario)
         assert speed / world.substeps <= 3.0 + 1e-12
 
 
 def test_contacts_counted_per_robot_and_kind():
-    scenario = Scenario(width=200.0, height=100.0,
-                        starts=[[20.0, 50.0], [60.0, 50.0], [150.0, 90.0]],
-                        goals=[[180.0, 50.0], [20.0, 20.0], [150.0, 10.0]],
-                        obstacles=([[90.0, 30.0], [110.0, 30.0], [110.0, 70.0], [90.0, 70.0]],))
+    scenario = Scenario(
+        width=200.0,
+        height=100.0,
+        starts=[[20.0, 50.0], [60.0, 50.0], [150.0, 90.0]],
+        goals=[[180.0, 50.0], [20.0, 20.0], [150.0, 10.0]],
+        obstacles=([[90.0, 30.0], [110.0, 30.0], [110.0, 70.0], [90.0, 70.0]],),
+    )
     world = PhysicsWorld(scenario)
     totals = np.zeros((3, 3), dtype=int)
     for _ in range(6):  # robot 0 and 1 drive at each other, 2 drives up into the wall
@@ -102,8 +128,12 @@ def test_contacts_counted_per_robot_and_kind():
 
 
 def test_parked_robot_is_a_fixed_disc():
-    scenario = Scenario(width=200.0, height=100.0, starts=[[20.0, 50.0], [100.0, 50.0]],
-                        goals=[[60.0, 50.0], [10.0, 50.0]])
+    scenario = Scenario(
+        width=200.0,
+        height=100.0,
+        starts=[[20.0, 50.0], [100.0, 50.0]],
+        goals=[[60.0, 50.0], [10.0, 50.0]],
+    )
     world = PhysicsWorld(scenario)
     world.park(0)
     np.testing.assert_array_equal(world.positions[0], [60.0, 50.0])

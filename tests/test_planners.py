@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 import abc_env
-from abc_env.agents.geodesic import GeodesicField, geodesic_field
-from abc_env.agents.objective import HeadingObjective
-from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
+from abc_env.agents.fields.geodesic import GeodesicField, geodesic_field
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 from abc_env.evaluation import play_episode
-from abc_env.scenario import Scenario
-from abc_env.scenario_files import load_scenario
+from abc_env.scenarios.files import load_scenario
+from abc_env.scenarios.scenario import Scenario
 
 PLANNERS = [ABCPlanner, DEPlanner, PSOPlanner]
 
@@ -190,8 +190,16 @@ def test_abc_geodesic_every_map_ten_robots_ten_seeds(name):
 
 def u_cavity_scenario() -> Scenario:
     """One robot inside a U open at the bottom, its goal above the closed bar."""
-    u_shape = [[420.0, 110.0], [440.0, 110.0], [440.0, 160.0], [480.0, 160.0],
-               [480.0, 110.0], [500.0, 110.0], [500.0, 180.0], [420.0, 180.0]]
+    u_shape = [
+        [420.0, 110.0],
+        [440.0, 110.0],
+        [440.0, 160.0],
+        [480.0, 160.0],
+        [480.0, 110.0],
+        [500.0, 110.0],
+        [500.0, 180.0],
+        [420.0, 180.0],
+    ]
     return Scenario(
         width=640.0, height=480.0, starts=[[460.0, 140.0]], goals=[[460.0, 260.0]],
         obstacles=(u_shape,), max_steps=80, name="u_cavity",
@@ -212,7 +220,7 @@ def test_geodesic_escapes_the_u_cavity_where_euclidean_is_trapped():
 
 
 def test_geodesic_field_matches_exact_shortest_paths():
-    from abc_env.shortest_path import ShortestPaths
+    from abc_env.scenarios.shortest_path import ShortestPaths
 
     scenario = abc_env.load_scenario("long_o8")
     field = geodesic_field(scenario)
@@ -222,7 +230,7 @@ def test_geodesic_field_matches_exact_shortest_paths():
     while len(points) < 20:
         point = rng.uniform([10.0, 10.0], [630.0, 470.0])
         if all(
-            abc_env.geometry.point_polygon_distance(point[None], p)[0] >= 6.5
+            abc_env.world.geometry.point_polygon_distance(point[None], p)[0] >= 6.5
             for p in scenario.obstacles
         ):
             points.append(point)

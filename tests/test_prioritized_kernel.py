@@ -9,10 +9,11 @@ import pytest
 from numba_cache import second_process_cache_counts
 
 import abc_env
-from abc_env.agents import exact_kernels, prioritized
-from abc_env.agents.objective import HeadingObjective
-from abc_env.agents.prioritized import prioritized_headings
-from abc_env.world_view import WorldView
+from abc_env.agents.objective import exact_kernels
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.planning import warm_start as prioritized
+from abc_env.agents.planning.warm_start import prioritized_headings
+from abc_env.world.view import WorldView
 
 pytestmark = pytest.mark.skipif(
     prioritized._KERNEL is None,
@@ -174,8 +175,8 @@ def test_bad_shapes_are_refused_on_both_paths(compiled, monkeypatch):
 _CACHE_PROBE = """
 import numpy as np
 import abc_env
-from abc_env.agents import prioritized
-from abc_env.agents.objective import HeadingObjective
+from abc_env.agents.planning import warm_start as prioritized
+from abc_env.agents.objective.heading import HeadingObjective
 env = abc_env.parallel_env(scenario=abc_env.load_scenario("paper_o8", n_robots=10))
 env.reset(seed=0)
 objective = HeadingObjective(env.unwrapped.world_view())

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from abc_env.agents import ABCPlanner, DEPlanner, PSOPlanner
-from abc_env.agents.abc import ArtificialBeeColony
-from abc_env.agents.de import DifferentialEvolution
-from abc_env.agents.planners import PlannerConfig
-from abc_env.agents.pso import ParticleSwarm
-from abc_env.agents.search import SearchBox
-from abc_env.env import parallel_env
+from abc_env.agents.optimizers.abc import ArtificialBeeColony
+from abc_env.agents.optimizers.base import SearchBox
+from abc_env.agents.optimizers.de import DifferentialEvolution
+from abc_env.agents.optimizers.pso import ParticleSwarm
+from abc_env.agents.planning.planners import PlannerConfig
+from abc_env.envs.parallel import parallel_env
 from abc_env.evaluation import evaluate, play_episode
-from abc_env.scenario_files import load_scenario
+from abc_env.scenarios.files import load_scenario
 
 BOX = SearchBox(np.full(6, -5.0), np.full(6, 5.0))
 PLANNERS = {"abc": ABCPlanner, "de": DEPlanner, "pso": PSOPlanner}

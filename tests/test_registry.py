@@ -9,12 +9,12 @@ from pathlib import Path
 
 import pytest
 
-from abc_env.agents.abc import ABCConfig
-from abc_env.agents.evaluate_cli import main
-from abc_env.agents.objective_config import ObjectiveConfig
-from abc_env.agents.planners import ABCPlanner, DEPlanner, PSOPlanner
-from abc_env.agents.registry import AGENTS, agent_factory, agent_options, parse_option
-from abc_env.agents.search import POPULATION
+from abc_env.agents.cli.evaluate import main
+from abc_env.agents.cli.registry import AGENTS, agent_factory, agent_options, parse_option
+from abc_env.agents.objective.config import ObjectiveConfig
+from abc_env.agents.optimizers.abc import ABCConfig
+from abc_env.agents.optimizers.base import POPULATION
+from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 from abc_env.evaluation import read_jsonl
 
 TINY = """
@@ -59,7 +59,7 @@ def tiny(tmp_path):
 
 def run_cli(*args, env=None):
     return subprocess.run(
-        [sys.executable, "-m", "abc_env.agents.evaluate_cli", *args],
+        [sys.executable, "-m", "abc_env.agents.cli.evaluate", *args],
         capture_output=True, text=True, env={**os.environ, **(env or {})}, timeout=600,
     )  # fmt: skip
 
@@ -186,7 +186,7 @@ def test_entry_point_agents_are_offered_by_name(tiny, tmp_path):
 def test_rl_shield_and_model(tiny, tmp_path, capsys):
     pytest.importorskip("torch")
     pytest.importorskip("stable_baselines3")
-    from abc_env.agents.rl import DEFAULT_MODEL
+    from abc_env.agents.rl.policy import DEFAULT_MODEL
 
     out = tmp_path / "out"
     argv = ["--agents", "rl,rl-shield", "--model", str(DEFAULT_MODEL), "--scenario",
@@ -211,7 +211,7 @@ NO_VIZ = textwrap.dedent("""
 
     sys.meta_path.insert(0, Refuse())
     sys.modules["matplotlib"] = None  # import matplotlib fails
-    from abc_env.agents.evaluate_cli import main
+    from abc_env.agents.cli.evaluate import main
     sys.exit(main(sys.argv[1:]))
 """)
 

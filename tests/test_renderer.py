@@ -2,10 +2,15 @@ import numpy as np
 
 import abc_env
 from abc_env import Scenario
-from abc_env.centralized import CentralizedEnv
+from abc_env.envs.centralized import CentralizedEnv
 
-WIDE = Scenario(width=300.0, height=100.0, starts=[[20.0, 50.0], [280.0, 50.0]],
-                goals=[[280.0, 80.0], [20.0, 20.0]], name="wide")
+WIDE = Scenario(
+    width=300.0,
+    height=100.0,
+    starts=[[20.0, 50.0], [280.0, 50.0]],
+    goals=[[280.0, 80.0], [20.0, 20.0]],
+    name="wide",
+)
 
 
 def test_the_renderer_follows_a_map_switch_at_reset():

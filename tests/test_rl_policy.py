@@ -8,7 +8,7 @@ import pytest
 
 import abc_env
 from abc_env.agents import RLPolicy
-from abc_env.agents.rl import (
+from abc_env.agents.rl.policy import (
     DEFAULT_MODEL,
     EgocentricFeatures,
     NumpyActor,
@@ -157,7 +157,11 @@ def test_neighbour_goal_features_turn_with_the_world():
     assert (features.raw_dim, features.dim) == (5 + 8 + 12, 3 + 8 + 12)
     rng = np.random.default_rng(3)
     goal = np.array([0.6, 0.8])
-    velocity, neighbours, goals = rng.normal(size=2), rng.normal(size=(4, 2)), rng.normal(size=(2, 2))
+    velocity, neighbours, goals = (
+        rng.normal(size=2),
+        rng.normal(size=(4, 2)),
+        rng.normal(size=(2, 2)),
+    )
 
     def observation(angle):
         return np.concatenate([rotate(goal, angle), [0.7], rotate(velocity, angle),
@@ -172,8 +176,10 @@ def test_neighbour_goal_features_turn_with_the_world():
     expected = rotate(goals, -bearing).ravel()
     np.testing.assert_allclose(base[0, 3 + 8 + 8 :], expected, atol=1e-6)
     plain = EgocentricFeatures(lidar_rays=8, k_nearest=2)
-    np.testing.assert_array_equal(plain(observation(0.5)[:, : plain.raw_dim])[0],
-                                  features(observation(0.5))[0][:, : plain.dim])
+    np.testing.assert_array_equal(
+        plain(observation(0.5)[:, : plain.raw_dim])[0],
+        features(observation(0.5))[0][:, : plain.dim],
+    )
 
 
 def test_normalizer_round_trips():
@@ -226,7 +232,7 @@ def test_shielded_policy_plays_an_episode():
 def test_numpy_actor_matches_the_torch_policy():
     import torch
 
-    from abc_env.agents.rl_actor import load_torch_policy
+    from abc_env.agents.rl.actor import load_torch_policy
 
     policy = load_torch_policy(DEFAULT_MODEL, "cpu")
     batch = np.random.default_rng(0).normal(size=(7, policy.observation_space.shape[0]))

@@ -27,7 +27,8 @@ def play_rllib(env):
     done = set()
     while True:  # as RLlib's runners do: actions for the agents not done yet
         obs, rewards, terminations, truncations, infos = env.step(
-            {agent: np.zeros(1, np.float32) for agent in obs if agent not in done})
+            {agent: np.zeros(1, np.float32) for agent in obs if agent not in done}
+        )
         done |= {a for a in terminations if terminations[a] or truncations[a]}
         history.append((rewards, terminations, truncations, infos))
         if terminations["__all__"] or truncations["__all__"]:
@@ -48,8 +49,9 @@ def test_rllib_wrapper_plays_to_the_end(max_steps):
 
 
 def test_rllib_wrapper_on_a_registered_env_with_max_cycles():
-    env = ParallelPettingZooEnv(pettingzoo.make("parallel", "abc_env/MultiRobot-v1",
-                                                scenario="paper_o2", max_cycles=6))
+    env = ParallelPettingZooEnv(
+        pettingzoo.make("parallel", "abc_env/MultiRobot-v1", scenario="paper_o2", max_cycles=6)
+    )
     history = play_rllib(env)
     assert len(history) == 6
     _, _, truncations, _ = history[-1]

@@ -13,8 +13,11 @@ def square(x, y, side=20.0):
 
 def base(**changes):
     kwargs = dict(
-        width=200.0, height=100.0, starts=[[20.0, 20.0], [20.0, 80.0]],
-        goals=[[180.0, 80.0], [180.0, 20.0]], obstacles=(square(90, 40),),
+        width=200.0,
+        height=100.0,
+        starts=[[20.0, 20.0], [20.0, 80.0]],
+        goals=[[180.0, 80.0], [180.0, 20.0]],
+        obstacles=(square(90, 40),),
     )
     kwargs.update(changes)
     return Scenario(**kwargs)
@@ -36,17 +39,22 @@ def test_builtin_maps_have_differently_shaped_obstacles_and_a_concave_one():
     assert {3, 4, 5, 6} <= vertex_counts
     import shapely
 
-    concave = [p for p in scenario.obstacles
-               if shapely.Polygon(p).convex_hull.area > shapely.Polygon(p).area + 1]
+    concave = [
+        p
+        for p in scenario.obstacles
+        if shapely.Polygon(p).convex_hull.area > shapely.Polygon(p).area + 1
+    ]
     assert len(concave) >= 2  # the L and the U
 
 
 def test_builtin_paths_cross():
     scenario = load_scenario("paper_o4", n_robots=2)
     (s0, s1), (g0, g1) = scenario.starts, scenario.goals
+
     # segments s0-g0 and s1-g1 intersect
     def side(p, q, r):
         return np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+
     assert side(s0, g0, s1) != side(s0, g0, g1)
     assert side(s1, g1, s0) != side(s1, g1, g0)
 
@@ -95,10 +103,22 @@ def test_per_robot_speeds():
         ({"goals": [[85.0, 50.0], [180.0, 20.0]]}, r"goals\[0\].*closer than the robot radius"),
         ({"starts": [[20.0, 20.0], [25.0, 25.0]]}, r"starts\[0\] and starts\[1\].*two radii"),
         ({"goals": [[180.0, 80.0], [175.0, 75.0]]}, r"goals\[0\] and goals\[1\]"),
-        ({"obstacles": ([[0.0, 0.0], [10.0, 0.0]],)}, r"obstacles\[0\]: a polygon needs at least 3 vertices, got 2"),
-        ({"obstacles": ([[50.0, 50.0], [60.0, 50.0], [70.0, 50.0]],)}, r"obstacles\[0\]: zero area"),
-        ({"obstacles": ([[50, 50], [70, 70], [70, 50], [50, 70]],)}, r"obstacles\[0\]: self-intersecting"),
-        ({"obstacles": (square(90, 40), [[1, 1], [2, 2], [float("nan"), 1]])}, r"obstacles\[1\]\[2\]: non-finite"),
+        (
+            {"obstacles": ([[0.0, 0.0], [10.0, 0.0]],)},
+            r"obstacles\[0\]: a polygon needs at least 3 vertices, got 2",
+        ),
+        (
+            {"obstacles": ([[50.0, 50.0], [60.0, 50.0], [70.0, 50.0]],)},
+            r"obstacles\[0\]: zero area",
+        ),
+        (
+            {"obstacles": ([[50, 50], [70, 70], [70, 50], [50, 70]],)},
+            r"obstacles\[0\]: self-intersecting",
+        ),
+        (
+            {"obstacles": (square(90, 40), [[1, 1], [2, 2], [float("nan"), 1]])},
+            r"obstacles\[1\]\[2\]: non-finite",
+        ),
         ({"max_steps": 0}, "max_steps"),
         ({"goals": [[180.0, 80.0]]}, "goals: expected one goal per start"),
     ],

@@ -9,27 +9,42 @@ from hypothesis import strategies as st
 
 from abc_env import load_scenario, random_scenario
 
-DOCUMENTS = [load_scenario(name, n_robots=n).to_dict()
-             for name, n in (("paper_o2", 2), ("paper_o8", 5), ("paper_o10", 10))]
+DOCUMENTS = [
+    load_scenario(name, n_robots=n).to_dict()
+    for name, n in (("paper_o2", 2), ("paper_o8", 5), ("paper_o10", 10))
+]
 DOCUMENTS.append(random_scenario(4, 3, seed=1).replace(speed=(10.0, 11.0, 12.0, 13.0)).to_dict())
 SPECIAL_NUMBERS = [10**400, 1e308, -1e308, math.nan, math.inf, -math.inf, 5e-324, 0, -1, -0.0]
-_SCALARS_NO_NULL = (st.booleans() | st.text(max_size=6) | st.integers(-1000, 1000)
-                    | st.sampled_from(SPECIAL_NUMBERS) | st.floats())
+_SCALARS_NO_NULL = (
+    st.booleans()
+    | st.text(max_size=6)
+    | st.integers(-1000, 1000)
+    | st.sampled_from(SPECIAL_NUMBERS)
+    | st.floats()
+)
 _LIST_OF_TABLES = {"robots", "obstacles"}
 OPTIONAL_KEYS = {"name", "robot_radius", "speed", "goal_tolerance", "max_steps", "obstacles"}
 
 
 def junk(null: bool):
     scalars = (st.none() | _SCALARS_NO_NULL) if null else _SCALARS_NO_NULL
-    return st.recursive(scalars, lambda inner: st.lists(inner, max_size=3)
-                        | st.dictionaries(st.text(max_size=4), inner, max_size=2), max_leaves=5)
+    return st.recursive(
+        scalars,
+        lambda inner: (
+            st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=4), inner, max_size=2)
+        ),
+        max_leaves=5,
+    )
 
 
 def paths(node, prefix=()):
     """Every path into ``node``: tuples of keys and indices, the root first."""
     yield prefix
-    children = node.items() if isinstance(node, dict) else (
-        enumerate(node) if isinstance(node, list) else ())
+    children = (
+        node.items()
+        if isinstance(node, dict)
+        else (enumerate(node) if isinstance(node, list) else ())
+    )
     for key, child in children:
         yield from paths(child, (*prefix, key))
 
@@ -65,8 +80,11 @@ def toml_value(value):
     if isinstance(value, int):
         return str(value)
     if isinstance(value, float):
-        return "nan" if math.isnan(value) else {math.inf: "inf", -math.inf: "-inf"}.get(
-            value, repr(value))
+        return (
+            "nan"
+            if math.isnan(value)
+            else {math.inf: "inf", -math.inf: "-inf"}.get(value, repr(value))
+        )
     if isinstance(value, str):
         return toml_string(value)
     if isinstance(value, list):
@@ -79,8 +97,10 @@ def write(document, tmp_path, suffix):
     if suffix == ".json":
         path.write_text(json.dumps(document), encoding="utf-8")
     else:
-        path.write_text("\n".join(f"{toml_string(k)} = {toml_value(v)}"
-                                   for k, v in document.items()), encoding="utf-8")
+        path.write_text(
+            "\n".join(f"{toml_string(k)} = {toml_value(v)}" for k, v in document.items()),
+            encoding="utf-8",
+        )
     return path
 
 
@@ -138,8 +158,12 @@ def corruptions(draw):
     return document, suffix, how, path, value
 
 
-@settings(max_examples=400, derandomize=True, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=400,
+    derandomize=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(corruption=corruptions())
 def test_a_corrupted_file_is_a_value_error_naming_file_field_and_value(corruption, tmp_path):
     document, suffix, how, path, value = corruption
@@ -168,23 +192,29 @@ def test_a_file_that_is_not_utf8_names_the_file(tmp_path, suffix):
     path = tmp_path / f"latin1_map{suffix}"
     document = load_scenario("paper_o2", n_robots=2).to_dict()
     document["name"] = "carte é"
-    text = json.dumps(document, ensure_ascii=False) if suffix == ".json" else "\n".join(
-        f"{toml_string(k)} = {toml_value(v)}" for k, v in document.items())
+    text = (
+        json.dumps(document, ensure_ascii=False)
+        if suffix == ".json"
+        else "\n".join(f"{toml_string(k)} = {toml_value(v)}" for k, v in document.items())
+    )
     path.write_bytes(text.encode("latin-1"))
     with pytest.raises(ValueError, match=r"latin1_map.*not UTF-8"):
         load_scenario(path)
 
 
-@pytest.mark.parametrize(("field", "value", "shown"), [
-    (("speed",), [{}], "speed: expected a number or 5 numbers, got [{}]"),
-    (("speed",), [12.0, {}, 12.0, 12.0, 12.0], "speed[1]: expected a number, got {}"),
-    (("robots", 2, "start"), None, "robots[2].start: expected [x, y], got None"),
-    (("robots", 1, "goal", 0), "12", "robots[1].goal: expected [x, y] numbers, got ['12', "),
-    (("obstacles", 0, "vertices", 1), [1e308, 3.0], "obstacles[0].vertices"),
-    (("width",), 10**400, "width: " + repr(10**400) + " is too large for a float"),
-    (("max_steps",), 2.5, "max_steps: expected an integer, got 2.5"),
-    (("robots", 0, "start"), [1.0, math.nan], "robots[0].start: non-finite value"),
-])
+@pytest.mark.parametrize(
+    ("field", "value", "shown"),
+    [
+        (("speed",), [{}], "speed: expected a number or 5 numbers, got [{}]"),
+        (("speed",), [12.0, {}, 12.0, 12.0, 12.0], "speed[1]: expected a number, got {}"),
+        (("robots", 2, "start"), None, "robots[2].start: expected [x, y], got None"),
+        (("robots", 1, "goal", 0), "12", "robots[1].goal: expected [x, y] numbers, got ['12', "),
+        (("obstacles", 0, "vertices", 1), [1e308, 3.0], "obstacles[0].vertices"),
+        (("width",), 10**400, "width: " + repr(10**400) + " is too large for a float"),
+        (("max_steps",), 2.5, "max_steps: expected an integer, got 2.5"),
+        (("robots", 0, "start"), [1.0, math.nan], "robots[0].start: non-finite value"),
+    ],
+)
 def test_examples_of_the_messages(tmp_path, field, value, shown):
     document = json.loads(json.dumps(DOCUMENTS[1]))
     get(document, field[:-1])[field[-1]] = value

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from abc_env import load_scenario, random_scenario
 from abc_env.metrics import ideal_path_lengths
-from abc_env.shortest_path import ShortestPaths
+from abc_env.scenarios.shortest_path import ShortestPaths
 
 SQUARE = np.array([[40.0, 40.0], [60.0, 40.0], [60.0, 60.0], [40.0, 60.0]])
 BOX = (0.0, 0.0, 100.0, 100.0)

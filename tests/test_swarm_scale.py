@@ -6,13 +6,18 @@ import numpy as np
 import pytest
 
 import abc_env
-from abc_env.agents.deadlock import DeadlockConfig, DeadlockMonitor, EscapeField, parked_field
-from abc_env.agents.decomposition import interaction_groups
-from abc_env.agents.geodesic import geodesic_field
-from abc_env.agents.objective import HeadingObjective
-from abc_env.agents.planners import ABCPlanner
-from abc_env.random_scenarios import random_scenario
-from abc_env.scenario import Scenario
+from abc_env.agents.fields.geodesic import geodesic_field
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.planning.deadlock import (
+    DeadlockConfig,
+    DeadlockMonitor,
+    EscapeField,
+    parked_field,
+)
+from abc_env.agents.planning.decomposition import interaction_groups
+from abc_env.agents.planning.planners import ABCPlanner
+from abc_env.scenarios.random_maps import random_scenario
+from abc_env.scenarios.scenario import Scenario
 
 
 def run_episode(planner, scenario, seed):
@@ -106,7 +111,7 @@ def test_geodesic_abc_hundred_robots_home_without_contact(seed):
     assert arrived.all() and contacts == 0
 
 
-# -- the deadlock rule (agents/deadlock.py) ----------------------------------------------
+# -- the deadlock rule (agents/planning/deadlock.py) ----------------------------------------------
 
 
 def test_deadlock_config_is_validated_and_offered_as_planner_options():

@@ -11,7 +11,7 @@ import pettingzoo
 import pytest
 
 import abc_env
-from abc_env.wrappers import IgnoreArrivedActions
+from abc_env.envs.wrappers import IgnoreArrivedActions
 
 torch = pytest.importorskip("torch")
 pytest.importorskip("torchrl")
@@ -57,8 +57,9 @@ def test_torchrl_wrapper_plays_to_the_end(max_steps):
 
 
 def test_torchrl_rollout_of_a_registered_env_stops_at_max_cycles():
-    env = torchrl_env(pettingzoo.make("parallel", "abc_env/MultiRobot-v1", n_robots=6,
-                                      max_cycles=5))
+    env = torchrl_env(
+        pettingzoo.make("parallel", "abc_env/MultiRobot-v1", n_robots=6, max_cycles=5)
+    )
     rollout = env.rollout(100)
     assert rollout.shape == (5,)
     assert rollout["next", "done"].flatten().tolist() == [False] * 4 + [True]

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 import abc_env
-from abc_env.agents.rl import RLPolicy
-from abc_env.scenario import Scenario
-from abc_env.train.algorithms import ALGORITHMS
+from abc_env.agents.rl.policy import RLPolicy
+from abc_env.scenarios.scenario import Scenario
 from abc_env.train.config import parse_args, parse_runs
-from abc_env.train.curriculum import FixedScenario
-from abc_env.train.masking import MaskedReplayBuffer
-from abc_env.train.ppo import main
-from abc_env.train.vec_env import SlotVecEnv
+from abc_env.train.envs.curriculum import FixedScenario
+from abc_env.train.envs.vec_env import SlotVecEnv
+from abc_env.train.sb3.algorithms import ALGORITHMS
+from abc_env.train.sb3.masking import MaskedReplayBuffer
+from abc_env.train.sb3.trainer import main
 
 TINY_RUN = [
     "--n-copies", "1", "--n-workers", "0", "--robots-max", "3", "--obstacles-max", "2",

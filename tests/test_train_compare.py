@@ -9,7 +9,7 @@ from scipy import stats
 
 from abc_env.train import compare
 from abc_env.train.compare import group_runs, load_run, t_interval
-from abc_env.train.ppo import cli, main
+from abc_env.train.sb3.trainer import cli, main
 
 TINY_RUN = [
     "--n-copies", "1", "--n-workers", "0", "--robots-max", "3", "--obstacles-max", "2",

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 import abc_env
-from abc_env.agents.rl import RLPolicy
+from abc_env.agents.rl.policy import RLPolicy
 from abc_env.train import config as config_module
-from abc_env.train import ppo, run_files
-from abc_env.train.ppo import TrainConfig, main, parse_args
+from abc_env.train.sb3 import run_files
+from abc_env.train.sb3 import trainer as ppo
+from abc_env.train.sb3.trainer import TrainConfig, main, parse_args
 
 TINY_RUN = [
     "--n-copies", "1", "--n-workers", "0", "--robots-max", "3", "--obstacles-max", "2",
@@ -144,9 +145,9 @@ def test_init_from_starts_from_a_models_weights_and_statistics(tmp_path):
     (source,) = main([*TINY_RUN, "--total-timesteps", "500", "--out-dir", str(tmp_path / "a")])
     config = parse_args([*TINY_RUN, "--init-from", str(source["model"]),
                          "--out-dir", str(tmp_path / "b")])  # fmt: skip
-    from abc_env.train.algorithms import ALGORITHMS
-    from abc_env.train.masking import MaskedVecNormalize
-    from abc_env.train.vec_env import SlotVecEnv
+    from abc_env.train.envs.vec_env import SlotVecEnv
+    from abc_env.train.sb3.algorithms import ALGORITHMS
+    from abc_env.train.sb3.masking import MaskedVecNormalize
 
     vec_env = SlotVecEnv(config.curriculum, n_copies=1, max_robots=3, n_workers=0)
     try:
@@ -155,7 +156,9 @@ def test_init_from_starts_from_a_models_weights_and_statistics(tmp_path):
         trained = ALGORITHMS["ppo"].model_class.load(source["model"], device="cpu")
         before = next(iter(model.policy.parameters())).detach().clone()
         lineage = run_files.initialize_from(str(source["model"]), config, model, env)
-        for mine, theirs in zip(model.policy.parameters(), trained.policy.parameters(), strict=True):
+        for mine, theirs in zip(
+            model.policy.parameters(), trained.policy.parameters(), strict=True
+        ):
             assert np.array_equal(mine.detach().numpy(), theirs.detach().numpy())
         after = next(iter(model.policy.parameters())).detach().numpy()
         assert not np.array_equal(before.numpy(), after)
@@ -187,7 +190,7 @@ def test_a_killed_background_run_writes_its_checkpoint_and_outputs(tmp_path, how
         if ignore_sigint:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-    command = [sys.executable, "-c", "from abc_env.train.ppo import cli; cli()", *TINY_RUN,
+    command = [sys.executable, "-c", "from abc_env.train.sb3.trainer import cli; cli()", *TINY_RUN,
                "--total-timesteps", "10000000", "--out-dir", str(out)]  # fmt: skip
     process = subprocess.Popen(command, preexec_fn=background, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)  # fmt: skip

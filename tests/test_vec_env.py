@@ -9,11 +9,11 @@ from stable_baselines3.common.env_checker import check_env
 from stable_baselines3.common.vec_env import VecCheckNan
 
 import abc_env
-from abc_env.agents.rl import EgocentricFeatures
-from abc_env.scenario import Scenario
-from abc_env.train.curriculum import Curriculum, FixedScenario
-from abc_env.train.masking import MaskedRolloutBuffer, MaskedVecNormalize
-from abc_env.train.vec_env import ProximityShaping, SlotVecEnv
+from abc_env.agents.rl.policy import EgocentricFeatures
+from abc_env.scenarios.scenario import Scenario
+from abc_env.train.envs.curriculum import Curriculum, FixedScenario
+from abc_env.train.envs.vec_env import ProximityShaping, SlotVecEnv
+from abc_env.train.sb3.masking import MaskedRolloutBuffer, MaskedVecNormalize
 
 # Robot 0 is 5 steps from its goal (60 units at speed 12), robot 1 is 14 steps away;
 # with max_steps = 8 robot 0 arrives and robot 1 is truncated. Slot 2 never has a robot.

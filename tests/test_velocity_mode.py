@@ -9,7 +9,7 @@ import pytest
 
 import abc_env
 from abc_env.evaluation import evaluate, play_episode
-from abc_env.scenario import Scenario
+from abc_env.scenarios.scenario import Scenario
 
 
 def open_field(n: int = 4) -> Scenario:
@@ -29,9 +29,7 @@ def snapshot(env):
 def test_spaces_per_mode_and_bad_mode():
     heading = abc_env.parallel_env("paper_o4", 2)
     assert heading.action_mode == "heading"
-    assert heading.action_space("robot_0") == gymnasium.spaces.Box(
-        -np.pi, np.pi, (1,), np.float32
-    )
+    assert heading.action_space("robot_0") == gymnasium.spaces.Box(-np.pi, np.pi, (1,), np.float32)
     velocity = abc_env.parallel_env("paper_o4", 2, action_mode="velocity")
     space = velocity.action_space("robot_1")
     assert space.shape == (2,) and space.dtype == np.float32

@@ -41,9 +41,9 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from abc_env.agents.experiments.heldout import evaluate_heldout, heldout_scenarios
 from abc_env.files import atomic_write_text
 from abc_env.train.config import NOT_CONFIGURATION
-from abc_env.train.heldout import evaluate_heldout, heldout_scenarios
 
 __all__ = ["CURVE_METRICS", "Run", "group_runs", "load_run", "main", "t_interval"]
 
@@ -178,7 +178,7 @@ def curves(groups: dict[str, list[Run]], bins: int) -> dict[str, dict[str, Any]]
 
 def heldout_table(groups: dict[str, list[Run]], options: argparse.Namespace) -> list[dict]:
     """Each configuration's held-out numbers: mean and t-interval across its seeds."""
-    from abc_env.agents.rl import RLPolicy
+    from abc_env.agents.rl.policy import RLPolicy
 
     scenarios = heldout_scenarios(options.heldout_count, options.robots, options.obstacles)
     rows = []

@@ -18,9 +18,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from abc_env.observations import OBSERVATION_LAYOUTS
-from abc_env.rewards import RewardWeights
-from abc_env.train.curriculum import Curriculum
+from abc_env.envs.observations import OBSERVATION_LAYOUTS
+from abc_env.envs.rewards import RewardWeights
+from abc_env.train.envs.curriculum import Curriculum
 
 __all__ = [
     "NOT_CONFIGURATION",
@@ -137,7 +137,7 @@ class TrainConfig:
     """Write TensorBoard logs to ``<out_dir>/tb`` when tensorboard is installed."""
 
     def __post_init__(self) -> None:
-        from abc_env.train.algorithms import ALGORITHMS
+        from abc_env.train.sb3.algorithms import ALGORITHMS
 
         if self.algo not in ALGORITHMS:
             raise ValueError(f"algo: expected one of {sorted(ALGORITHMS)}, got {self.algo!r}")

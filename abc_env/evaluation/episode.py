@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from abc_env.env import parallel_env
+from abc_env.envs.parallel import parallel_env
 from abc_env.policy import Policy
-from abc_env.scenario import Scenario
+from abc_env.scenarios.scenario import Scenario
 
 __all__ = ["Episode", "play_episode"]
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from abc_env import metrics
 from abc_env.evaluation.episode import Episode
-from abc_env.scenario import Scenario
+from abc_env.scenarios.scenario import Scenario
 
 __all__ = [
     "SCALAR_FIELDS",

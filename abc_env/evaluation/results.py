@@ -9,7 +9,7 @@ import numpy as np
 
 from abc_env import metrics
 from abc_env.evaluation.records import SCALAR_FIELDS
-from abc_env.scenario import Scenario
+from abc_env.scenarios.scenario import Scenario
 
 __all__ = ["EvaluationResults"]
 

@@ -101,9 +101,7 @@ class ProcessRunner:
             pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _failure(
-    failed: list[Future], futures: dict[Future, RunTask], delivered: int
-) -> BaseException:
+def _failure(failed: list[Future], futures: dict[Future, RunTask], delivered: int) -> BaseException:
     """The exception to raise for failed futures (the first one's, or :class:`WorkerDied`)."""
     error = failed[0].exception()
     if error is not None and not isinstance(error, BrokenProcessPool):

@@ -11,8 +11,8 @@ from typing import Any
 from abc_env.evaluation.episode import play_episode
 from abc_env.evaluation.records import episode_record, scenario_digest
 from abc_env.policy import Policy
-from abc_env.scenario import Scenario
-from abc_env.scenario_files import load_scenario
+from abc_env.scenarios.files import load_scenario
+from abc_env.scenarios.scenario import Scenario
 
 __all__ = ["PolicyLike", "RunTask", "ScenariosLike", "plan_tasks", "play_task", "resolve_scenarios"]
 

@@ -24,7 +24,7 @@ from matplotlib.patches import Circle, Polygon
 
 from abc_env.files import atomic_path
 from abc_env.render.frames import robot_colours
-from abc_env.scenario import Scenario
+from abc_env.scenarios.scenario import Scenario
 
 if TYPE_CHECKING:
     from matplotlib.typing import RcKeyType

@@ -11,8 +11,8 @@ import os
 
 import numpy as np
 
-from abc_env.scenario import Scenario
-from abc_env.world_view import WorldView
+from abc_env.scenarios.scenario import Scenario
+from abc_env.world.view import WorldView
 
 __all__ = ["FrameRenderer", "robot_colours"]
 
@@ -45,9 +45,7 @@ class FrameRenderer:
         try:
             import pygame
         except ImportError as error:  # pragma: no cover - depends on the install
-            raise ImportError(
-                "rendering needs pygame: pip install 'abc_env[viz]'"
-            ) from error
+            raise ImportError("rendering needs pygame: pip install 'abc_env[viz]'") from error
         self._pygame = pygame
         self.scenario = scenario
         self.scale = float(scale)

@@ -1,0 +1,327 @@
+"""The pymunk world: robots as discs, obstacles as static polygons, walls around.
+
+This is the only module that imports pymunk. A :class:`PhysicsWorld` is built fresh from
+a :class:`~abc_env.scenarios.scenario.Scenario` for every episode. One :meth:`PhysicsWorld.step`
+advances the world by ``dt`` seconds in substeps short enough that no robot moves more
+than half its radius in one, so a disc cannot tunnel through a wall 2 units thick.
+
+Robots are velocity-controlled: at each substep a moving robot's velocity is set to
+carry it ``min(speed dt, distance to goal)`` along its heading over the whole step (or
+``min(fraction speed dt, distance to goal)`` with per-robot speed fractions); the
+solver only changes that when the disc touches something. In free space the robot
+therefore ends exactly where the planners' kinematics (docs/model.md, "Kinematics") say.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, TypeAlias, TypedDict
+
+import numpy as np
+import pymunk
+import pymunk.batch
+
+from abc_env.scenarios.scenario import Scenario
+from abc_env.world import geometry
+
+__all__ = ["CONTACT_KINDS", "PhysicsWorld"]
+
+CONTACT_KINDS: tuple[str, ...] = ("robot", "obstacle", "wall")
+"""Kinds of contact counted per robot, in the column order of the contact arrays."""
+
+_ROBOT, _PARKED, _OBSTACLE, _WALL = 1, 2, 3, 4
+_KIND_COLUMN = {_ROBOT: 0, _PARKED: 0, _OBSTACLE: 1, _WALL: 2}
+
+_Event: TypeAlias = np.ndarray | tuple[np.ndarray, np.ndarray] | int
+"""One entry of a world's history: a step's headings (with its fractions), or a parking."""
+
+
+class _WorldState(TypedDict):
+    """A pickled :class:`PhysicsWorld` (see :meth:`PhysicsWorld.__getstate__`)."""
+
+    scenario: Scenario
+    settings: tuple[float, float, int]  # dt, wall_thickness, solver_iterations
+    history: list[_Event]
+    positions: np.ndarray
+
+
+class _BatchBuffer(pymunk.batch.Buffer):
+    """A ``pymunk.batch.Buffer`` that frees its C arrays when it is collected.
+
+    pymunk 7.4's ``Buffer`` mallocs a float and an int array (``pmFloatArrayNew``,
+    ``pmIntArrayNew``) and never frees them: about 0.15 KB per Buffer, plus whatever
+    ``get_space_bodies`` grew them to. A world made three per episode and three more
+    per parked robot, so memory grew by ~1 KB per reset. Here each array is freed by
+    ``ffi.gc``; an array whose storage ``set_float_buf`` replaced by a numpy array
+    gets its own storage back first, so only memory that pymunk allocated is freed.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        ffi, lib = pymunk.batch.ffi, pymunk.batch.lib
+        # pymunk's own float storage while set_float_buf has a numpy array in its place.
+        own_storage: list[object] = []
+        self._own_float_storage = own_storage
+
+        def free_floats(array: Any) -> None:  # a cffi pointer (cffi has no types)
+            if own_storage:
+                array.arr = own_storage[0]
+            lib.pmFloatArrayFree(array)
+
+        self._float_arr = ffi.gc(self._float_arr, free_floats)
+        self._int_arr = ffi.gc(self._int_arr, lib.pmIntArrayFree)
+
+    def set_float_buf(self, buffer: object) -> None:
+        """Use ``buffer``'s memory as the float array (never grown into afterwards)."""
+        if not self._own_float_storage:
+            self._own_float_storage.append(self._float_arr.arr)
+        super().set_float_buf(buffer)
+
+
+class PhysicsWorld:
+    """A pymunk space holding one episode of a scenario.
+
+    Args:
+        scenario: the scenario to build.
+        dt: step duration, seconds.
+        wall_thickness: thickness of the boxes around the world, world units.
+        solver_iterations: pymunk solver iterations per substep.
+
+    Attributes:
+        positions: (n, 2) float64, robot centres after the last step, world units.
+        arrived: (n,) bool, robots parked on their goals.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        dt: float = 1.0,
+        wall_thickness: float = 50.0,
+        solver_iterations: int = 20,
+    ) -> None:
+        self.scenario = scenario
+        self.dt = float(dt)
+        self._settings = (self.dt, float(wall_thickness), int(solver_iterations))
+        # Every step's headings (with its fractions, if any) and every parked index since
+        # construction, in order: the world is copied and pickled by building it again
+        # and replaying these.
+        self._history: list[_Event] = []
+        n = scenario.n_robots
+        a = scenario.robot_radius
+        self.substeps = max(1, math.ceil(float(scenario.speeds.max()) * self.dt / (0.5 * a)))
+        self.settling_substeps = 2
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        space.damping = 1.0
+        space.iterations = solver_iterations
+        space.collision_slop = 0.01
+        # Resolve nearly all of an overlap in one substep (pymunk's default leaves 10%
+        # per 1/60 s), so a contact that begins in a substep is undone in the next.
+        space.collision_bias = 1e-12
+        self._space = space
+        for polygon in scenario.obstacles:
+            for piece in geometry.convex_pieces(polygon):
+                shape = pymunk.Poly(space.static_body, [tuple(v) for v in piece])
+                shape.collision_type = _OBSTACLE
+                shape.friction = 0.0
+                space.add(shape)
+        w, h, t = scenario.width, scenario.height, wall_thickness
+        for x0, y0, x1, y1 in ((-t, -t, w + t, 0), (-t, h, w + t, h + t),
+                               (-t, 0, 0, h), (w, 0, w + t, h)):  # fmt: skip
+            wall = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+            wall.collision_type = _WALL
+            wall.friction = 0.0
+            space.add(wall)
+        self._robot_of: dict[pymunk.Shape, int] = {}
+        self._bodies: list[pymunk.Body] = []
+        self._drivers: list[pymunk.Body] = []
+        self._parts: list[tuple[pymunk.Body, pymunk.Circle, pymunk.Body, pymunk.Constraint]] = []
+        max_force = 4.0 * float(scenario.speeds.max()) * self.substeps / self.dt
+        # A drive: a kinematic body moving at the commanded velocity, tied to the robot
+        # by a pivot joint that matches velocities only (max_bias = 0). The joint is
+        # solved together with the contacts, so a robot pushing into a wall stops at
+        # its surface instead of sinking in by one substep per substep. Its force can
+        # reverse the fastest robot within one substep.
+        for index, start in enumerate(scenario.starts):
+            body = pymunk.Body(1.0, math.inf)
+            body.position = (float(start[0]), float(start[1]))
+            circle = pymunk.Circle(body, a)
+            circle.collision_type = _ROBOT
+            circle.friction = 0.0
+            circle.elasticity = 0.0
+            driver = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            driver.position = body.position
+            joint = pymunk.PivotJoint(driver, body, (0.0, 0.0), (0.0, 0.0))
+            joint.max_bias = 0.0
+            joint.max_force = max_force
+            space.add(body, circle, driver, joint)
+            self._robot_of[circle] = index
+            self._bodies.append(body)
+            self._drivers.append(driver)
+            self._parts.append((body, circle, driver, joint))
+        self._new_contacts = np.zeros((n, len(CONTACT_KINDS)), dtype=np.int64)
+        # Contacts open now, per robot: begin adds one, separate removes one. (A
+        # pre_solve callback would say the same but runs every substep per contact.)
+        self._open_contacts = np.zeros(n, dtype=np.int64)
+        for other in (_ROBOT, _PARKED, _OBSTACLE, _WALL):
+            space.on_collision(_ROBOT, other, begin=self._on_begin, separate=self._on_separate)
+        self.positions = np.array(scenario.starts, dtype=np.float64)
+        self.arrived = np.zeros(n, dtype=bool)
+        self._index_rows()
+
+    def _index_rows(self) -> None:
+        """Find each moving robot's and drive's row in pymunk's body order.
+
+        Velocities and positions cross into pymunk in one batch call each
+        (``pymunk.batch``), in the order in which the space iterates its bodies; this
+        order changes only when bodies are removed, so it is read again after parking.
+        """
+        ids = _BatchBuffer()
+        pymunk.batch.get_space_bodies(self._space, pymunk.batch.BodyFields.BODY_ID, ids)
+        row_of = {body_id: row for row, body_id in
+                  enumerate(memoryview(ids.int_buf()).cast("P").tolist())}  # fmt: skip
+        moving = np.flatnonzero(~self.arrived)
+        self._moving = moving
+        self._moving_goals = self.scenario.goals[moving]
+        self._moving_full_steps = self.scenario.speeds[moving] * self.dt
+        # Rows of the moving robots' bodies, then of their drives, in the same order.
+        self._moving_rows = np.array(
+            [row_of[self._bodies[i].id] for i in moving]
+            + [row_of[self._drivers[i].id] for i in moving], dtype=np.intp,
+        )  # fmt: skip
+        self._velocity_rows = np.zeros((len(row_of), 2))
+        self._velocity_buffer = _BatchBuffer()
+        self._velocity_buffer.set_float_buf(self._velocity_rows)
+        self._positions_buffer = _BatchBuffer()
+
+    def _set_velocities(self) -> None:
+        """Hand every row of ``_velocity_rows`` (its memory, no copy) to its body."""
+        pymunk.batch.set_space_bodies(
+            self._space, pymunk.batch.BodyFields.VELOCITY, self._velocity_buffer
+        )
+
+    def _on_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        first, second = arbiter.shapes
+        column = _KIND_COLUMN[second.collision_type]
+        robot = self._robot_of[first]
+        self._new_contacts[robot, column] += 1
+        self._open_contacts[robot] += 1
+        if second.collision_type == _ROBOT:
+            other = self._robot_of[second]
+            self._new_contacts[other, column] += 1
+            self._open_contacts[other] += 1
+
+    def _on_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        first, second = arbiter.shapes
+        self._open_contacts[self._robot_of[first]] -= 1
+        if second.collision_type == _ROBOT:
+            self._open_contacts[self._robot_of[second]] -= 1
+
+    def step(
+        self, headings: np.ndarray, fractions: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance one step of ``dt`` seconds with every moving robot on its heading.
+
+        Args:
+            headings: (n,) float64 headings in radians (entries of arrived robots ignored).
+            fractions: (n,) float64 speed fractions in [0, 1] (the env's ``"velocity"``
+                action mode): robot i moves ``min(f_i v_i dt, distance to goal)``. None
+                (the paper's heading mode) is full speed.
+
+        Returns:
+            ``(new_contacts, touching)``: (n, 3) int64 contacts that began during this
+            step by kind (:data:`CONTACT_KINDS`), and (n,) bool robots that touched
+            anything during this step. :attr:`positions` holds the new centres.
+        """
+        moving = self._moving
+        full_steps = self._moving_full_steps
+        if fractions is None:
+            self._history.append(np.array(headings, dtype=np.float64))
+        else:
+            fractions = np.array(fractions, dtype=np.float64)
+            self._history.append((np.array(headings, dtype=np.float64), fractions))
+            full_steps = full_steps * fractions[moving]
+        offset = self._moving_goals - self.positions[moving]
+        remaining = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)
+        speeds = np.minimum(full_steps, remaining) / self.dt
+        theta = headings[moving]
+        velocity = np.empty((len(moving), 2))
+        velocity[:, 0] = speeds * np.cos(theta)
+        velocity[:, 1] = speeds * np.sin(theta)
+        self._new_contacts[:] = 0
+        touching_before = self._open_contacts > 0
+        # Robot and drive get the same velocity; drives of parked robots are gone.
+        self._velocity_rows[self._moving_rows] = np.concatenate((velocity, velocity))
+        self._set_velocities()
+        substep = self.dt / self.substeps
+        for _ in range(self.substeps):
+            self._space.step(substep)
+        # Chipmunk integrates positions before it solves contacts, so a contact that
+        # begins in the last substep leaves an overlap of up to one substep's travel;
+        # the solver's push-out (a bias velocity) only moves the disc in the following
+        # substep. Two settling substeps with every robot at rest apply it, the second
+        # undoing overlaps that the first made by pushing a disc off a wall into a
+        # neighbour. A robot touching nothing does not move in them, so once no
+        # contact is open the rest are skipped.
+        self._velocity_rows.fill(0.0)
+        for settle in range(self.settling_substeps):
+            if settle and not self._open_contacts.any():
+                break
+            self._set_velocities()
+            self._space.step(substep)
+        self._positions_buffer.clear()
+        pymunk.batch.get_space_bodies(
+            self._space, pymunk.batch.BodyFields.POSITION, self._positions_buffer
+        )
+        rows = np.frombuffer(self._positions_buffer.float_buf(), dtype=np.float64)
+        self.positions[moving] = rows.reshape(-1, 2)[self._moving_rows[: len(moving)]]
+        touching = touching_before | (self._open_contacts > 0) | self._new_contacts.any(axis=1)
+        return self._new_contacts.copy(), touching
+
+    def park(self, index: int) -> None:
+        """Park robot ``index`` on its goal as a static disc that others must avoid."""
+        if self.arrived[index]:
+            return
+        self._history.append(int(index))
+        self._space.remove(*self._parts[index])
+        goal = self.scenario.goals[index]
+        parked = pymunk.Circle(self._space.static_body, self.scenario.robot_radius,
+                               offset=(float(goal[0]), float(goal[1])))  # fmt: skip
+        parked.collision_type = _PARKED
+        parked.friction = 0.0
+        self._space.add(parked)
+        self._robot_of[parked] = index
+        self.positions[index] = goal
+        self.arrived[index] = True
+        self._index_rows()
+
+    def __getstate__(self) -> _WorldState:
+        """The scenario, the settings and the history of steps and parkings.
+
+        A pymunk Space does pickle, but rebuilt by re-adding its bodies, shapes and
+        cached contacts; with contacts open, the copy's continuation drifts from the
+        original's (by up to 1e-4 world units in 265 steps of 10 pushing discs).
+        Replaying the history in a world built afresh repeats every floating-point
+        operation of the original, so the copy continues bit for bit (cost: one step
+        per step played so far).
+        """
+        return {
+            "scenario": self.scenario,
+            "settings": self._settings,
+            "history": list(self._history),
+            "positions": self.positions.copy(),
+        }
+
+    def __setstate__(self, state: _WorldState) -> None:
+        """Build the world again and replay its history (see :meth:`__getstate__`)."""
+        dt, wall_thickness, solver_iterations = state["settings"]
+        PhysicsWorld.__init__(self, state["scenario"], dt, wall_thickness, solver_iterations)
+        for event in state["history"]:
+            if isinstance(event, int):
+                self.park(event)
+            elif isinstance(event, tuple):
+                self.step(*event)
+            else:
+                self.step(event)
+        if not np.array_equal(self.positions, state["positions"]):
+            raise RuntimeError("PhysicsWorld: replaying the history did not reproduce the world")

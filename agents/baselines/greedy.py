@@ -1,0 +1,80 @@
+"""GreedyPolicy: the paper's principles without optimization, a baseline for the planners.
+
+After Bhattacharjee et al., NaBIC 2011: each robot heads straight at its goal; if that
+move collides, it turns left or right by the smallest angle that does not. Robots
+decide one after another (index order) and each avoids the moves already decided.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.planning.warm_start import prioritized_headings
+from abc_env.agents.validation import check_int, check_real
+from abc_env.scenarios.scenario import Scenario
+from abc_env.world import geometry
+from abc_env.world.view import WorldView
+
+__all__ = ["GreedyPolicy"]
+
+
+class GreedyPolicy:
+    """Head at the goal; on a collision turn by the smallest angle that is free.
+
+    The collision test is the planners' own (:class:`HeadingObjective`'s feasibility:
+    obstacles grown by the radius plus ``margin``, the world shrunk by it, parked
+    robots, and the moves of robots that decided earlier this step, over the whole
+    step). Turns are tried in steps of ``2 pi / turns``: 0, +d, -d, +2d, -2d, ... (left,
+    counter-clockwise, first on a tie). When no turn is free, the robot takes the one
+    that violates least. Deterministic: ``reset``'s seed is accepted and unused.
+
+    Args:
+        turns: headings tried per robot, >= 2 (default 360, one degree apart).
+        margin: feasibility margin, world units, >= 0 (default 0.1, as the planners).
+
+    Attributes:
+        last_evaluations: always 0 (no objective is minimized).
+        last_headings: (D,) float32 headings sent by the last :meth:`act`.
+    """
+
+    def __init__(self, turns: int = 360, margin: float = 0.1) -> None:
+        self.turns = check_int("turns", turns, minimum=2)
+        self.margin = check_real("margin", margin, low=0.0)
+        self._offsets = geometry.turn_offsets(self.turns)  # (turns,), smallest turn first
+        self.last_evaluations = 0
+        self.last_headings = np.zeros(0, dtype=np.float32)
+
+    def __repr__(self) -> str:
+        return f"GreedyPolicy(turns={self.turns}, margin={self.margin})"
+
+    def reset(self, scenario: Scenario, seed: int | None) -> None:
+        """Start an episode (nothing to prepare: the policy is deterministic)."""
+        if not isinstance(scenario, Scenario):
+            raise ValueError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
+
+    def act(self, observations: dict[str, np.ndarray], view: WorldView) -> dict[str, np.ndarray]:
+        """Return ``{agent: array([theta], float32)}`` for every robot still moving.
+
+        Args:
+            observations: the env's observations (unused: the policy reads ``view``).
+            view: this step's world snapshot.
+        """
+        if not isinstance(view, WorldView):
+            raise ValueError(f"view: expected a WorldView, got {type(view).__name__}")
+        objective = HeadingObjective(view, margin=self.margin)
+        if objective.dim == 0:
+            self.last_headings = np.zeros(0, dtype=np.float32)
+            return {}
+        to_goal = objective.goals - objective.starts
+        direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+        candidates = direct[None, :] + self._offsets[:, None]  # (turns, D), smallest first
+        candidates = geometry.wrap_angle(candidates)
+        preference = np.broadcast_to(np.arange(self.turns, dtype=np.float64)[:, None],
+                                     candidates.shape)  # fmt: skip
+        headings = prioritized_headings(objective, candidates, preference).astype(np.float32)
+        self.last_headings = headings
+        return {
+            view.agents[i]: np.array([h], dtype=np.float32)
+            for i, h in zip(objective.moving.tolist(), headings.tolist(), strict=True)
+        }

@@ -1,0 +1,1 @@
+"""Experiments: the paper suite and the held-out sweeps."""

@@ -1,0 +1,261 @@
+"""Held-out comparison of the RL policy with the planners, through the project's evaluator.
+
+Three scenario sets (``--maps``), none of which training sees:
+
+* ``heldout`` (default): ``random_scenario(n_robots, n_obstacles, seed)`` for ``seed`` in
+  ``first_seed .. first_seed + count - 1`` (default 50 scenarios with 6 robots and 4
+  obstacles, seeds 0..49). Training draws its scenario seeds from 10**6 upwards
+  (:data:`abc_env.scenarios.random_maps.TRAINING_SEED_OFFSET`), so none of these was
+  seen in training;
+* ``paper``: every built-in ``paper_o*`` map with each of ``--paper-robots`` (6 and 10),
+  one table row per agent and map (the maps are never training scenarios);
+* ``swarm``: ``random_scenario(50, 12, seed, width=960, height=720, max_steps=400)`` for
+  the first ``--count`` seeds from ``--first-seed`` (the 50-robot set: 20 seeds);
+* ``swarm100``: the same with 100 robots on 1280 x 960 (``bench_swarm_abc``'s maps).
+
+An agent is a registry name, optionally with options after ``@``:
+``abc@protocol=equal-iterations`` is ABC under the equal-iterations protocol (the table
+labels it so). Each scenario is played ``runs`` times by every agent with
+:func:`abc_env.evaluation.evaluate` (paired seeds) and the table averages the evaluator's
+per-scenario aggregates:
+
+* success: share of episodes in which every robot arrived;
+* steps: steps until every robot arrived (a failed episode counts its full length, as in
+  the evaluator's aggregates, so it is a lower bound);
+* ATPD: Σ_i |APT_i - ideal_i|, world units;
+* contacts: contacts begun per episode, all kinds and robots together;
+* ms/step: wall time of one ``act`` call for all robots, milliseconds.
+
+Agents are built by :func:`agents.registry.agent_factory`, exactly as ``evaluate-agents``
+builds them (planners at their default budget of 2,000 evaluations per step).
+
+Example::
+
+    python -m abc_env.agents.experiments.heldout --agents rl abc greedy --count 50 --out h.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from abc_env.evaluation import evaluate
+from abc_env.scenarios.random_maps import TRAINING_SEED_OFFSET, random_scenario
+from abc_env.scenarios.scenario import Scenario
+
+__all__ = [
+    "agent_from_spec",
+    "evaluate_heldout",
+    "heldout_scenarios",
+    "main",
+    "paper_scenarios",
+    "summarize",
+    "swarm_scenarios",
+    "with_atpd_ratios",
+]
+
+
+def heldout_scenarios(
+    count: int = 50, n_robots: int = 6, n_obstacles: int = 4, first_seed: int = 0
+) -> dict[str, Scenario]:
+    """The held-out scenarios, labelled ``heldout_<seed>``.
+
+    Raises:
+        ValueError: if a seed reaches into the training seeds.
+    """
+    if first_seed + count > TRAINING_SEED_OFFSET:
+        raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
+    seeds = range(first_seed, first_seed + count)
+    return {f"heldout_{s}": random_scenario(n_robots, n_obstacles, s) for s in seeds}
+
+
+def paper_scenarios(robot_counts: Sequence[int] = (6, 10)) -> dict[str, Scenario]:
+    """Every built-in ``paper_o*`` map with each robot count, labelled ``paper_o4_n6``..."""
+    from abc_env.scenarios.files import BUILTIN_SCENARIOS, load_scenario
+
+    names = [name for name in BUILTIN_SCENARIOS if name.startswith("paper_")]
+    return {f"{name}_n{n}": load_scenario(name, n) for n in robot_counts for name in names}
+
+
+SWARM_WORLDS = {50: (960.0, 720.0), 100: (1280.0, 960.0)}
+"""World (width, height) of the swarm sets, by robot count."""
+
+
+def swarm_scenarios(
+    count: int = 20, first_seed: int = 0, n_robots: int = 50
+) -> dict[str, Scenario]:
+    """``n_robots`` (50 or 100), 12 obstacles, 400 steps, labelled ``swarm<n>_<seed>``."""
+    if first_seed + count > TRAINING_SEED_OFFSET:
+        raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
+    if n_robots not in SWARM_WORLDS:
+        raise ValueError(f"n_robots: expected one of {sorted(SWARM_WORLDS)}, got {n_robots}")
+    width, height = SWARM_WORLDS[n_robots]
+    return {
+        f"swarm{n_robots}_{s}": random_scenario(
+            n_robots, 12, s, width=width, height=height, max_steps=400
+        )
+        for s in range(first_seed, first_seed + count)
+    }
+
+
+def agent_from_spec(spec: str, model: str | None) -> Any:
+    """The agent of ``spec`` (``name`` or ``name@option=value,...``) as evaluate-agents does.
+
+    ``rl`` and ``rl-shield`` load ``model``.
+
+    Raises:
+        ValueError: naming the spec for a malformed option, or the registry's message.
+    """
+    from abc_env.agents.cli.registry import agent_factory, agent_options, parse_option
+
+    name, _, option_text = spec.partition("@")
+    hints = agent_options(name.strip().lower())
+    options: dict[str, Any] = {}
+    for item in filter(None, option_text.split(",")):
+        key, equals, value = item.partition("=")
+        key = key.strip()
+        if not equals or key not in hints:
+            raise ValueError(f"--agents {spec!r}: expected option=value with an option of "
+                             f"{name!r} ({', '.join(hints)}), got {item!r}")  # fmt: skip
+        options[key] = parse_option(key, value, hints[key][0])
+    if name in ("rl", "rl-shield"):
+        options.setdefault("model_path", model)
+    return agent_factory(name, **options)
+
+
+def _model_env_kwargs(model: str | None) -> dict[str, Any]:
+    """The env keyword arguments in an RL model's sidecar (default: the shipped model)."""
+    from abc_env.agents.rl.policy import DEFAULT_MODEL, sidecar_path
+
+    sidecar = sidecar_path(DEFAULT_MODEL if model is None else model)
+    return dict(json.loads(sidecar.read_text()).get("env_kwargs", {}))
+
+
+def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str],
+              by_scenario: bool = False) -> list[dict]:  # fmt: skip
+    """Average the evaluator's per-scenario aggregates over the scenarios, per policy.
+
+    With ``by_scenario`` one row per policy and scenario (its ``scenario`` field set).
+    """
+    groups: list[tuple[str, str | None]] = [(p, None) for p in policies]
+    if by_scenario:
+        names = list(dict.fromkeys(a["scenario"] for a in aggregates))
+        groups = [(p, name) for name in names for p in policies]
+    rows = []
+    for policy, scenario in groups:
+        mine = [a for a in aggregates if a["policy"] == policy
+                and (scenario is None or a["scenario"] == scenario)]  # fmt: skip
+        contacts = [a["contacts_robot"] + a["contacts_obstacle"] + a["contacts_wall"] for a in mine]
+        rows.append({
+            "agent": policy,
+            "scenario": scenario,
+            "scenarios": len(mine),
+            "success": float(np.mean([a["success_rate"] for a in mine])),
+            "steps": float(np.mean([a["steps"] for a in mine])),
+            "atpd": float(np.mean([a["atpd"] for a in mine])),
+            "contacts": float(np.mean(contacts)),
+            "ms_per_step": float(np.mean([a["plan_ms"] for a in mine])),
+        })  # fmt: skip
+    return rows
+
+
+def evaluate_heldout(
+    policies: dict[str, Any], scenarios: dict[str, Scenario],
+    env_kwargs: dict[str, Any] | None = None, *, runs: int = 1, seed: int = 0,
+    workers: int = 1, progress: bool = False, by_scenario: bool = False,
+) -> list[dict]:  # fmt: skip
+    """Play ``policies`` on ``scenarios`` and return :func:`summarize`'s rows.
+
+    ``env_kwargs`` builds every env (an RL model's ``RLPolicy.env_kwargs``: they change
+    only what the robots observe, so the planners play the same episodes).
+    """
+    results = evaluate(policies, scenarios, runs=runs, seed=seed, workers=workers,
+                       progress=progress, env_kwargs=env_kwargs)  # fmt: skip
+    return summarize(results.aggregates(), list(policies), by_scenario)
+
+
+def with_atpd_ratios(rows: list[dict], reference: str = "abc") -> list[dict]:
+    """Add ``atpd_ratio``: each row's ATPD over ``reference``'s on the same scenario set.
+
+    Rows without a ``reference`` row beside them get None.
+    """
+    base = {r["scenario"]: r["atpd"] for r in rows if r["agent"] == reference}
+    return [
+        {**r, "atpd_ratio": r["atpd"] / base[r["scenario"]] if base.get(r["scenario"]) else None}
+        for r in rows
+    ]
+
+
+def markdown(rows: list[dict]) -> str:
+    """The summary as a Markdown table (a scenario column and ATPD ratio when present)."""
+    per_map = any(r.get("scenario") for r in rows)
+    ratio = any(r.get("atpd_ratio") is not None for r in rows)
+    head = ["map"] * per_map + ["agent", "success", "steps", "ATPD"] + ["ATPD / abc"] * ratio
+    head += ["contacts / episode", "ms / step"]
+    rule = "|" + "---|" * (per_map + 1) + "---:|" * (len(head) - 1 - per_map)
+    lines = ["| " + " | ".join(head) + " |", rule]
+    for r in rows:
+        cells = [str(r["scenario"])] * per_map
+        cells += [r["agent"], f"{100 * r['success']:.0f}%", f"{r['steps']:.1f}", f"{r['atpd']:.1f}"]
+        if ratio:
+            cells.append("" if r.get("atpd_ratio") is None else f"{r['atpd_ratio']:.2f}")
+        cells += [f"{r['contacts']:.2f}", f"{r['ms_per_step']:.2f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(args: Sequence[str] | None = None) -> list[dict]:
+    """Run the held-out comparison, print the table and optionally write JSON."""
+    parser = argparse.ArgumentParser(
+        prog="python -m abc_env.agents.experiments.heldout",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--agents", nargs="+", default=["rl", "abc", "greedy"],
+                        help="agent names of agents.registry to compare (rl-shield is "
+                        "RLPolicy(shield=True))")  # fmt: skip
+    parser.add_argument("--model", default=None, help="RL model .zip (default: shipped)")
+    parser.add_argument("--maps", choices=("heldout", "paper", "swarm", "swarm100"),
+                        default="heldout",
+                        help="scenario set (see above)")  # fmt: skip
+    parser.add_argument("--paper-robots", type=int, nargs="+", default=[6, 10],
+                        help="--maps paper: robot counts")  # fmt: skip
+    parser.add_argument("--count", type=int, default=50, help="held-out scenarios")
+    parser.add_argument("--robots", type=int, default=6, help="robots per scenario")
+    parser.add_argument("--obstacles", type=int, default=4, help="obstacles per scenario")
+    parser.add_argument("--first-seed", type=int, default=0, help="first scenario seed")
+    parser.add_argument("--runs", type=int, default=1, help="runs per scenario")
+    parser.add_argument("--seed", type=int, default=0, help="evaluator seed of run 0")
+    parser.add_argument("--workers", type=int, default=1, help="evaluator processes")
+    parser.add_argument("--out", type=Path, default=None, help="write the summary as JSON")
+    options = parser.parse_args(args)
+    if options.maps == "paper":
+        scenarios = paper_scenarios(options.paper_robots)
+    elif options.maps in ("swarm", "swarm100"):
+        n_swarm = 100 if options.maps == "swarm100" else 50
+        scenarios = swarm_scenarios(options.count, options.first_seed, n_swarm)
+    else:
+        scenarios = heldout_scenarios(options.count, options.robots, options.obstacles,
+                                      options.first_seed)  # fmt: skip
+    policies = {spec: agent_from_spec(spec, options.model) for spec in options.agents}
+    uses_rl = any(spec.partition("@")[0] in ("rl", "rl-shield") for spec in policies)
+    env_kwargs = _model_env_kwargs(options.model) if uses_rl else None
+    rows = evaluate_heldout(policies, scenarios, env_kwargs, runs=options.runs,
+                            seed=options.seed, workers=options.workers, progress=True,
+                            by_scenario=options.maps == "paper")  # fmt: skip
+    rows = with_atpd_ratios(rows)
+    print(markdown(rows))
+    if options.out is not None:
+        record = {"args": {**vars(options), "out": str(options.out)}, "summary": rows}
+        options.out.write_text(json.dumps(record, indent=2, default=str) + "\n")
+    return rows
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

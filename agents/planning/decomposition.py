@@ -1,0 +1,286 @@
+"""One planning step split into the groups of robots that can interact (beyond the paper).
+
+Robots i and j can come within ``2a + margin`` of each other during a step only if
+``||p_i - p_j|| <= s_i + s_j + 2a + margin`` (s: their step lengths): the objective's own
+pair culling (:class:`agents.objective.HeadingObjective`). The connected components of
+that interaction graph split the objective exactly: no teammate term or swept-disc
+constraint links two components (parked robots and obstacles are static in every
+component's objective), so each component's headings are optimized on their own
+[recon, beyond the paper; docs/model.md, "Reconstruction choices"]:
+
+* a robot with no neighbour takes its best heading on its own: a scan of ``scan``
+  headings from the goal direction, refined by a second scan of ``scan // 4`` headings
+  within one scan step of the best (its cost is :meth:`HeadingObjective.robot_costs`);
+* a group of two or more runs the planner's optimizer on its own small objective with
+  the planner's warm start (:func:`agents.prioritized.prioritized_headings` among the
+  rows) and ``min(budget, max(floor, robot_budget * m))`` evaluations for m robots;
+* each group draws from its own random stream, seeded by one draw of the planner's
+  stream per step and the group's first robot, so a group's headings do not depend on
+  the robots outside it;
+* a robot whose step reaches its goal lands on it if that keeps its group feasible
+  (:func:`_arrive`);
+* a group whose optimizer ends infeasible runs again with twice the evaluations, up to
+  :data:`REPAIR_ROUNDS` times (:func:`_optimize_group`);
+* the robots the planner's deadlock rule finds stuck (:mod:`agents.deadlock`) escape:
+  their groups' ``c_obs`` is scaled down and their goal term reads their own fields.
+
+Used by :class:`agents.planners.SwarmPlanner` when ``decompose`` is on (``"auto"``: with
+the geodesic goal metric); the paper's planner (``goal_metric="euclidean"``) never
+decomposes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.optimizers.base import headings_box
+from abc_env.agents.planning.warm_start import prioritized_headings
+from abc_env.world.view import WorldView
+
+__all__ = [
+    "REPAIR_ROUNDS",
+    "ROBOT_BUDGET",
+    "DecomposedStep",
+    "decomposed_headings",
+    "interaction_groups",
+]
+
+ROBOT_BUDGET = 200
+"""Evaluations per robot of a group, capped at the planner's budget [recon]: the share
+a robot gets at the paper's scale (budget 2,000 over 10 robots)."""
+
+REPAIR_ROUNDS = 2
+"""Reruns of a group whose optimizer ended infeasible, each with twice the evaluations
+[recon] (:func:`_optimize_group`)."""
+
+_SLACK = 1e-9  # as the objective's culling: keep anything within reach plus this
+
+
+def interaction_groups(
+    starts: np.ndarray, step_lengths: np.ndarray, reach: float
+) -> list[np.ndarray]:
+    """The connected components of the interaction graph of the moving robots.
+
+    Args:
+        starts: (D, 2) positions, world units.
+        step_lengths: (D,) this step's move lengths, world units.
+        reach: ``2a + margin``, world units.
+
+    Returns:
+        The groups, each an ascending (m,) int64 array of column indices, ordered by
+        their first member; together they partition ``range(D)``.
+    """
+    d = len(starts)
+    first, second = np.triu_indices(d, k=1)
+    gap = np.linalg.norm(starts[first] - starts[second], axis=1)
+    near = gap <= step_lengths[first] + step_lengths[second] + reach + _SLACK
+    graph = coo_matrix((np.ones(int(near.sum())), (first[near], second[near])), shape=(d, d))
+    _, labels = connected_components(graph, directed=False)
+    order = np.argsort(labels, kind="stable")
+    bounds = np.flatnonzero(np.diff(labels[order])) + 1
+    groups = np.split(order, bounds)
+    return sorted(groups, key=lambda group: int(group[0]))
+
+
+class _FieldSubset:
+    """A geodesic field read through the robot indices of a sub-view."""
+
+    def __init__(self, field: Any, robots: np.ndarray) -> None:
+        self._field, self._robots = field, robots
+
+    def for_robots(self, robots: np.ndarray, goals: np.ndarray, origins: np.ndarray) -> Any:
+        return self._field.for_robots(self._robots[robots], goals, origins)
+
+
+def _sub_objective(
+    objective: HeadingObjective, columns: np.ndarray, field: Any, obstacle_scale: float = 1.0
+) -> HeadingObjective:
+    """The objective of the moving robots ``columns`` alone (parked robots kept).
+
+    ``obstacle_scale`` multiplies ``c_obs`` (an escaping robot's group, :mod:`agents.deadlock`).
+    """
+    view = objective.view
+    robots = objective.moving[columns]
+    parked = np.flatnonzero(view.arrived)
+    keep = np.concatenate([robots, parked])
+    sub = WorldView(
+        positions=view.positions[keep], goals=view.goals[keep],
+        arrived=np.concatenate([np.zeros(len(robots), bool), np.ones(len(parked), bool)]),
+        radius=view.radius, speeds=view.speeds[keep], obstacles=view.obstacles,
+        bounds=view.bounds, step=view.step, agents=tuple(view.agents[i] for i in keep),
+        scenario=view.scenario, dt=view.dt,
+    )  # fmt: skip
+    subset = None if field is None else _FieldSubset(field, keep)
+    config = objective.config
+    if obstacle_scale != 1.0:
+        config = dataclasses.replace(config, c_obs=config.c_obs * obstacle_scale)
+    return HeadingObjective(sub, config, geodesic=subset)
+
+
+@dataclass
+class DecomposedStep:
+    """The result of :func:`decomposed_headings`.
+
+    Attributes:
+        headings: (D,) float64 headings of the moving robots, radians.
+        evaluations: candidate rows scored over all groups (a group's row has m columns).
+        cost: the full objective of ``headings``.
+        groups: the interaction groups (column indices), as :func:`interaction_groups`.
+    """
+
+    headings: np.ndarray
+    evaluations: int
+    cost: float
+    groups: list[np.ndarray]
+
+
+def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tuple[np.ndarray, int]:
+    """(m,) each robot's best heading on its own: a scan, then a finer scan near the best."""
+    to_goal = objective.goals - objective.starts
+    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    offsets = 2.0 * np.pi * np.arange(scan) / scan
+    headings = np.concatenate([direct[None, :] + offsets[:, None], previous[None, :]])
+    costs = objective.robot_costs(headings)
+    best = headings[np.argmin(costs, axis=0), np.arange(objective.dim)]
+    fine = max(scan // 4, 1)
+    near = (np.arange(1, fine + 1) - (fine + 1) / 2.0) * (4.0 * np.pi / scan / (fine + 1))
+    refined = np.concatenate([best[None, :], best[None, :] + near[:, None]])
+    costs = objective.robot_costs(refined)
+    return refined[np.argmin(costs, axis=0), np.arange(objective.dim)], len(headings) + fine
+
+
+def _warm_rows(objective: HeadingObjective, scan: int, previous: np.ndarray) -> np.ndarray:
+    """(4, m) the planner's warm-start rows: direct, alone, prioritized, previous."""
+    to_goal = objective.goals - objective.starts
+    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    offsets = 2.0 * np.pi * np.arange(scan) / scan
+    headings = direct[None, :] + offsets[:, None]
+    own, static = objective.robot_costs_and_violation(headings)
+    alone = headings[np.argmin(own, axis=0), np.arange(objective.dim)]
+    ordered = prioritized_headings(objective, headings, own, static)
+    return np.stack([direct, alone, ordered, previous])
+
+
+def _arrive(objective: HeadingObjective, headings: np.ndarray) -> np.ndarray:
+    """``headings`` with every robot that can land on its goal this step sent there.
+
+    [recon] The obstacle term can make hovering a few units off the goal cheaper than
+    landing beside a parked neighbour (a local minimum that leaves a robot short for
+    the rest of the episode); a robot whose step reaches its goal takes the goal
+    direction whenever that keeps its group's headings feasible.
+    """
+    to_goal = objective.goals - objective.starts
+    remaining = np.hypot(to_goal[:, 0], to_goal[:, 1])
+    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    headings = headings.copy()
+    for k in np.flatnonzero(objective.step_lengths >= remaining).tolist():
+        trial = headings.copy()
+        trial[k] = direct[k]
+        if objective.terms(trial[None, :].astype(np.float32).astype(np.float64)).violation[0] <= 0:
+            headings = trial
+    return headings
+
+
+def _feasible(objective: HeadingObjective, headings: np.ndarray) -> bool:
+    """Whether ``headings`` ((m,), as sent: rounded to float32) violate no constraint."""
+    sent = headings[None, :].astype(np.float32).astype(np.float64)
+    return bool(objective.terms(sent).violation[0] <= 0)
+
+
+def _optimize_group(
+    planner: Any,
+    sub: HeadingObjective,
+    rng: np.random.Generator,
+    initial: np.ndarray,
+    budget: int,
+) -> tuple[np.ndarray, int]:
+    """(m,) a group's headings and the evaluations spent, repaired if infeasible.
+
+    [recon] A group's share of the budget can leave its optimizer on an infeasible
+    vector (a contact) when a feasible one exists: then it runs again, from its best
+    and the warm rows, with twice the evaluations, up to :data:`REPAIR_ROUNDS` times
+    (under equal iterations: twice the iterations); the first feasible result, or the
+    cheapest, is kept.
+    """
+    optimizer = planner.optimizer
+    box = headings_box(sub.dim)
+    best_x: np.ndarray | None = None
+    best_cost, used = np.inf, 0
+    for round_ in range(REPAIR_ROUNDS + 1):
+        if planner.iterations is None:
+            result = optimizer.minimize(sub.evaluate, box, rng, initial,
+                                        budget=budget * 2**round_)  # fmt: skip
+        else:
+            result = optimizer.minimize(sub.evaluate, box, rng, initial,
+                                        iterations=planner.iterations * 2**round_)  # fmt: skip
+        used += result.evaluations
+        if best_x is None or result.cost < best_cost:
+            best_x, best_cost = result.x, result.cost
+        if _feasible(sub, best_x):
+            break
+        initial = np.concatenate([best_x[None, :], initial])
+    assert best_x is not None  # the loop runs at least once
+    return best_x, used
+
+
+def decomposed_headings(
+    planner: Any,
+    objective: HeadingObjective,
+    field: Any,
+    previous: np.ndarray,
+    robot_budget: int = ROBOT_BUDGET,
+    escaping: np.ndarray | None = None,
+    obstacle_scale: float = 1.0,
+) -> DecomposedStep:
+    """Optimize each interaction group of ``objective``'s robots on its own.
+
+    Args:
+        planner: the :class:`agents.planners.SwarmPlanner` (its ``optimizer``, ``scan``,
+            ``budget``, ``iterations`` and random stream ``_rng`` are used).
+        objective: this step's full objective.
+        field: the geodesic field of the scenario, or None (Euclidean goal term).
+        previous: (D,) last step's headings (goal direction for robots without one).
+        robot_budget: evaluations per robot of a group, >= 1 [recon].
+        escaping: (D,) bool, the robots escaping a deadlock (:mod:`agents.deadlock`);
+            their groups' ``c_obs`` is multiplied by ``obstacle_scale`` [recon].
+        obstacle_scale: that factor, in [0, 1].
+
+    Returns:
+        The headings, the evaluations spent and the groups.
+    """
+    reach = 2.0 * objective.radius + objective.margin
+    groups = interaction_groups(objective.starts, objective.step_lengths, reach)
+    step_seed = int(planner._rng.integers(2**63))
+    headings = np.empty(objective.dim)
+    if escaping is None:
+        escaping = np.zeros(objective.dim, dtype=bool)
+    singles = np.concatenate([g for g in groups if len(g) == 1] or [np.zeros(0, np.int64)])
+    evaluations = 0
+    scan = planner.scan
+    for batch, scale in ((singles[~escaping[singles]], 1.0),
+                         (singles[escaping[singles]], obstacle_scale)):  # fmt: skip
+        if batch.size:
+            sub = _sub_objective(objective, batch, field, scale)
+            alone, used = _alone(sub, scan, previous[batch])
+            headings[batch] = _arrive(sub, alone)
+            evaluations += used
+    optimizer = planner.optimizer
+    floor = optimizer.size + scan + 2 * optimizer.size  # a population, the scan, one cycle
+    for group in (g for g in groups if len(g) > 1):
+        scale = obstacle_scale if escaping[group].any() else 1.0
+        sub = _sub_objective(objective, group, field, scale)
+        rng = np.random.default_rng([step_seed, int(objective.moving[group[0]])])
+        initial = _warm_rows(sub, scan, previous[group])
+        budget = min(planner.budget, max(floor, robot_budget * len(group))) - scan
+        x, used = _optimize_group(planner, sub, rng, initial, budget)
+        headings[group] = _arrive(sub, x)
+        evaluations += used + scan
+    cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])
+    return DecomposedStep(headings=headings, evaluations=evaluations, cost=cost, groups=groups)

@@ -1,0 +1,437 @@
+"""Centralized swarm planners: ABC, DE and PSO choose every robot's heading each step.
+
+Bhattacharjee, Rakshit, Goswami, Konar, Nagar, "Multi-robot path-planning using
+artificial bee colony optimization algorithm", NaBIC 2011: each step, one optimizer
+run over the headings of all moving robots minimizes the objective of eq. 5-7
+(:class:`agents.objective.HeadingObjective`). The three planners differ only in the
+optimizer (:mod:`agents.abc`, :mod:`agents.de`, :mod:`agents.pso`); the objective, the
+warm start, the budget and the random stream are shared, so comparisons are fair.
+
+Every option is declared once, as a field of a frozen config: the optimizer's
+(:class:`~agents.abc.ABCConfig`, :class:`~agents.de.DEConfig`,
+:class:`~agents.pso.PSOConfig`), the objective's
+(:class:`~agents.objective_config.ObjectiveConfig`) and the warm start's
+(:class:`PlannerConfig`). A planner takes those configs, or any of their fields as
+keyword arguments (``ABCPlanner(budget=500, c_team=100)``), and passes them through.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from abc_env.agents.fields.geodesic import geodesic_field
+from abc_env.agents.objective.config import ObjectiveConfig
+from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.optimizers.abc import ABCConfig, ArtificialBeeColony
+from abc_env.agents.optimizers.base import (
+    EQUAL_EVALUATIONS,
+    EQUAL_ITERATIONS,
+    POPULATION,
+    PROTOCOLS,
+    configured,
+    headings_box,
+    split_options,
+    take_options,
+)
+from abc_env.agents.optimizers.de import DEConfig, DifferentialEvolution
+from abc_env.agents.optimizers.pso import ParticleSwarm, PSOConfig
+from abc_env.agents.planning.deadlock import DeadlockConfig, DeadlockMonitor
+from abc_env.agents.planning.decomposition import decomposed_headings
+from abc_env.agents.planning.warm_start import prioritized_headings
+from abc_env.agents.validation import check_int
+from abc_env.scenarios.scenario import Scenario
+from abc_env.world.geometry import norms
+from abc_env.world.view import WorldView
+
+__all__ = [
+    "POPULATION",
+    "PROTOCOLS",
+    "STEP_STATS",
+    "ABCPlanner",
+    "DEPlanner",
+    "PSOPlanner",
+    "PlannerConfig",
+    "SwarmPlanner",
+]
+
+STEP_STATS: tuple[str, ...] = (
+    "scouts_per_step",
+    "selection_pressure",
+    "selection_pressure_median",
+)
+"""What :meth:`SwarmPlanner.step_stats` reports every step, for the three planners alike:
+the optimizer's ``last_stats`` under these names, None where it has no such number (DE
+and PSO have no scouts and compare costs, so no fitness ratio: None)."""
+
+DECOMPOSE: tuple[str, ...] = ("auto", "on", "off")
+"""Values of :attr:`PlannerConfig.decompose`."""
+
+_SCAN = 64
+"""Warm-start scan headings per robot when ``scan`` is None (fewer if the budget is short)."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """The warm start and the comparison protocol shared by the three planners.
+
+    Attributes:
+        warm_start: seed the initial population with good guesses (default True;
+            False gives the paper's uniform random start), see :class:`SwarmPlanner`.
+        scan: headings per robot in the warm-start scan, >= 1; None (default) means 64,
+            or ``budget - population`` if that is smaller (ignored without warm start).
+        protocol: what the planners share per step [recon], one of
+            :data:`~agents.search.PROTOCOLS`: ``"equal-evaluations"`` (default) spends
+            exactly the optimizer's ``budget`` evaluations per step;
+            ``"equal-iterations"`` runs ``iterations`` generations/cycles per step and
+            counts the evaluations they take (no cap).
+        iterations: generations (DE, PSO) or cycles (ABC) per step under
+            ``"equal-iterations"``, >= 1; None (default) derives it as the full cycles
+            ABC completes with the optimizer's budget and population,
+            ``max(1, (budget - population) // (2 population))`` (19 at the defaults
+            2,000 and 50) [recon]. Only with ``"equal-iterations"``.
+        decompose: split each step into the groups of robots that can interact
+            (:mod:`agents.decomposition`, beyond the paper [recon]), one of
+            :data:`DECOMPOSE`: ``"auto"`` (default: with ``goal_metric="geodesic"``
+            only, so the paper's planner is unchanged), ``"on"`` or ``"off"``.
+
+    Raises:
+        ValueError: naming the field and value.
+    """
+
+    warm_start: bool = True
+    scan: int | None = None
+    protocol: str = EQUAL_EVALUATIONS
+    iterations: int | None = None
+    decompose: str = "auto"
+
+    def __post_init__(self) -> None:
+        if self.decompose not in DECOMPOSE:
+            raise ValueError(f"decompose: expected one of {DECOMPOSE}, got {self.decompose!r}")
+        if not isinstance(self.warm_start, bool | np.bool_):
+            raise ValueError(f"warm_start: expected True or False, got {self.warm_start!r}")
+        object.__setattr__(self, "warm_start", bool(self.warm_start))
+        if self.scan is not None:
+            object.__setattr__(self, "scan", check_int("scan", self.scan, minimum=1))
+        if self.protocol not in PROTOCOLS:
+            raise ValueError(
+                f"protocol: expected one of {', '.join(PROTOCOLS)}, got {self.protocol!r}"
+            )
+        if self.iterations is not None:
+            iterations = check_int("iterations", self.iterations, minimum=1)
+            if self.protocol != EQUAL_ITERATIONS:
+                raise ValueError(
+                    f"iterations: only with protocol={EQUAL_ITERATIONS!r}, got {iterations} "
+                    f"with protocol={self.protocol!r}"
+                )
+            object.__setattr__(self, "iterations", iterations)
+
+
+class SwarmPlanner:
+    """A :class:`~abc_env.policy.Policy` that optimizes all headings at once each step.
+
+    Each :meth:`act` builds a :class:`HeadingObjective` from the view, runs the
+    optimizer on the D moving robots' headings with ``budget`` objective evaluations,
+    and returns each live agent's heading as ``array([theta], float32)``.
+
+    Warm start (beyond the paper, identical for ABC, DE and PSO; ``warm_start=False``
+    gives the paper's uniform random start): the first four members of the initial
+    population are (1) every robot heading straight at its goal, (2) every robot's
+    best heading on its own (teammates ignored) among ``scan`` evenly spaced headings
+    starting at the goal direction, scored with :meth:`HeadingObjective.robot_costs`,
+    (3) the same scan chosen robot by robot, each avoiding the moves of those before
+    it (:func:`agents.prioritized.prioritized_headings`), so the colony starts from a
+    jointly feasible vector whenever that simple scheme finds one, and (4) last step's
+    chosen headings (goal direction for robots without one); the rest are uniform.
+    The ``scan`` rows count as evaluations and come out of the budget, so a step
+    always spends exactly ``budget`` evaluations.
+
+    Protocol (``protocol``, :class:`PlannerConfig`) [recon]: under
+    ``"equal-evaluations"`` (default) the optimizer stops when the step's ``budget`` is
+    spent; under ``"equal-iterations"`` it runs :attr:`iterations` generations/cycles
+    and the step counts what they cost, plus the warm-start scan on top (the same for
+    the three planners). The paper runs every algorithm for ``Maxiter`` iterations and
+    states neither that number nor an evaluation budget.
+
+    The heading sent is the optimizer's best rounded to float32 (the env's action
+    type); the free-space prediction :attr:`last_prediction` uses that rounded value,
+    so it matches the env to rounding error (the rounding moves a robot ~1e-6 units;
+    the objective's ``margin`` absorbs it in the feasibility tests).
+
+    Args:
+        optimizer: an object with ``minimize(objective, box, rng, initial, budget=,
+            iterations=)`` and integer ``budget`` (evaluations per step) and ``size``
+            (population) attributes.
+        objective: the objective's options (default ``ObjectiveConfig()``).
+        planner: the warm start's options (default ``PlannerConfig()``).
+        **options: fields of :class:`ObjectiveConfig` or :class:`PlannerConfig`
+            replacing those of ``objective`` and ``planner`` (e.g. ``c_team=100``).
+
+    Attributes:
+        objective_config: the validated :class:`ObjectiveConfig`.
+        planner_config: the validated :class:`PlannerConfig`.
+        protocol: ``planner_config.protocol``.
+        iterations: generations/cycles per step under ``"equal-iterations"`` (given or
+            derived), None under ``"equal-evaluations"``.
+        last_evaluations: objective evaluations used by the last :meth:`act`.
+        last_stats: the last :meth:`act`'s :data:`STEP_STATS` (see :meth:`step_stats`).
+        last_cost: the objective value of the optimizer's best headings in the last
+            :meth:`act` (before their float32 rounding).
+        last_headings: (D,) float32 headings sent by the last :meth:`act`.
+        last_prediction: (n, 2) float64 positions the last headings lead to in free
+            space (arrivals snapped to the goal as the env parks them), world units.
+    """
+
+    config_types: ClassVar[tuple[type, ...]] = (ObjectiveConfig, PlannerConfig, DeadlockConfig)
+    """The config types whose fields this planner takes as keyword options."""
+
+    def __init__(
+        self,
+        optimizer: Any,
+        *,
+        objective: ObjectiveConfig | None = None,
+        planner: PlannerConfig | None = None,
+        **options: Any,
+    ) -> None:
+        objective_options, planner_options, deadlock_options = split_options(
+            (ObjectiveConfig, PlannerConfig, DeadlockConfig), options
+        )
+        self.objective_config = configured(ObjectiveConfig, objective, objective_options)
+        self.planner_config = configured(PlannerConfig, planner, planner_options)
+        self.deadlock_config = configured(DeadlockConfig, None, deadlock_options)
+        self.optimizer = optimizer
+        self.goal_metric = self.objective_config.goal_metric
+        self.warm_start = self.planner_config.warm_start
+        self.protocol = self.planner_config.protocol
+        decompose = self.planner_config.decompose
+        geodesic = self.goal_metric == "geodesic"
+        self.decompose = decompose == "on" or (decompose == "auto" and geodesic)
+        scan = self.planner_config.scan
+        room = optimizer.budget - optimizer.size  # the optimizer needs one population
+        self.iterations: int | None = None
+        if self.protocol == EQUAL_ITERATIONS:
+            derived = max(1, room // (2 * optimizer.size))
+            self.iterations = self.planner_config.iterations or derived
+            room = _SCAN  # the scan comes on top of the iterations' evaluations
+        self.scan = max(1, min(_SCAN, room)) if scan is None else scan
+        self._scan_offsets = 2.0 * np.pi * np.arange(self.scan) / self.scan  # (scan,) radians
+        if self.warm_start and self.protocol == EQUAL_EVALUATIONS and self.scan > room:
+            raise ValueError(
+                f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
+            )
+        self._rng: np.random.Generator | None = None
+        self._field: Any = None
+        self._scenario: Scenario | None = None
+        self._previous: dict[int, float] = {}
+        self._deadlock: DeadlockMonitor | None = None
+        self.last_evaluations = 0
+        self.last_stats: dict[str, float | None] = {}
+        self.last_cost = float("nan")
+        self.last_headings = np.zeros(0, dtype=np.float32)
+        self.last_prediction = np.zeros((0, 2))
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.optimizer!r}, goal_metric={self.goal_metric!r})"
+
+    @property
+    def budget(self) -> int:
+        """Objective evaluations per step under equal evaluations (scan included).
+
+        Under equal iterations the evaluations a step takes are counted in
+        :attr:`last_evaluations` instead.
+        """
+        return int(self.optimizer.budget)
+
+    @property
+    def deadlock_escapes(self) -> int:
+        """Robots the deadlock rule found stuck this episode (:mod:`agents.deadlock`, [recon]).
+
+        Counted by the decomposed planner only; 0 without decomposition or before reset.
+        """
+        return 0 if self._deadlock is None else self._deadlock.stuck_events
+
+    def step_stats(self) -> dict[str, float | None]:
+        """The last :meth:`act`'s optimizer numbers, :data:`STEP_STATS`.
+
+        Empty if no robot moved; the evaluator averages them over the steps into the
+        record (``step_stats``).
+        """
+        return dict(self.last_stats)
+
+    def reset(self, scenario: Scenario, seed: int | None) -> None:
+        """Start an episode: seed the random stream, precompute the geodesic field.
+
+        Args:
+            scenario: the scenario to be played.
+            seed: the only source of randomness (None: fresh OS entropy).
+        """
+        if not isinstance(scenario, Scenario):
+            raise ValueError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
+        self._rng = np.random.default_rng(seed)
+        self._scenario = scenario
+        self._previous = {}
+        self._field = None
+        self._deadlock = DeadlockMonitor(self.deadlock_config, self.objective_config.field_spacing)
+        if self.goal_metric == "geodesic":
+            self._field = geodesic_field(scenario, spacing=self.objective_config.field_spacing)
+
+    def objective(self, view: WorldView) -> HeadingObjective:
+        """The objective this planner minimizes on ``view``."""
+        # The field precomputed in reset, unless the view plays another scenario (then
+        # the objective finds that scenario's field in the cache).
+        field = self._field if view.scenario is self._scenario else None
+        return HeadingObjective(view, self.objective_config, geodesic=field)
+
+    def _initial(self, objective: HeadingObjective) -> tuple[np.ndarray, int]:
+        """(4, D) warm-start rows and the evaluations the scan used."""
+        direct = _goal_directions(objective)
+        headings = direct[None, :] + self._scan_offsets[:, None]  # (scan, D)
+        own, static = objective.robot_costs_and_violation(headings)
+        alone = headings[own.argmin(axis=0), np.arange(objective.dim)]
+        ordered = prioritized_headings(objective, headings, own, static)
+        rows = np.empty((4, objective.dim))
+        rows[0], rows[1], rows[2] = direct, alone, ordered
+        rows[3] = self._previous_headings(objective, direct)
+        return rows, self.scan
+
+    def _previous_headings(
+        self, objective: HeadingObjective, direct: np.ndarray | None = None
+    ) -> np.ndarray:
+        """(D,) last step's headings (the goal direction ``direct`` for robots without one)."""
+        if direct is None:
+            direct = _goal_directions(objective)
+        previous = self._previous
+        return np.array(
+            [previous.get(i, d) for i, d in zip(objective.moving.tolist(), direct.tolist(),
+                                                strict=True)]
+        )  # fmt: skip
+
+    def _optimized(self, objective: HeadingObjective) -> np.ndarray:
+        """(D,) float32 headings: one optimizer run over every moving robot."""
+        initial, used = (None, 0)
+        if self.warm_start:
+            initial, used = self._initial(objective)
+        box = headings_box(objective.dim)
+        if self.iterations is None:
+            result = self.optimizer.minimize(
+                objective.evaluate, box, self._rng, initial, budget=self.budget - used
+            )
+        else:
+            result = self.optimizer.minimize(
+                objective.evaluate, box, self._rng, initial, iterations=self.iterations
+            )
+        self.last_evaluations = result.evaluations + used
+        measured = getattr(self.optimizer, "last_stats", {})
+        self.last_stats = {name: measured.get(name) for name in STEP_STATS}
+        self.last_cost = result.cost
+        return result.x.astype(np.float32)
+
+    def act(self, observations: dict[str, np.ndarray], view: WorldView) -> dict[str, np.ndarray]:
+        """Return ``{agent: array([theta], float32)}`` for every robot still moving.
+
+        Args:
+            observations: the env's observations (unused: the planner reads ``view``).
+            view: this step's world snapshot.
+
+        Raises:
+            ValueError: before :meth:`reset`, or for a view that is not a WorldView.
+        """
+        if self._rng is None:
+            raise ValueError("act: call reset(scenario, seed) first")
+        if not isinstance(view, WorldView):
+            raise ValueError(f"view: expected a WorldView, got {type(view).__name__}")
+        objective = self.objective(view)
+        prediction = np.array(view.positions, dtype=np.float64)
+        if objective.dim == 0:
+            self.last_evaluations, self.last_cost, self.last_stats = 0, 0.0, {}
+            self.last_headings = np.zeros(0, dtype=np.float32)
+            self.last_prediction = prediction
+            return {}
+        if self.decompose:
+            field = None
+            if self.goal_metric == "geodesic":
+                field = geodesic_field(view.scenario, self.objective_config.field_spacing)
+            assert self._deadlock is not None  # made by reset, which act requires
+            escaping, field = self._deadlock.update(objective, field)
+            step = decomposed_headings(
+                self, objective, field, self._previous_headings(objective), escaping=escaping,
+                obstacle_scale=self.deadlock_config.deadlock_obstacle_scale,
+            )  # fmt: skip
+            headings = step.headings.astype(np.float32)
+            self.last_evaluations, self.last_cost = step.evaluations, step.cost
+            self.last_stats = dict.fromkeys(STEP_STATS)
+        else:
+            headings = self._optimized(objective)
+        self.last_headings = headings
+        landed = objective.next_positions(headings.astype(np.float64)[None])[0]  # (D, 2)
+        arrive = norms(landed - objective.goals) <= view.scenario.goal_tolerance
+        prediction[objective.moving] = np.where(arrive[:, None], objective.goals, landed)
+        self.last_prediction = prediction
+        moving = objective.moving.tolist()
+        self._previous = dict(zip(moving, headings.tolist(), strict=True))
+        actions = headings[:, None].copy()  # (D, 1) float32: one row per robot
+        return {view.agents[i]: row for i, row in zip(moving, actions, strict=True)}
+
+
+def _goal_directions(objective: HeadingObjective) -> np.ndarray:
+    """(D,) each moving robot's heading straight at its goal, radians."""
+    to_goal = objective.goals - objective.starts
+    return np.arctan2(to_goal[:, 1], to_goal[:, 0])
+
+
+class ABCPlanner(SwarmPlanner):
+    """The paper's planner: artificial bee colony over all headings each step.
+
+    Args:
+        abc: the colony's parameters (default ``ABCConfig()``: Np =
+            :data:`~agents.search.POPULATION` = 50, limit :data:`~agents.abc.LIMIT` = 10,
+            every exhausted source scouted, eq. 8 fitness, budget 2,000 per step; all
+            [recon] but the scout loop and the fitness).
+        **options: fields of :class:`~agents.abc.ABCConfig` (``n_sources``, ``limit``,
+            ``budget``, ``scouts``, ``fitness``) and the options of :class:`SwarmPlanner`.
+    """
+
+    config_types = (ABCConfig, *SwarmPlanner.config_types)
+
+    def __init__(self, abc: ABCConfig | None = None, **options: Any) -> None:
+        own, rest = take_options(ABCConfig, options)
+        super().__init__(ArtificialBeeColony(abc, **own), **rest)
+
+
+class DEPlanner(SwarmPlanner):
+    """DE/rand/1/bin over all headings each step, at ABC's population and budget.
+
+    Args:
+        de: the parameters (default ``DEConfig()``: 50 members, F = 0.5, CR = 0.9,
+            rand/1/bin, budget 2,000 per step; all [recon]: the paper states none).
+        **options: fields of :class:`~agents.de.DEConfig` (``population``, ``factor``,
+            ``crossover``, ``budget``, ``strategy``) and the options of
+            :class:`SwarmPlanner`.
+    """
+
+    config_types = (DEConfig, *SwarmPlanner.config_types)
+
+    def __init__(self, de: DEConfig | None = None, **options: Any) -> None:
+        own, rest = take_options(DEConfig, options)
+        super().__init__(DifferentialEvolution(de, **own), **rest)
+
+
+class PSOPlanner(SwarmPlanner):
+    """Global-best PSO over all headings each step, at ABC's population and budget.
+
+    Args:
+        pso: the parameters (default ``PSOConfig()``: 50 particles, w = 0.729,
+            c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step; all [recon]: the paper
+            states none).
+        **options: fields of :class:`~agents.pso.PSOConfig` (``swarm``, ``inertia``,
+            ``cognitive``, ``social``, ``v_max``, ``budget``) and the options of
+            :class:`SwarmPlanner`.
+    """
+
+    config_types = (PSOConfig, *SwarmPlanner.config_types)
+
+    def __init__(self, pso: PSOConfig | None = None, **options: Any) -> None:
+        own, rest = take_options(PSOConfig, options)
+        super().__init__(ParticleSwarm(pso, **own), **rest)

@@ -1,0 +1,1 @@
+"""Training environments: the slot VecEnv, its workers, world copies and the curriculum."""

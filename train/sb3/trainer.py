@@ -1,0 +1,434 @@
+r"""``train-rl``: one policy shared by every robot (PPO or SAC), on a curriculum of random maps.
+
+``--algo ppo|sac`` picks the algorithm (:mod:`train.algorithms`), ``--seeds 0 1 2`` trains
+one run per seed (each in ``<out-dir>/seed_<s>``; settings in :mod:`train.config`), and
+``train-rl compare RUN_DIR...`` compares finished runs (:mod:`train.compare`).
+Every robot of every world copy is one slot of a :class:`train.vec_env.SlotVecEnv`; the
+slots that have no moving robot are masked out of learning (:mod:`train.masking`).
+Observations are the goal-frame features of :class:`agents.rl.EgocentricFeatures`,
+normalized by a running mean and variance (VecNormalize, saved with the model); actions
+are goal-relative heading offsets in [-1, 1]; rewards are normalized by the running
+standard deviation of the discounted return.
+
+Outputs in ``--out-dir``:
+
+* ``model.zip`` and ``model.json``: the trained model and its sidecar (this config, the
+  observation normalization, the env keyword arguments), loadable by
+  ``agents.RLPolicy("<out-dir>/model.zip")``;
+* ``vecnormalize.pkl``: the full VecNormalize state (observation and return statistics);
+* ``episodes.csv``: one row per robot episode (timesteps, return, length, success,
+  contacts, robots in the world);
+* ``learning_curve.png``: episode return and success rate against timesteps;
+* ``tb/``: TensorBoard logs, when tensorboard is installed;
+* ``checkpoint.json`` naming the latest ``checkpoint-<t>.zip``, its VecNormalize state
+  and its episode log. Every file is written whole through :mod:`abc_env.files`,
+  and the manifest last, so a run killed at any moment leaves a complete checkpoint that
+  ``--resume`` continues from.
+
+The shipped model (``agents/models/ppo_shared.*``) was trained in three stages: two on
+random maps, the second resumed from the first with proximity shaping switched on, then a
+fine-tuning run with half the episodes crossing scenarios (stopped after its checkpoint at
+3,010,560 steps and resumed to 10M; the README has the numbers of each stage)::
+
+    train-rl --total-timesteps 15000000 --contact-weight 8 --seed 0 --out-dir runs/ppo_shared
+    train-rl --resume --total-timesteps 20000000 --contact-weight 8 --proximity-weight 2 \
+        --seed 0 --out-dir runs/ppo_shared
+    CROSS="--init-from runs/ppo_shared/model.zip --crossing-share 0.5 --warmup 0 \
+        --contact-weight 8 --proximity-weight 2 --learning-rate 1e-4 \
+        --final-learning-rate 2e-5 --checkpoint-every 1000000 --seed 3 --out-dir runs/ft_cross"
+    train-rl $CROSS --total-timesteps 12000000   # stopped after the 3,010,560 checkpoint
+    train-rl $CROSS --total-timesteps 10000000 --resume
+    cp runs/ft_cross/model.zip agents/models/ppo_shared.zip
+    cp runs/ft_cross/model.json agents/models/ppo_shared.json
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+import json
+import signal
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from tqdm import tqdm
+
+from abc_env.agents.rl.policy import (
+    EgocentricFeatures,
+    sidecar_path,
+)
+from abc_env.files import atomic_open, atomic_write_bytes
+from abc_env.train.config import TrainConfig, jsonable, parse_args, parse_runs
+from abc_env.train.envs.vec_env import ProximityShaping, SlotVecEnv
+from abc_env.train.sb3.algorithms import ALGORITHMS
+from abc_env.train.sb3.masking import MaskedVecNormalize
+from abc_env.train.sb3.run_files import (
+    initialize_from,
+    read_episodes,
+    sidecar,
+    write_episodes,
+    write_json,
+    write_learning_curve,
+)
+
+__all__ = ["TrainConfig", "cli", "main", "parse_args", "train", "write_learning_curve"]
+
+# -- callbacks -----------------------------------------------------------------------
+
+
+class _TrainingMonitor(BaseCallback):
+    """Curriculum progress, the episode log, checkpoints and the progress bar."""
+
+    def __init__(self, config: TrainConfig, vec_env: SlotVecEnv, episodes: list[tuple],
+                 save_checkpoint: Callable[[], None]) -> None:  # fmt: skip
+        super().__init__()
+        self.config = config
+        self.vec_env = vec_env
+        self.episodes = episodes
+        self.save_checkpoint = save_checkpoint
+        self.recent: deque[tuple] = deque(maxlen=500)
+        self.bar: tqdm | None = None
+        self.next_checkpoint = 0
+        self._shown = 0
+        self.acted = 0
+        self._progress = -1.0
+
+    def _on_training_start(self) -> None:
+        done = self.model.num_timesteps
+        self.next_checkpoint = done + self.config.checkpoint_every
+        if self.config.progress_bar:
+            self.bar = tqdm(total=self.config.total_timesteps, initial=done, unit="step",
+                            dynamic_ncols=True, smoothing=0.05)  # fmt: skip
+        self._shown = done
+
+    def _on_rollout_start(self) -> None:
+        progress = self.model.num_timesteps / self.config.total_timesteps
+        if progress - self._progress >= 1e-3:  # off-policy rollouts are one step long
+            self.vec_env.set_progress(progress)
+            self._progress = progress
+
+    def _on_step(self) -> bool:
+        t = self.model.num_timesteps
+        for info in self.locals["infos"]:
+            self.acted += bool(info.get("slot_acted", True))
+            episode = info.get("episode")
+            if episode is None:
+                continue
+            row = (t, round(episode["r"], 4), episode["l"], int(info["is_success"]),
+                   int(info.get("contacts", 0)), int(info.get("n_robots", 0)))  # fmt: skip
+            self.episodes.append(row)
+            self.recent.append(row)
+        if self.bar is not None and t - self._shown >= 2000:
+            self.bar.update(t - self._shown)
+            self._shown = t
+            if self.recent:
+                recent = np.asarray(self.recent, dtype=np.float64)
+                self.bar.set_postfix(
+                    ret=f"{recent[:, 1].mean():.1f}", succ=f"{recent[:, 3].mean():.2f}",
+                    contacts=f"{recent[:, 4].mean():.2f}",
+                )  # fmt: skip
+        return True
+
+    def _on_rollout_end(self) -> None:
+        buffer = getattr(self.model, "rollout_buffer", None)
+        if buffer is not None:
+            self.logger.record("rollout/acted_fraction", getattr(buffer, "valid_fraction", 1.0))
+        if self.recent:
+            recent = np.asarray(self.recent, dtype=np.float64)
+            self.logger.record("rollout/contacts_mean", float(recent[:, 4].mean()))
+            self.logger.record("rollout/robot_success", float(recent[:, 3].mean()))
+        robots, obstacles = self.config.curriculum.bounds(
+            self.model.num_timesteps / self.config.total_timesteps
+        )
+        self.logger.record("curriculum/robots_max", robots)
+        self.logger.record("curriculum/obstacles_max", obstacles)
+        if self.model.num_timesteps >= self.next_checkpoint:
+            self.save_checkpoint()
+            self.next_checkpoint = self.model.num_timesteps + self.config.checkpoint_every
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.update(self.model.num_timesteps - self._shown)
+            self.bar.close()
+
+
+# -- main ----------------------------------------------------------------------------
+
+
+def _build_model(config: TrainConfig, env: MaskedVecNormalize, out_dir: Path) -> BaseAlgorithm:
+    tensorboard_log = None
+    if config.tensorboard and importlib.util.find_spec("tensorboard") is not None:  # optional
+        tensorboard_log = str(out_dir / "tb")
+    return ALGORITHMS[config.algo].build(config, env, tensorboard_log)
+
+
+def _resume(
+    config: TrainConfig, vec_env: SlotVecEnv, out_dir: Path, manifest_path: Path
+) -> tuple[MaskedVecNormalize, BaseAlgorithm, list[tuple], list[dict[str, Any]]]:
+    """Load the latest checkpoint: ``(env, model, episodes, history)``.
+
+    ``history`` lists the earlier stages of the run: ``[{"from", "to", "config"}]``, after
+    the lineage of ``--init-from`` (``{"init_from", "timesteps", "config", "history"}``)
+    when the run started from another model.
+    """
+    manifest = json.loads(manifest_path.read_text())
+    env_path = out_dir / manifest["vecnormalize"]
+    env = MaskedVecNormalize.load(str(env_path), vec_env)
+    if not isinstance(env, MaskedVecNormalize):  # load() unpickles whatever was saved
+        raise ValueError(f"{env_path}: expected a MaskedVecNormalize, got {type(env).__name__}")
+    env.training = True
+    model = ALGORITHMS[config.algo].model_class.load(
+        out_dir / manifest["model"], env=env, device="cpu"
+    )
+    episodes = read_episodes(out_dir / manifest["episodes"])
+    history = [*manifest.get("history", [])]
+    history.append({
+        "from": next((stage["to"] for stage in reversed(history) if "to" in stage), 0),
+        "to": model.num_timesteps,
+        "config": manifest["config"],
+    })  # fmt: skip
+    # New scenario seeds for the rest of the run: replaying the first episodes
+    # after a resume would repeat data the model has already learned from.
+    env.seed(config.seed + 7919 * (model.num_timesteps // 1000 + 1))
+    model._last_obs = None  # make learn() reset the (re-seeded) env
+    print(f"train-rl: resuming from {manifest['model']} at {model.num_timesteps} steps")
+    return env, model, episodes, history
+
+
+def _start(
+    config: TrainConfig, vec_env: SlotVecEnv, out_dir: Path
+) -> tuple[MaskedVecNormalize, BaseAlgorithm, list[dict[str, Any]]]:
+    """A fresh normalized env and model, and the run's history (``--init-from``'s lineage)."""
+    env = MaskedVecNormalize(
+        vec_env,
+        norm_obs=True,
+        norm_reward=config.norm_reward,
+        clip_obs=config.clip_obs,
+        gamma=config.gamma,
+    )
+    model = _build_model(config, env, out_dir)
+    history: list[dict[str, Any]] = []
+    if config.init_from:
+        history.append(initialize_from(config.init_from, config, model, env))
+        print(f"train-rl: starting from {config.init_from}")
+    return env, model, history
+
+
+def _save_model(path: Path, model: BaseAlgorithm) -> None:
+    with atomic_open(path, "wb") as handle:
+        assert isinstance(handle, io.BufferedIOBase)  # what SB3 accepts; open(.., "wb") is one
+        model.save(handle)
+
+
+def _save_state(
+    out_dir: Path,
+    names: dict[str, str],
+    model: BaseAlgorithm,
+    env: MaskedVecNormalize,
+    episodes: list[tuple],
+) -> None:
+    """Write the model, VecNormalize state and episode log under ``names`` in ``out_dir``."""
+    _save_model(out_dir / names["model"], model)
+    atomic_write_bytes(out_dir / names["vecnormalize"], _pickled(env))
+    write_episodes(out_dir / names["episodes"], episodes)
+
+
+def _checkpointer(
+    config: TrainConfig,
+    out_dir: Path,
+    model: BaseAlgorithm,
+    env: MaskedVecNormalize,
+    episodes: list[tuple],
+    history: list[dict[str, Any]],
+) -> Callable[[], None]:
+    """A function that writes a complete checkpoint, the manifest last, and prunes older."""
+
+    def save_checkpoint() -> None:
+        t = model.num_timesteps
+        names = {
+            "model": f"checkpoint-{t}.zip",
+            "vecnormalize": f"checkpoint-{t}-vecnormalize.pkl",
+            "episodes": f"checkpoint-{t}-episodes.csv",
+        }
+        _save_state(out_dir, names, model, env, episodes)
+        write_json(
+            out_dir / "checkpoint.json",
+            {"timesteps": t, **names, "config": jsonable(config), "history": history},
+        )
+        for old in out_dir.glob("checkpoint-*"):
+            if old.name not in names.values():
+                old.unlink()
+
+    return save_checkpoint
+
+
+def _write_outputs(
+    config: TrainConfig,
+    out_dir: Path,
+    model: BaseAlgorithm,
+    env: MaskedVecNormalize,
+    episodes: list[tuple],
+    history: list[dict[str, Any]],
+) -> dict[str, Path]:
+    """Write the final model, sidecar, VecNormalize state, episode log and curve."""
+    paths = {
+        "model": out_dir / "model.zip",
+        "sidecar": sidecar_path(out_dir / "model.zip"),
+        "vecnormalize": out_dir / "vecnormalize.pkl",
+        "episodes": out_dir / "episodes.csv",
+        "curve": out_dir / "learning_curve.png",
+        "checkpoint": out_dir / "checkpoint.json",
+    }
+    _save_model(paths["model"], model)
+    write_json(paths["sidecar"], sidecar(config, env, model.num_timesteps, history))
+    atomic_write_bytes(paths["vecnormalize"], _pickled(env))
+    write_episodes(paths["episodes"], episodes)
+    title = f"{ALGORITHMS[config.algo].name}, shared policy (per robot episode)"
+    write_learning_curve(episodes, paths["curve"], title=title)
+    return paths
+
+
+@contextlib.contextmanager
+def _stop_on_sigterm() -> Iterator[None]:
+    """While inside, SIGTERM (``kill``, batch schedulers) and SIGINT stop like Ctrl-C.
+
+    A run started in the background (``nohup train-rl ... &``) inherits an ignored SIGINT,
+    and schedulers end jobs with SIGTERM; inside this block both raise KeyboardInterrupt
+    in the main thread, so the run still writes its checkpoint and outputs. The previous
+    handlers are restored on the way out.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def train(config: TrainConfig) -> dict[str, Path]:
+    """Train (or resume) one run and write every output; returns the paths written.
+
+    Prints the samples per second at the end: slot steps (SB3's timesteps, idle slots
+    included) and acted samples (the transitions learned from). Ctrl-C stops training
+    and still writes a checkpoint and the outputs; so do SIGTERM and a SIGINT sent to a
+    run in the background.
+
+    Returns:
+        ``{"model", "sidecar", "vecnormalize", "episodes", "curve", "checkpoint"}`` paths.
+    """
+    return _train(config)[0]
+
+
+def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
+    """:func:`train`, and whether it was interrupted."""
+    out_dir = Path(config.out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(max(1, config.torch_threads))
+    manifest_path = out_dir / "checkpoint.json"
+    if config.resume and not manifest_path.is_file():
+        raise FileNotFoundError(f"--resume: no checkpoint at {manifest_path}")
+
+    vec_env = SlotVecEnv(
+        config.curriculum,
+        n_copies=config.n_copies,
+        max_robots=config.curriculum.robots_max,
+        n_workers=config.n_workers,
+        env_kwargs=config.train_env_kwargs,
+        features=EgocentricFeatures(**config.features),
+        shaping=ProximityShaping(config.proximity_weight, config.proximity_margin),
+    )
+    try:
+        if config.resume:
+            env, model, episodes, history = _resume(config, vec_env, out_dir, manifest_path)
+        else:
+            env, model, history = _start(config, vec_env, out_dir)
+            episodes = []
+        mask_callback = ALGORITHMS[config.algo].masking(model, config.seed)
+        save_checkpoint = _checkpointer(config, out_dir, model, env, episodes, history)
+        monitor = _TrainingMonitor(config, vec_env, episodes, save_checkpoint)
+        callbacks: list[BaseCallback] = [monitor]
+        if mask_callback is not None:
+            callbacks.insert(0, mask_callback)
+        remaining = max(0, config.total_timesteps - model.num_timesteps)
+        interrupted = False
+        started, first = time.perf_counter(), model.num_timesteps
+        try:
+            with _stop_on_sigterm():
+                model.learn(
+                    remaining,
+                    callback=CallbackList(callbacks),
+                    reset_num_timesteps=not config.resume,
+                    tb_log_name=config.algo,
+                )
+        except KeyboardInterrupt:
+            interrupted = True
+            print("train-rl: interrupted; saving a checkpoint", file=sys.stderr)
+        seconds = max(time.perf_counter() - started, 1e-9)
+        save_checkpoint()
+        paths = _write_outputs(config, out_dir, model, env, episodes, history)
+        status = "interrupted" if interrupted else "done"
+        rate = (model.num_timesteps - first) / seconds
+        print(f"train-rl: {status} at {model.num_timesteps} steps in {seconds / 60:.1f} min "
+              f"({rate:.0f} slot steps/s, {monitor.acted / seconds:.0f} acted samples/s); "
+              f"wrote {paths['model']}")  # fmt: skip
+        return paths, interrupted
+    finally:
+        vec_env.close()
+
+
+def main(args: Sequence[str] | TrainConfig | None = None) -> list[dict[str, Path]]:
+    """Train every run of a command line (one per ``--seeds`` entry), one after another.
+
+    Args:
+        args: command-line arguments, a ready :class:`TrainConfig`, or None for
+            ``sys.argv[1:]``.
+
+    Returns:
+        The paths each run wrote (see :func:`train`), in seed order.
+    """
+    configs = [args] if isinstance(args, TrainConfig) else parse_runs(args)
+    runs = []
+    for config in configs:
+        paths, interrupted = _train(config)
+        runs.append(paths)
+        if interrupted:  # Ctrl-C stops the remaining seeds too
+            break
+    return runs
+
+
+def _pickled(env: MaskedVecNormalize) -> bytes:
+    import pickle
+
+    return pickle.dumps(env)
+
+
+def cli(args: Sequence[str] | None = None) -> None:
+    """Console-script entry point: ``train-rl [FLAGS]`` or ``train-rl compare RUN_DIR...``."""
+    args = sys.argv[1:] if args is None else list(args)
+    if args[:1] == ["compare"]:
+        from abc_env.train.compare import main as compare
+
+        compare(args[1:])
+        return
+    main(args)
+
+
+if __name__ == "__main__":
+    cli()
