@@ -17,4 +17,4 @@ quiet "$py" -m pip install --quiet torch==2.13.0
 quiet "$py" -m pip install --quiet "${wheel}[rllib]" "pytest>=8"
 "$py" -c "import gymnasium, ray; print(f'rllib venv: ray {ray.__version__}, gymnasium {gymnasium.__version__}')"
 cd "$work"
-"$py" -m pytest -q -p no:cacheprovider --rootdir "$repo" "$repo/tests/test_rllib_wrapper.py"
+"$py" -m pytest -q -p no:cacheprovider --rootdir "$repo" "$repo/tests/rl/test_rllib_wrapper.py"

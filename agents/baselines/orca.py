@@ -28,7 +28,7 @@ goal; ``"geodesic"`` (default) heads down the geodesic distance field of
 obstacle-free path length, by central differences one grid spacing wide). ORCA is a
 local method: in front of a concave obstacle the straight preference pushes the robot
 into the pocket, where ORCA's obstacle constraints hold it at rest (a deadlock, see
-tests/test_orca.py); the geodesic preference leads around it. Within two grid spacings of
+tests/planning/test_orca.py); the geodesic preference leads around it. Within two grid spacings of
 the goal, or where the field is flat, the geodesic preference falls back to the straight
 one **[recon]**.
 

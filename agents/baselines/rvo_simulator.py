@@ -27,7 +27,7 @@ velocity, maximum speed; neighbours and ORCA lines are recomputed every step). W
 does keep is the order of its agent k-d tree, re-sorted in place every step; the neighbour
 query is exact and its result sorted by distance, so the neighbours, hence the ORCA lines
 and the new velocities, are the same unless two neighbours are at exactly the same
-single-precision distance (tests/test_orca_simulator.py checks equality step by step).
+single-precision distance (tests/planning/test_orca_simulator.py checks equality step by step).
 """
 
 from __future__ import annotations

@@ -352,7 +352,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: Path) -> int:
     from abc_env.agents.experiments.paper import SuiteConfig, run_paper_suite
-    from abc_env.agents.experiments.paper.report import screen_part
+    from abc_env.agents.experiments.paper.reporting.report import screen_part
 
     if args.agents or args.scenario or args.robots is not None:
         parser.error(

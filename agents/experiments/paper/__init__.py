@@ -16,21 +16,21 @@ ablation's maps.
 
 One job per module:
 
-- :mod:`~abc_env.agents.experiments.paper.plan`: the sweeps, the variants and every setting's label,
+- ``plan``: the sweeps, the variants and every setting's label,
   built once;
-- :mod:`~abc_env.agents.experiments.paper.published`: the paper's own numbers and trends, cited;
-- :mod:`~abc_env.agents.experiments.paper.summary`: the aggregates, looked up by (policy, setting);
-- :mod:`~abc_env.agents.experiments.paper.stats`: paired Wilcoxon tests, Spearman trends, E_rms;
-- :mod:`~abc_env.agents.experiments.paper.measures`: Fig. 7b's series, RMS and relative E_rms,
+- ``published``: the paper's own numbers and trends, cited;
+- ``reporting.summary``: the aggregates, looked up by (policy, setting);
+- ``reporting.stats``: paired Wilcoxon tests, Spearman trends, E_rms;
+- ``reporting.measures``: Fig. 7b's series, RMS and relative E_rms,
   signs, the normalized Fig. 5 statistics (pure functions);
-- :mod:`~abc_env.agents.experiments.paper.figures`: Fig. 4-11 and 7b, one function each
+- ``reporting.figures``: Fig. 4-11 and 7b, one function each
   (``viz`` extra);
-- :mod:`~abc_env.agents.experiments.paper.comparisons`: the report's protocol comparisons (headline,
+- ``reporting.comparisons``: the report's protocol comparisons (headline,
   verdicts, E_rms and Fig. 7b, the weight-swap ablation);
-- :mod:`~abc_env.agents.experiments.paper.recon`: the report's list of reconstructed settings;
-- :mod:`~abc_env.agents.experiments.paper.markdown`: table cells;
-- :mod:`~abc_env.agents.experiments.paper.report`: ``report.md``, one function per section;
-- :mod:`~abc_env.agents.experiments.paper.run`: :func:`run_paper_suite`, :func:`suite_policies`.
+- ``recon``: the report's list of reconstructed settings;
+- ``reporting.markdown``: table cells;
+- ``reporting.report``: ``report.md``, one function per section;
+- ``run``: :func:`run_paper_suite`, :func:`suite_policies`.
 """
 
 from abc_env.agents.experiments.paper.plan import (
@@ -43,9 +43,9 @@ from abc_env.agents.experiments.paper.plan import (
     suite_plan,
 )
 from abc_env.agents.experiments.paper.published import PAPER_E_RMS, PAPER_STEPS, PAPER_TRENDS
-from abc_env.agents.experiments.paper.report import write_report
+from abc_env.agents.experiments.paper.reporting.report import write_report
+from abc_env.agents.experiments.paper.reporting.stats import PATH_RESOLUTION, wilcoxon_comparison
 from abc_env.agents.experiments.paper.run import run_paper_suite, suite_policies
-from abc_env.agents.experiments.paper.stats import PATH_RESOLUTION, wilcoxon_comparison
 
 __all__ = [
     "ALGORITHMS",

@@ -10,8 +10,8 @@ from typing import Any
 
 from abc_env.agents.cli.registry import AgentFactory, agent_factory
 from abc_env.agents.experiments.paper.plan import ALGORITHMS, SuiteConfig, SuitePlan, Variant
-from abc_env.agents.experiments.paper.report import write_report
-from abc_env.agents.experiments.paper.summary import Summary
+from abc_env.agents.experiments.paper.reporting.report import write_report
+from abc_env.agents.experiments.paper.reporting.summary import Summary
 from abc_env.agents.objective.config import ObjectiveConfig
 from abc_env.evaluation import EvaluationResults, PolicyLike, RecordLog, evaluate, write_csv
 
@@ -136,7 +136,7 @@ def run_paper_suite(
     write_csv(out / "suite_runs.csv", results.table())
     figure_paths = []
     if figures:
-        from abc_env.agents.experiments.paper.figures import (
+        from abc_env.agents.experiments.paper.reporting.figures import (
             write_figures,  # matplotlib: the viz extra
         )
 

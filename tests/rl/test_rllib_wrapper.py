@@ -59,7 +59,7 @@ def test_rllib_wrapper_on_a_registered_env_with_max_cycles():
     assert len(truncations) == 1 + len(env.par_env.possible_agents)
 
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def test_example_plays_an_episode(monkeypatch, capsys):

@@ -66,7 +66,7 @@ def test_torchrl_rollout_of_a_registered_env_stops_at_max_cycles():
     assert rollout["next", "robot", "observation"].shape == (5, 6, 37)
 
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def test_example_plays_an_episode(monkeypatch, capsys):

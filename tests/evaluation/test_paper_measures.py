@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from abc_env.agents.experiments.paper.measures import (
+from abc_env.agents.experiments.paper.published import PAPER_ATPT_E_RMS, PAPER_AVERAGED_ATPT_RMS
+from abc_env.agents.experiments.paper.reporting.measures import (
     difference_signs,
     fig7b_series,
     normalized_utd_area,
@@ -12,7 +13,6 @@ from abc_env.agents.experiments.paper.measures import (
     rms,
     steps_to_cover,
 )
-from abc_env.agents.experiments.paper.published import PAPER_ATPT_E_RMS, PAPER_AVERAGED_ATPT_RMS
 
 ABC = np.array([300.0, 600.0, 900.0])
 DE = np.array([310.0, 590.0, 930.0])

@@ -1,7 +1,7 @@
 """Same seed, same records: the evaluator's output on a fixed small setting is pinned.
 
 ``tests/data/golden_records.jsonl`` was written by this module (``python
-tests/test_golden_records.py``) before the evaluator was split into a package; the
+tests/planning/test_golden_records.py``) before the evaluator was split into a package; the
 test replays the same setting and compares every record field by field, the timing
 fields excluded. Regenerate it only for a change that is meant to alter behaviour.
 """
@@ -15,7 +15,7 @@ from abc_env.agents import ABCPlanner, DEPlanner, GreedyPolicy
 from abc_env.evaluation import TIMING_FIELDS, evaluate
 from abc_env.scenarios.random_maps import random_scenario
 
-GOLDEN = Path(__file__).parent / "data" / "golden_records.jsonl"
+GOLDEN = Path(__file__).parents[1] / "data" / "golden_records.jsonl"
 """The pinned records, one JSON object a line, timing fields dropped."""
 
 SCENARIO = random_scenario(3, 2, seed=5)
@@ -58,7 +58,7 @@ def test_two_worker_processes_give_the_golden_records():
 
 if __name__ == "__main__":
     if sys.argv[1:] != ["--regenerate"]:
-        sys.exit("usage: python tests/test_golden_records.py --regenerate")
+        sys.exit("usage: python tests/planning/test_golden_records.py --regenerate")
     GOLDEN.parent.mkdir(exist_ok=True)
     lines = [json.dumps(r, allow_nan=False) for r in golden_setting_records()]
     GOLDEN.write_text("\n".join(lines) + "\n")

@@ -10,7 +10,7 @@ from abc_env.agents.experiments.paper import (
     wilcoxon_comparison,
 )
 from abc_env.agents.experiments.paper.plan import ALGORITHMS, REFERENCE, RIVALS
-from abc_env.agents.experiments.paper.stats import e_rms_against, spearman
+from abc_env.agents.experiments.paper.reporting.stats import e_rms_against, spearman
 
 SMALL = SuiteConfig(runs=2, speeds=(12.0, 18.0), robots=(2, 3), obstacles=(2, 4),
                     robots_map="paper_o4", final_robots=2, swap_robots=2)  # fmt: skip
@@ -121,7 +121,7 @@ def test_suite_policies_need_the_three_bases_and_factories_for_derived_variants(
 def test_report_holds_both_protocols_the_verdicts_fig7b_the_ablation_and_the_recon_list(tmp_path):
     from abc_env.agents.cli.registry import agent_factory
     from abc_env.agents.experiments.paper import run_paper_suite
-    from abc_env.agents.experiments.paper.report import screen_part
+    from abc_env.agents.experiments.paper.reporting.report import screen_part
 
     config = SuiteConfig(runs=2, speeds=(12.0,), robots=(2, 3), obstacles=(4,),
                          robots_map="paper_o4", final_robots=2, swap_robots=2)  # fmt: skip
