@@ -32,7 +32,7 @@ __all__ = [
 ]
 
 NOT_CONFIGURATION = (
-    "seed", "out_dir", "resume", "progress_bar", "tensorboard", "checkpoint_every",
+    "seed", "out_dir", "resume", "overwrite", "progress_bar", "tensorboard", "checkpoint_every",
     "n_workers", "torch_threads", "total_timesteps",
 )  # fmt: skip
 """Fields that do not change what is learned (or only how long): ignored when grouping runs.
@@ -59,6 +59,8 @@ class TrainConfig:
     """Directory for the model, sidecar, checkpoints, curves and logs."""
     resume: bool = False
     """Continue from ``<out_dir>/checkpoint.json`` instead of starting afresh."""
+    overwrite: bool = False
+    """Start afresh in an ``out_dir`` that holds a run, replacing it (else refused)."""
     init_from: str = ""
     """Fine-tune: start from this model.zip's weights and observation statistics ('': off)."""
 

@@ -91,7 +91,9 @@ def play_episode(
         The recorded :class:`Episode`.
 
     Raises:
-        ValueError: if ``env_kwargs["action_mode"]`` differs from the policy's.
+        ValueError: if ``env_kwargs["action_mode"]`` differs from the policy's; or the
+            policy's or the env's ValueError of a step (e.g. a NaN heading), prefixed
+            with the step.
     """
     start, cpu_start = time.perf_counter(), time.process_time()
     env = (env_fn or parallel_env)(scenario, **_env_kwargs(policy, env_kwargs))
@@ -109,7 +111,10 @@ def play_episode(
             # The env also returns final observations of agents that just left.
             live = {agent: observations[agent] for agent in env.agents}
             tick = time.perf_counter()
-            actions = policy.act(live, view)
+            try:
+                actions = policy.act(live, view)
+            except ValueError as error:
+                raise ValueError(f"step {len(plan)}: the policy raised: {error}") from error
             plan.append(time.perf_counter() - tick)
             used = getattr(policy, "last_evaluations", None)
             reports_evaluations &= used is not None
@@ -119,7 +124,11 @@ def play_episode(
                     stats.setdefault(str(name), [])
                     if value is not None:
                         stats[str(name)].append(float(value))
-            observations, _, _, _, _ = env.step(actions)
+            try:
+                observations, _, _, _, _ = env.step(actions)
+            except ValueError as error:
+                message = f"step {len(plan) - 1}: the env refused the actions: {error}"
+                raise ValueError(message) from error
             view = env.unwrapped.world_view()
             positions.append(np.array(view.positions))
             arrived.append(np.array(view.arrived))

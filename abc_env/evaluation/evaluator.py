@@ -32,7 +32,7 @@ def evaluate(
     done: Iterable[Mapping[str, Any]] = (),
     on_record: Callable[[dict[str, Any]], None] | None = None,
     progress: bool = False,
-    tag: str = "",
+    tag: str | Mapping[str, str] = "",
     env_fn: Callable[..., Any] | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
     only: Iterable[tuple[str, str]] | None = None,
@@ -57,7 +57,8 @@ def evaluate(
         on_record: called in this process with each new record as soon as it finishes
             (e.g. to append it to a file); once per run, never with a partial record.
         progress: show a tqdm progress bar.
-        tag: a label of the configuration stored in every record and part of its key.
+        tag: a label of the configuration stored in every record and part of its key;
+            or policy name -> its own label.
         env_fn: ``env_fn(scenario, **env_kwargs)`` builds the environment (default
             :func:`abc_env.parallel_env`); must pickle for parallel runs.
         env_kwargs: keyword arguments for ``env_fn``.

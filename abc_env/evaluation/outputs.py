@@ -7,6 +7,7 @@ still print the table).
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from abc_env.evaluation.results import EvaluationResults
@@ -17,8 +18,8 @@ __all__ = ["format_table", "write_figures"]
 def format_table(results: EvaluationResults) -> str:
     """The on-screen table, one row per (agent, scenario).
 
-    Columns: success, steps (mean and 95% half-interval), ATPT, ATPD, contacts per
-    episode and planning ms per step.
+    Columns: success, steps (mean and 95% half-interval), ATPT, ATPD (over the finished
+    runs; ``-`` when none finished), contacts per episode and planning ms per step.
     """
     header = ("agent", "scenario", "success", "steps", "ATPT", "ATPD", "contacts", "ms/step")
     rows = [header]
@@ -33,7 +34,7 @@ def format_table(results: EvaluationResults) -> str:
                 f"{row['success_rate']:.0%}",
                 steps,
                 f"{row['atpt']:.1f}",
-                f"{row['atpd']:.1f}",
+                "-" if row["atpd"] is None else f"{row['atpd']:.1f}",
                 f"{contacts:.1f}",
                 f"{row['plan_ms']:.1f}",
             )
@@ -46,11 +47,14 @@ def format_table(results: EvaluationResults) -> str:
     return "\n".join(lines)
 
 
-def write_figures(results: EvaluationResults, out: Path) -> list[Path]:
+def write_figures(
+    results: EvaluationResults, out: Path, *, gifs: bool = True, progress: bool = False
+) -> list[Path]:
     """Write each scenario's figures atomically into ``out``.
 
     Per scenario: the map with run 0 of every agent (Fig. 10-11), AUTD against steps
-    (Fig. 9) and one GIF per agent.
+    (Fig. 9) and, with ``gifs``, one GIF per agent. ``progress`` prints a line per
+    scenario to stderr.
 
     Needs the ``viz`` extra (matplotlib, pillow): raises ImportError without it.
 
@@ -60,7 +64,9 @@ def write_figures(results: EvaluationResults, out: Path) -> list[Path]:
     from abc_env.render import figures
 
     written = []
-    for label, scenario in results.scenarios.items():
+    for index, (label, scenario) in enumerate(results.scenarios.items()):
+        if progress:
+            print(f"figures: {label} ({index + 1}/{len(results.scenarios)})", file=sys.stderr)
         panels = {}
         curves = {}
         for agent in results.policies:
@@ -74,6 +80,8 @@ def write_figures(results: EvaluationResults, out: Path) -> list[Path]:
                 subtitle = f"{first['n_arrived']}/{first['n_robots']} arrived"
             panels[agent] = (results.trajectories(agent, label)[0], subtitle)
             curves[agent] = results.autd(agent, label)
+            if not gifs:
+                continue
             written.append(
                 figures.episode_gif(
                     scenario,

@@ -105,7 +105,8 @@ def episode_record(
         steps of the policy's optional per-step numbers (e.g. the ABC planner's
         ``scouts_per_step``; {} for a policy without them, None for a name with no
         finite number). ``steps`` is None when not every robot arrived; non-finite
-        clearances are None.
+        clearances, and ``ideal_total``, ``path_deviation`` and ``ideal_lengths``
+        entries of an unreachable goal, are None: a record holds no inf or NaN.
     """
     ideal = metrics.ideal_path_lengths(scenario) if ideal is None else np.asarray(ideal)
     lengths = metrics.path_lengths(episode.trajectory)
@@ -128,8 +129,8 @@ def episode_record(
         "steps": steps,
         "episode_steps": len(episode.plan_seconds),
         "total_path": float(lengths.sum()),
-        "ideal_total": float(ideal.sum()),
-        "path_deviation": float(np.abs(lengths - ideal).sum()),
+        "ideal_total": _finite_or_none(float(ideal.sum())),
+        "path_deviation": _finite_or_none(float(np.abs(lengths - ideal).sum())),
         "contacts_robot": int(episode.contacts.get("robot", np.zeros(1)).sum()),
         "contacts_obstacle": int(episode.contacts.get("obstacle", np.zeros(1)).sum()),
         "contacts_wall": int(episode.contacts.get("wall", np.zeros(1)).sum()),

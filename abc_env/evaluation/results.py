@@ -46,11 +46,14 @@ class EvaluationResults:
 
         Columns: policy, scenario, runs, n_robots, n_obstacles, speed, success_rate;
         steps (mean over runs, a failed run counting its full episode length, a lower
-        bound), atpt (Σ_i APT_i), atpd (Σ_i |APT_i - ideal_i|), each with
-        ``_low``/``_high`` bounds; ideal_total; contacts_* (mean per run);
+        bound), atpt (Σ_i APT_i), atpd (Σ_i |APT_i - ideal_i| over the finished runs
+        only, ``atpd_runs`` of them: a run that did not finish is never ranked by its
+        path; None when no run finished or a goal is unreachable), each with
+        ``_low``/``_high`` bounds; ideal_total (None for an unreachable goal);
+        contacts_* (mean per run);
         min_clearance (the smallest over runs); plan_ms (mean planning wall time per
         step); evaluations_per_step (mean, None if not reported). The ATPD interval
-        is the t-interval of the per-run signed deviation Σ_i (L_i - ideal_i),
+        is the t-interval of the finished runs' signed deviation Σ_i (L_i - ideal_i),
         centred on ATPD (the two means agree whenever no APT_i is below ideal_i).
 
         Args:
@@ -74,9 +77,12 @@ class EvaluationResults:
         steps = [r["steps"] if r["steps"] is not None else r["episode_steps"] for r in records]
         steps_ci = metrics.mean_confidence_interval(steps, confidence)
         totals = metrics.mean_confidence_interval(lengths.sum(axis=1), confidence)
-        signed = metrics.mean_confidence_interval((lengths - ideal).sum(axis=1), confidence)
-        deviation = metrics.atpd(lengths, ideal)
-        half = (signed[2] - signed[1]) / 2.0
+        finished = lengths[[bool(r["success"]) for r in records]]
+        deviation, half = None, None
+        if len(finished) and np.isfinite(ideal).all():
+            signed = (finished - ideal).sum(axis=1)
+            low, high = metrics.mean_confidence_interval(signed, confidence)[1:]
+            deviation, half = metrics.atpd(finished, ideal), (high - low) / 2.0
         evaluations = [r["evaluations_per_step"] for r in records]
         clearances = [r["min_clearance"] for r in records if r["min_clearance"] is not None]
         first = records[0]
@@ -95,9 +101,10 @@ class EvaluationResults:
             "atpt_low": totals[1],
             "atpt_high": totals[2],
             "atpd": deviation,
-            "atpd_low": deviation - half,
-            "atpd_high": deviation + half,
-            "ideal_total": float(ideal.sum()),
+            "atpd_low": None if deviation is None else deviation - half,
+            "atpd_high": None if deviation is None else deviation + half,
+            "atpd_runs": len(finished),
+            "ideal_total": float(ideal.sum()) if np.isfinite(ideal).all() else None,
             "contacts_robot": float(np.mean([r["contacts_robot"] for r in records])),
             "contacts_obstacle": float(np.mean([r["contacts_obstacle"] for r in records])),
             "contacts_wall": float(np.mean([r["contacts_wall"] for r in records])),

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -82,7 +83,11 @@ class ProcessRunner:
             return
         # spawn: a clean interpreter per worker, safe with threaded libraries (torch).
         context = multiprocessing.get_context("spawn")
-        pool = ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)), mp_context=context)
+        pool = ProcessPoolExecutor(
+            max_workers=min(self.workers, len(tasks)),
+            mp_context=context,
+            initializer=_leave_interrupts_to_the_parent,
+        )
         try:
             futures = {pool.submit(play_task, task): task for task in tasks}
             pending: set[Future] = set(futures)
@@ -97,8 +102,19 @@ class ProcessRunner:
                         delivered += 1
                 if failed:
                     raise _failure(failed, futures, delivered)
+        except KeyboardInterrupt:
+            # Ctrl-C: the runs in flight are dropped whole (never half recorded).
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _leave_interrupts_to_the_parent() -> None:
+    """A worker ignores Ctrl-C: the parent stops the pool (no traceback per worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _failure(failed: list[Future], futures: dict[Future, RunTask], delivered: int) -> BaseException:

@@ -71,12 +71,44 @@ def fresh_policy(policy: Any) -> Policy:
     return copy.deepcopy(policy)
 
 
-def play_task(task: RunTask) -> dict[str, Any]:
-    """Play one task with a fresh policy and return its record."""
-    policy = fresh_policy(task.policy)
-    episode = play_episode(
-        policy, task.scenario, task.seed, env_fn=task.env_fn, env_kwargs=task.env_kwargs
+_WARMED: set[str] = set()
+"""Policy names warmed up in this process (see :func:`warm_up`)."""
+
+
+def warm_up(task: RunTask) -> None:
+    """Play one untimed step of a fresh copy of ``task``'s policy, once per name and process.
+
+    Compilation (numba's first call of a kernel, or loading its cache) then happens here,
+    not inside a timed ``act`` call, so a run's ``plan_ms`` measures planning only. The
+    copy is discarded: the run itself starts from a fresh policy, so its record is the
+    same with or without the warm-up.
+    """
+    if task.policy_name in _WARMED:
+        return
+    _WARMED.add(task.policy_name)
+    play_episode(
+        fresh_policy(task.policy),
+        task.scenario.replace(max_steps=1),
+        task.seed,
+        env_fn=task.env_fn,
+        env_kwargs=task.env_kwargs,
     )
+
+
+def play_task(task: RunTask) -> dict[str, Any]:
+    """Play one task with a fresh policy and return its record.
+
+    Raises:
+        ValueError: a step's error, prefixed with the policy, scenario, run and seed.
+    """
+    try:
+        warm_up(task)
+        policy = fresh_policy(task.policy)
+        episode = play_episode(
+            policy, task.scenario, task.seed, env_fn=task.env_fn, env_kwargs=task.env_kwargs
+        )
+    except ValueError as error:
+        raise ValueError(f"{task.describe()}, {error}") from error
     return episode_record(
         episode,
         task.scenario,
@@ -123,7 +155,7 @@ def plan_tasks(
     runs: int,
     seed: int,
     *,
-    tag: str = "",
+    tag: str | Mapping[str, str] = "",
     env_fn: Callable[..., Any] | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
     only: Iterable[tuple[str, str]] | None = None,
@@ -135,7 +167,8 @@ def plan_tasks(
         scenarios: label -> scenario (see :func:`resolve_scenarios`).
         runs: runs k per (policy, scenario).
         seed: run r plays with seed ``seed + r``.
-        tag: configuration label of every task.
+        tag: configuration label of every task, or policy name -> its label ("" for a
+            policy the mapping does not name).
         env_fn: env builder of every task.
         env_kwargs: keyword arguments for ``env_fn``.
         only: if given, just these (policy name, scenario label) pairs.
@@ -149,8 +182,12 @@ def plan_tasks(
         if unknown:
             raise ValueError(f"only: unknown (policy, scenario) pair {unknown[0]!r}")
     kwargs = dict(env_kwargs or {})
+
+    def tag_of(name: str) -> str:
+        return tag if isinstance(tag, str) else tag.get(name, "")
+
     return [
-        RunTask(name, policy, label, scenario, run, seed + run, tag, env_fn, kwargs)
+        RunTask(name, policy, label, scenario, run, seed + run, tag_of(name), env_fn, kwargs)
         for name, policy in policies.items()
         for label, scenario in scenarios.items()
         if pairs is None or (name, label) in pairs

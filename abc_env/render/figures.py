@@ -366,6 +366,8 @@ def episode_gif(
     title: str = "",
     fps: int = 10,
     width_px: int = 480,
+    min_height_px: int = 240,
+    max_frames: int = 120,
 ) -> Path:
     """Write an animated GIF of one episode: discs moving along their trails.
 
@@ -374,8 +376,12 @@ def episode_gif(
         trajectory: (T + 1, n, 2) float64 positions, world units.
         path: destination ``.gif`` file (written atomically).
         title: shown above the map with the step counter.
-        fps: frames (steps) per second.
-        width_px: image width, pixels.
+        fps: frames per second.
+        width_px: image width, pixels; widened so the map is at least ``min_height_px``
+            high (a long thin map stays readable).
+        min_height_px: the map's least height, pixels.
+        max_frames: at most this many frames: every k-th step is drawn (the last
+            always), k the smallest that fits.
 
     Returns:
         The written path.
@@ -384,6 +390,7 @@ def episode_gif(
 
     trajectory = np.asarray(trajectory, dtype=np.float64)
     aspect = scenario.height / scenario.width
+    width_px = max(width_px, round(min_height_px / aspect))
     dpi = 100
     figure = new_figure(width_px / dpi, width_px / dpi * aspect + 0.35)
     ax = figure.subplots()
@@ -404,7 +411,8 @@ def episode_gif(
         raise TypeError(f"episode_gif: needs an Agg canvas, got {type(canvas).__name__}")
     heading = ax.set_title(title)
     frames = []
-    for step in range(len(trajectory)):
+    every = -(-len(trajectory) // max(1, max_frames))
+    for step in sorted({*range(0, len(trajectory), every), len(trajectory) - 1}):
         for i in range(n):
             trails[i].set_data(trajectory[: step + 1, i, 0], trajectory[: step + 1, i, 1])
             discs[i].center = trajectory[step, i]

@@ -293,8 +293,13 @@ class ShortestPaths:
                 if self._arc_free(circle, max(rel0, 0.0), min(rel1, self._arc_span[circle])):
                     graph.add_edge(node0, node1, weight=self.radius * max(rel1 - rel0, 0.0))
 
-    def _graph_with_points(self, points: np.ndarray) -> nx.Graph:
-        """The tangent graph with ``points`` ((P, 2)) added as nodes ``("p", index)``."""
+    def _graph_with_points(self, points: np.ndarray, pairs: np.ndarray) -> nx.Graph:
+        """The tangent graph with ``points`` ((P, 2)) added as nodes ``("p", index)``.
+
+        ``pairs`` ((Q, 2) int) are the point pairs joined by a direct segment where it is
+        free (a shortest path bends only on the grown obstacles, so no other pair of
+        query points is ever on one).
+        """
         graph = self._circle_graph.copy()
         nodes = [list(entries) for entries in self._circle_nodes]
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
@@ -314,8 +319,8 @@ class ShortestPaths:
                 graph, nodes, ti, tj, np.full(len(pair), -1), c_index[pair],
                 point_ids=(p_index[pair], np.full(len(pair), -1)),
             )  # fmt: skip
-        if count > 1:
-            i, j = np.triu_indices(count, k=1)
+        if len(pairs):
+            i, j = pairs[:, 0], pairs[:, 1]
             self._add_segments(
                 graph, nodes, points[i], points[j], np.full(len(i), -1), np.full(len(i), -1),
                 point_ids=(i, j),
@@ -336,14 +341,19 @@ class ShortestPaths:
         """
         starts = np.asarray(starts, dtype=np.float64).reshape(-1, 2)
         goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
-        n = len(starts)
-        graph = self._graph_with_points(np.concatenate([starts, goals]))
-        out = np.empty(n)
-        for index in range(n):
+        # A free straight segment is the shortest path: only the others need the graph.
+        out = np.linalg.norm(goals - starts, axis=1)
+        blocked = np.flatnonzero(~self._segments_free(starts, goals))
+        n = len(blocked)
+        if n == 0:
+            return out
+        points = np.concatenate([starts[blocked], goals[blocked]])
+        graph = self._graph_with_points(points, np.stack([np.arange(n), n + np.arange(n)], 1))
+        for index, robot in enumerate(blocked):
             try:
-                out[index] = nx.dijkstra_path_length(graph, ("p", index), ("p", n + index))
+                out[robot] = nx.dijkstra_path_length(graph, ("p", index), ("p", n + index))
             except nx.NetworkXNoPath:
-                out[index] = np.inf
+                out[robot] = np.inf
         return out
 
     def length(self, start: np.ndarray, goal: np.ndarray) -> float:
@@ -362,7 +372,7 @@ class ShortestPaths:
             (m, 2) float64 points from ``start`` to ``goal``; empty (0, 2) if unreachable.
         """
         points = np.stack([np.asarray(start, float), np.asarray(goal, float)])
-        graph = self._graph_with_points(points)
+        graph = self._graph_with_points(points, np.array([[0, 1]]))
         try:
             route = nx.dijkstra_path(graph, ("p", 0), ("p", 1))
         except nx.NetworkXNoPath:

@@ -27,161 +27,62 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib.metadata
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from abc_env.agents.cli.arguments import (
+    DEFAULT_ROBOTS,
+    DEFAULT_SCENARIO,
+    VIZ_HINT,
+    build_parser,
+)
+from abc_env.agents.cli.outputs import command_name, model_digests, unreachable_goals
 from abc_env.agents.cli.registry import (
-    AGENTS,
     AgentFactory,
     agent_factory,
     agent_options,
     default_selection,
     parse_option,
 )
-from abc_env.agents.objective.config import GOAL_METRICS
-from abc_env.agents.optimizers.base import EQUAL_EVALUATIONS, PROTOCOLS
+from abc_env.agents.cli.specs import agent_from_spec, cwd_on_import_path, split_specs
+from abc_env.agents.optimizers.base import EQUAL_EVALUATIONS
 from abc_env.evaluation import RecordLog, evaluate, write_csv
 from abc_env.evaluation.outputs import format_table, write_figures
-from abc_env.scenarios.files import BUILTIN_SCENARIOS, load_scenario
+from abc_env.metrics import ideal_path_lengths
+from abc_env.scenarios.files import load_scenario
 from abc_env.scenarios.scenario import Scenario
 
 __all__ = ["build_parser", "main"]
 
-DEFAULT_SCENARIO = "paper_o4"
-DEFAULT_ROBOTS = 6
-VIZ_HINT = "figures need the viz extra (pip install 'abc_env[viz]')"
-
-EXAMPLES = """examples:
-  evaluate-agents
-  evaluate-agents --agents abc,greedy --scenario paper_o8 --robots 10 --runs 5
-  evaluate-agents --agents abc --set c_team=100 --set c_obs=5000    # swapped weights
-  evaluate-agents --agents abc,de,pso --set n_sources=20 --set population=20 --set swarm=20
-  evaluate-agents --agents rl,rl-shield --model runs/ppo_shared/model.zip
-  evaluate-agents --agents my_package.module:MyPolicy,greedy
-  evaluate-agents --scenario my_map.toml --workers 2 --out results/my_map
-  evaluate-agents --suite paper --workers 2
-  evaluate-agents --suite paper --backend ray --address auto
-"""
-
-
-def _version() -> str:
-    try:
-        return importlib.metadata.version("abc_env")
-    except importlib.metadata.PackageNotFoundError:
-        return "unknown (not installed)"
-
-
-def _agents_help() -> str:
-    """The agents and their ``--set`` options, generated from the registry table."""
-    lines = ["agents and their --set options:"]
-    for name, spec in AGENTS.items():
-        options = ", ".join(agent_options(name)) or "(its extra is not installed here)"
-        lines.append(f"  {name:<10} {spec.summary}; options: {options}")
-    lines.append("  module:Class   any Policy class, built with no arguments")
-    lines.append(f"built-in scenarios: {', '.join(BUILTIN_SCENARIOS)}")
-    return "\n".join(lines)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The command-line parser of ``evaluate-agents``."""
-    parser = argparse.ArgumentParser(
-        prog="evaluate-agents",
-        description="Compare multi-robot planners on abc_env scenarios (metrics of "
-        "Bhattacharjee et al., NaBIC 2011), or reproduce the paper's experiments.",
-        epilog=f"{_agents_help()}\n\n{EXAMPLES}",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
-    parser.add_argument(
-        "--agents",
-        nargs="+",
-        metavar="NAME",
-        help="agents to compare, comma- or space-separated: built-in names, entry points "
-        "of the abc_env.agents group, or module:Class (default: "
-        f"{','.join(default_selection()[0])})",
-    )
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        dest="options",
-        help="set an agent option on every selected agent that has it, e.g. c_team=100; "
-        "repeatable (options are listed below)",
-    )
-    parser.add_argument("--model", type=Path, help="the model .zip of rl and rl-shield "
-                        "(written by train-rl; default: the shipped one)")  # fmt: skip
-    parser.add_argument(
-        "--scenario",
-        action="append",
-        metavar="NAME_OR_FILE",
-        help=f"a built-in map or a TOML/JSON file; repeatable (default: {DEFAULT_SCENARIO})",
-    )
-    parser.add_argument(
-        "--robots",
-        type=int,
-        help=f"keep the first N robots of each scenario (default: {DEFAULT_ROBOTS} on the "
-        "default scenario, all robots of a named one)",
-    )
-    parser.add_argument("--runs", type=int, default=10, help="runs k per agent and scenario")
-    parser.add_argument("--seed", type=int, default=0, help="run r uses seed SEED + r")
-    parser.add_argument(
-        "--budget",
-        type=int,
-        help="objective evaluations per step for abc/de/pso (default: theirs, 2000)",
-    )
-    parser.add_argument(
-        "--goal-metric", choices=GOAL_METRICS, help="the planners' goal term (default euclidean)"
-    )
-    parser.add_argument(
-        "--warm-start",
-        choices=("on", "off"),
-        help="planners' initial populations: warm-started guesses (on, beyond the paper) "
-        "or uniform random (off, the paper's; the default, also for --suite paper)",
-    )
-    parser.add_argument(
-        "--protocol",
-        choices=PROTOCOLS,
-        help="what abc/de/pso share per step [recon]: the same objective evaluations "
-        "(equal-evaluations, the default) or the same generations/cycles at the same "
-        "population (equal-iterations; --set iterations=N, default derived: 19); with "
-        "--suite paper, unset means the suite's own choice",
-    )
-    parser.add_argument("--workers", type=int, default=1, help="parallel processes (or Ray CPUs)")
-    parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
-    parser.add_argument("--no-figures", action="store_true", help="skip figures and GIFs")
-    parser.add_argument(
-        "--suite", choices=("paper",), help="run the paper's experiments and write report.md"
-    )
-    parser.add_argument(
-        "--backend", choices=("local", "ray"), default="local", help="where runs are played"
-    )
-    parser.add_argument("--address", help="Ray cluster address (with --backend ray)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    return parser
-
 
 def _selected(args: argparse.Namespace) -> tuple[list[str], list[str]]:
-    """The agent names asked for (or the defaults) and notes on defaults left out."""
-    names = [n.strip() for item in (args.agents or []) for n in item.split(",") if n.strip()]
-    if names:
-        return names, []
+    """The agent specs asked for (or the defaults) and notes on defaults left out."""
+    specs = split_specs(args.agents or [])
+    if specs:
+        return specs, []
     defaults, notes = default_selection()
     return list(defaults), notes
 
 
+def _base_name(spec: str) -> str:
+    """The agent name of a spec, lower case for built-in names."""
+    name = spec.partition("@")[0].strip()
+    return name if ":" in name else name.lower()
+
+
 def _set_options(
-    parser: argparse.ArgumentParser, args: argparse.Namespace, names: Sequence[str]
+    parser: argparse.ArgumentParser, args: argparse.Namespace, specs: Sequence[str]
 ) -> dict[str, dict[str, Any]]:
-    """Per agent name, the ``--set`` and ``--model`` options it takes, parsed to type.
+    """Per agent spec, the ``--set`` and ``--model`` options it takes, parsed to type.
 
     Exits through ``parser.error`` for malformed text, a value of the wrong type, or an
     option that none of the selected agents has.
     """
-    offered = {name: agent_options(name.lower()) for name in names}
+    offered = {spec: agent_options(_base_name(spec)) for spec in specs}
     requested: list[tuple[str, str]] = []
     for item in args.options:
         key, equals, text = item.partition("=")
@@ -190,50 +91,57 @@ def _set_options(
         requested.append((key.strip(), text))
     if args.model is not None:
         requested.append(("model_path", str(args.model)))
-    chosen: dict[str, dict[str, Any]] = {name: {} for name in names}
+    chosen: dict[str, dict[str, Any]] = {spec: {} for spec in specs}
     for key, text in requested:
         flag = "--model" if key == "model_path" else f"--set {key}"
-        takers = [name for name in names if key in offered[name]]
+        takers = [spec for spec in specs if key in offered[spec]]
         if not takers:
             parser.error(f"{flag}: no selected agent has the option {key!r} "
-                         f"(agents: {', '.join(names)})")  # fmt: skip
-        for name in takers:
+                         f"(agents: {', '.join(specs)})")  # fmt: skip
+        for spec in takers:
             try:
-                chosen[name][key] = parse_option(key, text, offered[name][key][0])
+                chosen[spec][key] = parse_option(key, text, offered[spec][key][0])
             except ValueError as error:
                 parser.error(f"{flag}: {error}")
     return chosen
 
 
 def _legacy_options(args: argparse.Namespace) -> dict[str, Any]:
-    """``--budget``, ``--goal-metric``, ``--warm-start``, ``--protocol``: planners only.
+    """``--budget``, ``--goal-metric``, ``--warm-start``, ``--protocol`` given: planners only.
 
-    None values (flags not given) keep the planner's default.
+    Flags not given are left out (the planner's default stays).
     """
-    return {
+    given = {
         "budget": args.budget,
         "goal_metric": args.goal_metric,
-        "warm_start": _warm_start(args),
+        "warm_start": None if args.warm_start is None else _warm_start(args),
         "protocol": args.protocol,
     }
+    return {key: value for key, value in given.items() if value is not None}
 
 
 def _agents(
-    parser: argparse.ArgumentParser, args: argparse.Namespace, names: Sequence[str]
+    parser: argparse.ArgumentParser, args: argparse.Namespace, specs: Sequence[str]
 ) -> dict[str, AgentFactory]:
-    set_options = _set_options(parser, args, names)
+    """Each spec's recipe, keyed by its name in the results.
+
+    The name is the spec with the command-line options the agent takes appended
+    (``abc@c_team=100.0`` for ``--agents abc --set c_team=100``), so a table row shows
+    every non-default option of its agent.
+    """
+    set_options = _set_options(parser, args, specs)
     factories: dict[str, AgentFactory] = {}
-    for name in names:
-        options = dict(set_options[name])
-        offered = agent_options(name.lower())
-        for key, value in _legacy_options(args).items():
-            if key in offered and key not in options:
-                options[key] = value
+    for spec in specs:
+        offered = agent_options(_base_name(spec))
+        given = {k: v for k, v in {**_legacy_options(args), **set_options[spec]}.items()
+                 if k in offered}  # fmt: skip
         try:
-            factory = agent_factory(name, **options)
+            factory = agent_from_spec(spec, {"warm_start": False, **given})
         except ValueError as error:
             parser.error(str(error))
-        factories[factory.name] = factory
+        extra = ",".join(f"{k}={v}" for k, v in sorted(given.items()))
+        name = spec if not extra else spec + ("," if "@" in spec else "@") + extra
+        factories[name] = factory
     return factories
 
 
@@ -267,20 +175,31 @@ def _warm_start(args: argparse.Namespace) -> bool:
 def _tag(args: argparse.Namespace) -> str:
     """The configuration label of every record (part of a run's key).
 
-    The planner flags, then ``--set`` and ``--model``: a rerun with other options plays
-    its runs again instead of reusing the records of another configuration.
+    The planner flags, then ``--set``: a rerun with other options plays its runs again
+    instead of reusing the records of another configuration.
     """
     budget = "default" if args.budget is None else args.budget
     warm_text = "on" if _warm_start(args) else "off"
     extra = sorted(item.strip() for item in args.options)
-    if args.model is not None:
-        extra.append(f"model={args.model}")
     protocol = "" if args.protocol is None else f";protocol={args.protocol}"
     return (
         f"budget={budget};goal_metric={args.goal_metric or 'euclidean'};warm_start={warm_text}"
         + protocol
         + "".join(f";{item}" for item in extra)
     )
+
+
+def _tags(args: argparse.Namespace, factories: dict[str, AgentFactory]) -> dict[str, str]:
+    """Per agent, :func:`_tag` and the content digest of the model it loads, if any.
+
+    A rerun after ``train-rl`` rewrote the model plays that agent's runs again; the
+    other agents' records stay valid.
+    """
+    base = _tag(args)
+    return {
+        spec: base if digest is None else f"{base};model={digest}"
+        for spec, digest in model_digests(factories).items()
+    }
 
 
 def _headline(
@@ -301,11 +220,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``evaluate-agents`` with ``argv`` (default: the process's arguments).
 
     Returns:
-        The exit status (0 on success, figures skipped for want of matplotlib
-        included; argument errors exit with status 2).
+        The exit status: 0 on success (figures skipped for want of matplotlib
+        included), 1 for an error (one line on stderr; the traceback with ``--debug``),
+        130 after Ctrl-C (every finished run kept); argument errors exit with status 2.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    cwd_on_import_path()
+    try:
+        return _run(parser, args)
+    except KeyboardInterrupt:
+        log = args.out / "runs.jsonl"
+        print(f"\nevaluate-agents: interrupted; every finished run is kept in {log}: "
+              "rerun the same command to go on", file=sys.stderr)  # fmt: skip
+        return 130
+    except (ValueError, OSError, RuntimeError) as error:
+        if args.debug:
+            raise
+        print(f"evaluate-agents: error: {error} (--debug shows the traceback)", file=sys.stderr)
+        return 1
+
+
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """The command once its arguments parsed; see :func:`main`."""
     if args.runs < 1:
         parser.error("--runs: must be >= 1")
     if args.workers < 1:
@@ -313,13 +250,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.address and args.backend != "ray":
         parser.error("--address needs --backend ray")
     out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        parser.error(f"--out {out}: cannot create it ({error.strerror})")
     if args.suite == "paper":
         return _run_suite(parser, args, out)
-    names, notes = _selected(args)
-    factories = _agents(parser, args, names)
+    specs, notes = _selected(args)
+    factories = _agents(parser, args, specs)
     scenarios = _scenarios(parser, args)
+    tags = _tags(args, factories)
     print(_headline(factories, scenarios, args), flush=True)
+    for warning in unreachable_goals(scenarios):
+        print(f"warning: {warning}", flush=True)
     with RecordLog(out / "runs.jsonl") as log:
         results = evaluate(
             factories,
@@ -332,22 +275,54 @@ def main(argv: Sequence[str] | None = None) -> int:
             done=log.records,
             on_record=log,
             progress=not args.quiet,
-            tag=_tag(args),
+            tag=tags,
         )
     print(format_table(results))
-    write_csv(out / "runs.csv", results.table())
-    write_csv(out / "aggregates.csv", results.aggregates())
+    mine = out / (args.name or command_name(specs, scenarios, tags, args))
+    mine.mkdir(exist_ok=True)
+    write_csv(mine / "runs.csv", results.table())
+    write_csv(mine / "aggregates.csv", results.aggregates())
     figures = not args.no_figures
     if figures:
         try:
-            write_figures(results, out)
+            write_figures(results, mine, gifs=not args.no_gif, progress=not args.quiet)
         except ImportError as error:  # a core install: no matplotlib / pygame / pillow
             figures = False
             notes.insert(0, f"no figures: {VIZ_HINT}; {error}")
-    print(f"\nwrote {out}/runs.jsonl, runs.csv, aggregates.csv" + (", figures" if figures else ""))
+    shown = ", figures" + ("" if args.no_gif else " and GIFs") if figures else ""
+    print(f"\nwrote {out / 'runs.jsonl'} (every command's runs) and {mine}/: runs.csv, "
+          f"aggregates.csv{shown}")  # fmt: skip
+    notes += _metric_hints(results, factories, scenarios)
     if notes:
         print("note: " + "; ".join(notes))
     return 0
+
+
+def _metric_hints(
+    results: Any, factories: dict[str, AgentFactory], scenarios: Sequence[Scenario]
+) -> list[str]:
+    """A hint where a straight-line planner left robots on a map whose goals all reach.
+
+    Local minima of the straight-line distance (a concave obstacle, a doorway) hold
+    robots that the geodesic goal term brings home.
+    """
+    straight = {
+        spec
+        for spec, factory in factories.items()
+        if "goal_metric" in agent_options(factory.name)
+        and dict(factory.options).get("goal_metric", "euclidean") == "euclidean"
+    }
+    reachable = {s.name for s in scenarios if np.isfinite(ideal_path_lengths(s)).all()}
+    stuck = sorted({row["scenario"] for row in results.aggregates()
+                    if row["policy"] in straight and row["scenario"] in reachable
+                    and row["success_rate"] < 1.0})  # fmt: skip
+    if not stuck:
+        return []
+    return [
+        f"straight-line planners left robots on {', '.join(stuck)}: where obstacles form "
+        "local minima of the straight-line distance (a concave obstacle, a doorway), try "
+        "--goal-metric geodesic (or AGENT@goal_metric=geodesic)"
+    ]
 
 
 def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: Path) -> int:
@@ -362,7 +337,8 @@ def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: P
     if any("protocol" in options for options in set_options.values()):
         parser.error("--set protocol: with --suite paper, use --protocol")
     # The suite plays each of its protocols itself: the factories carry none.
-    shared = {k: v for k, v in _legacy_options(args).items() if k != "protocol"}
+    shared = {"warm_start": False, **_legacy_options(args)}
+    shared.pop("protocol", None)
     policies = {
         name.upper(): agent_factory(name, **{**shared, **set_options[name]})
         for name in ("abc", "de", "pso")

@@ -215,13 +215,18 @@ def _config_hints(cls: Any) -> dict[str, tuple[Any, Any]]:
 def agent_options(name: str) -> dict[str, tuple[Any, Any]]:
     """The options of built-in agent ``name``: option -> (type, default).
 
-    External agents (``module:Class``, entry points) take none: they are built with no
-    arguments. Options the table fixes (``rl-shield``'s ``shield``) are not offered, nor
-    any of an agent whose module needs a package that is not installed here.
+    An external agent (``module:Class``, an entry point) takes its ``__init__``'s
+    keyword parameters. Options the table fixes (``rl-shield``'s ``shield``) are not
+    offered, nor any of an agent whose module cannot be imported here.
     """
     spec = AGENTS.get(name)
     if spec is None:
-        return {}
+        if ":" not in name and name not in _entry_points():
+            return {}
+        try:
+            return _config_hints(_load(_external_target(name)))
+        except (ImportError, AttributeError, TypeError, NameError):
+            return {}  # _external says why when the agent is built
     try:
         target = _load(spec.target)
     except ImportError:  # its module needs a package not installed here (orca: pyrvo)
@@ -296,21 +301,29 @@ class AgentFactory:
         return f"{self.name}({', '.join(f'{k}={v}' for k, v in self.options)})"
 
 
-def _external(name: str) -> AgentFactory:
+def _external_target(name: str) -> str:
+    """``"module:Class"`` of an external agent name (itself, or its entry point's)."""
+    return name if ":" in name else _entry_points()[name]
+
+
+def _external(name: str, options: Mapping[str, Any]) -> AgentFactory:
     """The recipe of a ``module:Class`` or entry-point agent, checked by building it."""
-    target = name if ":" in name else _entry_points()[name]
+    target = _external_target(name)
     try:
-        agent = _load(target)()
+        agent = _load(target)(**options)
     except (ImportError, AttributeError) as error:
-        raise ValueError(f"agent {name!r}: cannot import {target} ({error})") from None
+        raise ValueError(
+            f"agent {name!r}: cannot import {target} ({error}); a module in the current "
+            "directory is found when evaluate-agents runs from it"
+        ) from None
     except TypeError as error:
-        raise ValueError(f"agent {name!r}: {target}() takes no arguments here ({error})") from None
+        raise ValueError(f"agent {name!r}: {target}(**{dict(options)}) failed ({error})") from None
     if not isinstance(agent, Policy):
         raise ValueError(
             f"agent {name!r}: {target}() is a {type(agent).__name__}, not an "
             "abc_env.policy.Policy (it needs reset(scenario, seed) and act(observations, view))"
         )
-    return AgentFactory(name, target)
+    return AgentFactory(name, target, tuple(sorted(options.items())))
 
 
 def agent_factory(name: str, **options: Any) -> AgentFactory:
@@ -320,21 +333,20 @@ def agent_factory(name: str, **options: Any) -> AgentFactory:
         name: a built-in name (case-insensitive, see :data:`AGENTS`), an entry-point
             name of :data:`ENTRY_POINT_GROUP`, or ``"module:Class"``.
         **options: options of the agent (see :func:`agent_options`), e.g.
-            ``budget=300, goal_metric="geodesic"``; None values keep the default.
+            ``budget=300, goal_metric="geodesic"``; a None value is passed as None
+            (``limit=None``: no scouts), so leave out an option to keep its default.
 
     Raises:
         ValueError: naming the valid agents for an unknown name, saying why a built-in
             agent is unavailable, naming an option the agent does not take, or the
             agent's own message for a bad value.
     """
-    given = {k: v for k, v in options.items() if v is not None}
+    given = dict(options)
     key = str(name).strip()
     if key.lower() in AGENTS:
         key = key.lower()
     elif ":" in key or key in _entry_points():
-        if given:
-            raise ValueError(f"agent {key!r}: takes no options (got {', '.join(given)})")
-        return _external(key)
+        return _external(key, given)
     else:
         raise ValueError(f"unknown agent {name!r}; valid agents: {', '.join(available_agents())}")
     reason = _unavailable(key, given)

@@ -107,26 +107,14 @@ def swarm_scenarios(
 def agent_from_spec(spec: str, model: str | None) -> Any:
     """The agent of ``spec`` (``name`` or ``name@option=value,...``) as evaluate-agents does.
 
-    ``rl`` and ``rl-shield`` load ``model``.
+    ``rl`` and ``rl-shield`` load ``model`` (None: the shipped one).
 
     Raises:
         ValueError: naming the spec for a malformed option, or the registry's message.
     """
-    from abc_env.agents.cli.registry import agent_factory, agent_options, parse_option
+    from abc_env.agents.cli.specs import agent_from_spec as from_spec
 
-    name, _, option_text = spec.partition("@")
-    hints = agent_options(name.strip().lower())
-    options: dict[str, Any] = {}
-    for item in filter(None, option_text.split(",")):
-        key, equals, value = item.partition("=")
-        key = key.strip()
-        if not equals or key not in hints:
-            raise ValueError(f"--agents {spec!r}: expected option=value with an option of "
-                             f"{name!r} ({', '.join(hints)}), got {item!r}")  # fmt: skip
-        options[key] = parse_option(key, value, hints[key][0])
-    if name in ("rl", "rl-shield"):
-        options.setdefault("model_path", model)
-    return agent_factory(name, **options)
+    return from_spec(spec, {} if model is None else {"model_path": model})
 
 
 def _model_env_kwargs(model: str | None) -> dict[str, Any]:
@@ -158,11 +146,17 @@ def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str],
             "scenarios": len(mine),
             "success": float(np.mean([a["success_rate"] for a in mine])),
             "steps": float(np.mean([a["steps"] for a in mine])),
-            "atpd": float(np.mean([a["atpd"] for a in mine])),
+            "atpd": _mean_or_none([a["atpd"] for a in mine]),
             "contacts": float(np.mean(contacts)),
             "ms_per_step": float(np.mean([a["plan_ms"] for a in mine])),
         })  # fmt: skip
     return rows
+
+
+def _mean_or_none(values: list[float | None]) -> float | None:
+    """The mean of the values that are not None (ATPD of finished runs), or None."""
+    known = [v for v in values if v is not None]
+    return float(np.mean(known)) if known else None
 
 
 def evaluate_heldout(
@@ -186,10 +180,14 @@ def with_atpd_ratios(rows: list[dict], reference: str = "abc") -> list[dict]:
     Rows without a ``reference`` row beside them get None.
     """
     base = {r["scenario"]: r["atpd"] for r in rows if r["agent"] == reference}
-    return [
-        {**r, "atpd_ratio": r["atpd"] / base[r["scenario"]] if base.get(r["scenario"]) else None}
-        for r in rows
-    ]
+
+    def ratio(row: dict) -> float | None:
+        reference_atpd = base.get(row["scenario"])
+        if not reference_atpd or row["atpd"] is None:
+            return None
+        return row["atpd"] / reference_atpd
+
+    return [{**r, "atpd_ratio": ratio(r)} for r in rows]
 
 
 def markdown(rows: list[dict]) -> str:
@@ -202,7 +200,8 @@ def markdown(rows: list[dict]) -> str:
     lines = ["| " + " | ".join(head) + " |", rule]
     for r in rows:
         cells = [str(r["scenario"])] * per_map
-        cells += [r["agent"], f"{100 * r['success']:.0f}%", f"{r['steps']:.1f}", f"{r['atpd']:.1f}"]
+        atpd = "-" if r["atpd"] is None else f"{r['atpd']:.1f}"
+        cells += [r["agent"], f"{100 * r['success']:.0f}%", f"{r['steps']:.1f}", atpd]
         if ratio:
             cells.append("" if r.get("atpd_ratio") is None else f"{r['atpd_ratio']:.2f}")
         cells += [f"{r['contacts']:.2f}", f"{r['ms_per_step']:.2f}"]

@@ -62,26 +62,33 @@ def test_cli_end_to_end_on_a_tiny_scenario(tiny, tmp_path, capsys):
     assert "pso" in printed
     records = read_jsonl(out / "runs.jsonl")
     assert sorted((r["policy"], r["run"]) for r in records) == [
-        ("abc", 0), ("abc", 1), ("pso", 0), ("pso", 1),
+        ("abc@budget=200", 0), ("abc@budget=200", 1), ("pso@budget=200", 0), ("pso@budget=200", 1),
     ]  # fmt: skip
     assert all(r["evaluations_per_step"] == 200 for r in records)
     assert all(r["scenario"] == "tiny" for r in records)
-    aggregates = (out / "aggregates.csv").read_text().splitlines()
+    (mine,) = [path for path in out.iterdir() if path.is_dir()]  # this command's folder
+    assert mine.name.startswith("abc+pso_tiny-")
+    assert f"{mine}/" in printed
+    aggregates = (mine / "aggregates.csv").read_text().splitlines()
     assert aggregates[0].startswith("policy,scenario,runs")
     assert len(aggregates) == 3
-    assert len((out / "runs.csv").read_text().splitlines()) == 5
+    assert len((mine / "runs.csv").read_text().splitlines()) == 5
     for name in ("map_tiny.pdf", "map_tiny.png", "autd_tiny.pdf", "autd_tiny.png"):
-        assert (out / name).stat().st_size > 1000
-    for agent in ("abc", "pso"):
-        assert (out / f"episode_tiny_{agent}.gif").read_bytes()[:6] == b"GIF89a"
-    assert not list(out.glob(".*.tmp"))
+        assert (mine / name).stat().st_size > 1000
+    for agent in ("abc@budget=200", "pso@budget=200"):
+        assert (mine / f"episode_tiny_{agent}.gif").read_bytes()[:6] == b"GIF89a"
+    assert not list(out.rglob(".*.tmp"))
     # the same command again: every run is already there, nothing is replayed
     before = (out / "runs.jsonl").read_bytes()
     assert main(command(200, "--no-figures")) == 0
     assert (out / "runs.jsonl").read_bytes() == before
-    # a different budget is a different configuration: its runs are played
+    # a different budget is a different configuration: its runs are played, and its
+    # tables go to a folder of their own (the first command's stay as they were)
+    first_tables = (mine / "aggregates.csv").read_bytes()
     assert main(command(100, "--no-figures")) == 0
     assert len(read_jsonl(out / "runs.jsonl")) == 8
+    assert (mine / "aggregates.csv").read_bytes() == first_tables
+    assert len([path for path in out.iterdir() if path.is_dir()]) == 2
 
 
 def test_unknown_agent_and_scenario_list_the_valid_names(tmp_path, capsys):
@@ -208,7 +215,8 @@ def test_first_line_says_the_randomness_and_protocol(tiny, tmp_path, capsys):
     assert main(argv) == 0
     first = capsys.readouterr().out.splitlines()[0]
     assert first == (
-        "evaluate-agents: abc, de on tiny (2 robots), k = 1 seeds, uniform random initial "
+        "evaluate-agents: abc@budget=200, de@budget=200 on tiny (2 robots), k = 1 seeds, "
+        "uniform random initial "
         "populations (the paper's), protocol equal-evaluations; --warm-start on to change"
     )
     records = read_jsonl(tmp_path / "runs.jsonl")
@@ -218,4 +226,6 @@ def test_first_line_says_the_randomness_and_protocol(tiny, tmp_path, capsys):
     assert "warm-started initial populations (beyond the paper), protocol equal-iterations" in first
     records = [r for r in read_jsonl(tmp_path / "runs.jsonl") if "protocol=" in r["tag"]]
     # --budget 200 with 50 members: 1 iteration; DE (1 + 1) x 50 + 64 scan rows
-    assert {r["policy"]: r["evaluations_per_step"] for r in records}["de"] == 164.0
+    assert {r["policy"].partition("@")[0]: r["evaluations_per_step"] for r in records}[
+        "de"
+    ] == 164.0

@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -10,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from abc_env.agents.cli.evaluate import main
+from abc_env.agents.cli.outputs import file_digest
 from abc_env.agents.cli.registry import AGENTS, agent_factory, agent_options, parse_option
 from abc_env.agents.objective.config import ObjectiveConfig
 from abc_env.agents.optimizers.abc import ABCConfig
@@ -109,7 +111,11 @@ def test_set_reaches_every_agent_that_has_the_option(tiny, tmp_path, capsys):
             "--out", str(out), "--quiet", "--no-figures"]  # fmt: skip
     assert main(argv) == 0
     records = read_jsonl(out / "runs.jsonl")
-    assert {r["policy"] for r in records} == {"abc", "greedy"}
+    # each row names the options its agent took
+    assert {r["policy"] for r in records} == {
+        "abc@budget=200,c_obs=5000.0,c_team=100.0,margin=0.2",
+        "greedy@margin=0.2",
+    }
     assert all(r["tag"].endswith(";c_obs=5000;c_team=100;margin=0.2") for r in records)
     factory = agent_factory("abc", c_team=100.0, c_obs=5000.0, budget=200)
     assert factory().objective_config.c_team == 100.0
@@ -186,19 +192,46 @@ def test_entry_point_agents_are_offered_by_name(tiny, tmp_path):
 def test_rl_shield_and_model(tiny, tmp_path, capsys):
     pytest.importorskip("torch")
     pytest.importorskip("stable_baselines3")
-    from abc_env.agents.rl.policy import DEFAULT_MODEL
+    from abc_env.agents.rl.policy import DEFAULT_MODEL, sidecar_path
 
     out = tmp_path / "out"
     argv = ["--agents", "rl,rl-shield", "--model", str(DEFAULT_MODEL), "--scenario",
             str(tiny), "--runs", "1", "--out", str(out), "--quiet", "--no-figures"]  # fmt: skip
     assert main(argv) == 0
     records = read_jsonl(out / "runs.jsonl")
-    assert sorted(r["policy"] for r in records) == ["rl", "rl-shield"]
-    assert all(r["tag"].endswith(f";model={DEFAULT_MODEL}") for r in records)
+    assert sorted(r["policy"].partition("@")[0] for r in records) == ["rl", "rl-shield"]
+    digest = file_digest(DEFAULT_MODEL, sidecar_path(DEFAULT_MODEL))
+    assert all(r["tag"].endswith(f";model={digest}") for r in records)
     assert agent_factory("rl-shield")().shield is True
     assert agent_factory("rl")().shield is False
     with pytest.raises(ValueError, match="no trained model at"):
         agent_factory("rl", model_path=tmp_path / "missing.zip")
+
+
+def test_a_retrained_model_is_played_again_into_the_same_out(tiny, tmp_path):
+    """Records are keyed on the model's content, not its path: no stale reuse."""
+    pytest.importorskip("torch")
+    pytest.importorskip("stable_baselines3")
+    from abc_env.agents.rl.policy import DEFAULT_MODEL, sidecar_path
+
+    model = tmp_path / "model.zip"
+    shutil.copy(DEFAULT_MODEL, model)
+    shutil.copy(sidecar_path(DEFAULT_MODEL), sidecar_path(model))
+    out = tmp_path / "out"
+    argv = ["--agents", "rl,greedy", "--model", str(model), "--scenario", str(tiny),
+            "--runs", "1", "--out", str(out), "--quiet", "--no-figures"]  # fmt: skip
+    assert main(argv) == 0
+    assert main(argv) == 0  # the same model: nothing played again
+    assert len(read_jsonl(out / "runs.jsonl")) == 2
+    sidecar = sidecar_path(model)
+    sidecar.write_text(sidecar.read_text() + "\n")  # "retrained": other bytes, same path
+    assert main(argv) == 0
+    played = [r["policy"] for r in read_jsonl(out / "runs.jsonl")]
+    assert sorted(played) == [
+        "greedy",
+        "rl@model_path=" + str(model),
+        "rl@model_path=" + str(model),
+    ]
 
 
 NO_VIZ = textwrap.dedent("""
@@ -236,6 +269,8 @@ def test_core_install_finishes_without_matplotlib_or_torch(tiny, tmp_path):
     assert last.startswith("note: no figures: figures need the viz extra")
     assert "rl left out (torch is not installed" in last
     records = read_jsonl(out / "runs.jsonl")
-    assert sorted({r["policy"] for r in records}) == ["abc", "de", "greedy", "pso"]
+    assert sorted({r["policy"] for r in records}) == [
+        "abc@budget=100", "de@budget=100", "greedy", "pso@budget=100",
+    ]  # fmt: skip
     assert not list(out.glob("*.png"))
     assert json.loads((out / "runs.jsonl").read_text().splitlines()[0])["run"] == 0

@@ -8,6 +8,7 @@ trip serves many robots. :class:`LocalWorker` and :class:`RemoteWorker` share th
 
 from __future__ import annotations
 
+import signal
 from typing import Any
 
 from stable_baselines3.common.vec_env.base_vec_env import (
@@ -50,6 +51,8 @@ def _serve(copies: list[WorldCopy], command: str, data: Any) -> Any:
 
 def _worker_main(remote: Any, parent_remote: Any, build: CloudpickleWrapper) -> None:
     parent_remote.close()
+    # Ctrl-C is the trainer's: it saves a checkpoint through these workers, then closes them.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     copies: list[WorldCopy] = build.var
     while True:
         try:

@@ -48,6 +48,7 @@ import contextlib
 import importlib.util
 import io
 import json
+import os
 import signal
 import sys
 import threading
@@ -336,6 +337,26 @@ def train(config: TrainConfig) -> dict[str, Path]:
     return _train(config)[0]
 
 
+RUN_FILES = ("model.zip", "checkpoint.json", "episodes.csv", "vecnormalize.pkl")
+"""Files whose presence says an ``out_dir`` holds a run."""
+
+
+def _refuse_to_replace(config: TrainConfig, out_dir: Path) -> None:
+    """Raise unless a fresh start in ``out_dir`` replaces nothing (or ``--overwrite``).
+
+    Raises:
+        ValueError: naming the directory and the run files it holds.
+    """
+    if config.resume or config.overwrite:
+        return
+    held = [name for name in RUN_FILES if (out_dir / name).exists()]
+    if held:
+        raise ValueError(
+            f"--out-dir {out_dir}: holds a run already ({', '.join(held)}); --resume to "
+            "continue it, --overwrite to replace it, or another --out-dir"
+        )
+
+
 def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
     """:func:`train`, and whether it was interrupted."""
     out_dir = Path(config.out_dir)
@@ -344,6 +365,7 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
     manifest_path = out_dir / "checkpoint.json"
     if config.resume and not manifest_path.is_file():
         raise FileNotFoundError(f"--resume: no checkpoint at {manifest_path}")
+    _refuse_to_replace(config, out_dir)
 
     vec_env = SlotVecEnv(
         config.curriculum,
@@ -404,13 +426,18 @@ def main(args: Sequence[str] | TrainConfig | None = None) -> list[dict[str, Path
         The paths each run wrote (see :func:`train`), in seed order.
     """
     configs = [args] if isinstance(args, TrainConfig) else parse_runs(args)
+    return _train_all(configs)[0]
+
+
+def _train_all(configs: Sequence[TrainConfig]) -> tuple[list[dict[str, Path]], bool]:
+    """Each run's paths, and whether Ctrl-C stopped them (the remaining seeds too)."""
     runs = []
     for config in configs:
         paths, interrupted = _train(config)
         runs.append(paths)
-        if interrupted:  # Ctrl-C stops the remaining seeds too
-            break
-    return runs
+        if interrupted:
+            return runs, True
+    return runs, False
 
 
 def _pickled(env: MaskedVecNormalize) -> bytes:
@@ -420,14 +447,25 @@ def _pickled(env: MaskedVecNormalize) -> bytes:
 
 
 def cli(args: Sequence[str] | None = None) -> None:
-    """Console-script entry point: ``train-rl [FLAGS]`` or ``train-rl compare RUN_DIR...``."""
-    args = sys.argv[1:] if args is None else list(args)
-    if args[:1] == ["compare"]:
-        from abc_env.train.compare import main as compare
+    """Console-script entry point: ``train-rl [FLAGS]`` or ``train-rl compare RUN_DIR...``.
 
-        compare(args[1:])
-        return
-    main(args)
+    Exits 1 with one line on stderr for a bad configuration or a missing file (the
+    traceback with ``ABC_ENV_DEBUG=1``), 130 after Ctrl-C (the checkpoint written).
+    """
+    args = sys.argv[1:] if args is None else list(args)
+    try:
+        if args[:1] == ["compare"]:
+            from abc_env.train.compare import main as compare
+
+            compare(args[1:])
+            return
+        if _train_all(parse_runs(args))[1]:
+            sys.exit(130)
+    except (ValueError, OSError) as error:
+        if os.environ.get("ABC_ENV_DEBUG"):
+            raise
+        print(f"train-rl: error: {error}", file=sys.stderr)
+        sys.exit(1)
 
 
 if __name__ == "__main__":

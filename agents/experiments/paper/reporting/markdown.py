@@ -14,8 +14,14 @@ def md_row(*cells: object) -> str:
 
 
 def ci_text(row: dict[str, Any], metric: str, digits: int = 1) -> str:
-    """``mean [low, high]`` of an aggregate row's metric (the mean alone without bounds)."""
+    """``mean [low, high]`` of an aggregate row's metric.
+
+    The mean alone without bounds; ``-`` for a metric with no value (ATPD when no run
+    finished).
+    """
     mean, low, high = row[metric], row[f"{metric}_low"], row[f"{metric}_high"]
+    if mean is None:
+        return "-"
     if math.isnan(low):
         return f"{mean:.{digits}f}"
     return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"

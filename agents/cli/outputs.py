@@ -1,0 +1,102 @@
+"""What ``evaluate-agents`` names and checks around its runs.
+
+A command's output folder, the digests of the models its agents load, and the goals of
+its scenarios that no path reaches.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import importlib
+import json
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from abc_env.agents.cli.registry import AGENTS, AgentFactory
+from abc_env.metrics import ideal_path_lengths
+from abc_env.scenarios.scenario import Scenario
+
+__all__ = ["command_name", "file_digest", "model_digests", "unreachable_goals"]
+
+_NAME_LIMIT = 60
+"""Characters of a command's readable name before its hash."""
+
+
+def file_digest(*paths: Path) -> str:
+    """The first 12 hex digits of the SHA-256 of the files' bytes, in order.
+
+    Raises:
+        OSError: a file cannot be read.
+    """
+    digest = hashlib.sha256()
+    for path in paths:
+        digest.update(Path(path).read_bytes())
+    return digest.hexdigest()[:12]
+
+
+def model_digests(factories: Mapping[str, AgentFactory]) -> dict[str, str | None]:
+    """Per agent, the digest of the model and sidecar it loads, or None if it loads none.
+
+    An agent loads a model when it is built from the ``rl`` table row's class (its
+    ``model_path`` option, default the shipped model).
+
+    Raises:
+        ValueError: naming the agent, for a model or sidecar that cannot be read.
+    """
+    digests: dict[str, str | None] = {}
+    for spec, factory in factories.items():
+        if factory.target != AGENTS["rl"].target:
+            digests[spec] = None
+            continue
+        rl = importlib.import_module("abc_env.agents.rl.policy")
+        path = dict(factory.options).get("model_path") or rl.DEFAULT_MODEL
+        try:
+            digests[spec] = file_digest(Path(path), rl.sidecar_path(path))
+        except OSError as error:
+            raise ValueError(f"agent {spec!r}: cannot read its model {path} ({error})") from None
+    return digests
+
+
+def command_name(
+    specs: Sequence[str],
+    scenarios: Sequence[Scenario],
+    tags: Mapping[str, str],
+    args: argparse.Namespace,
+) -> str:
+    """The folder of one command's tables and figures: readable, then a hash of it all.
+
+    ``abc+greedy_paper_o4_n6-1a2b3c4d``: the agents and scenarios (cut to a readable
+    length), then 8 hex digits of everything that changes the results (agents with
+    their options, scenarios' contents, runs, seed, every tag), so two commands into one
+    ``--out`` never overwrite each other's files, and rerunning one rewrites its own.
+    """
+    readable = "+".join(specs) + "_" + "+".join(s.name for s in scenarios)
+    readable = re.sub(r"[^A-Za-z0-9_.+=-]+", "-", readable)[:_NAME_LIMIT].strip("-")
+    content = {
+        "agents": list(specs),
+        "scenarios": [s.to_dict() for s in scenarios],
+        "runs": args.runs,
+        "seed": args.seed,
+        "tags": dict(sorted(tags.items())),
+    }
+    digest = hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:8]
+    return f"{readable}-{digest}"
+
+
+def unreachable_goals(scenarios: Sequence[Scenario]) -> list[str]:
+    """One line per robot whose goal no collision-free path reaches (its runs will fail)."""
+    lines = []
+    for scenario in scenarios:
+        ideal = ideal_path_lengths(scenario)
+        for robot in np.flatnonzero(~np.isfinite(ideal)):
+            goal = ", ".join(f"{v:g}" for v in scenario.goals[robot])
+            lines.append(
+                f"{scenario.name}: robot_{robot}'s goal ({goal}) cannot be reached from its "
+                f"start (no obstacle-free path for a disc of radius {scenario.robot_radius:g}); "
+                "its runs are recorded as failed, with null ATPD"
+            )
+    return lines
