@@ -8,17 +8,18 @@ configuration is labelled by the fields in which the configurations differ
 (``observation=neighbour_goals``), or by its algorithm when there is only one.
 
 Curves. Every run's robot episodes are binned by the sample (slot step) at which they
-ended, on ``--bins`` equal bins from 0 to the configuration's shortest run; in each bin a
-run contributes the mean success, contacts and return of its episodes. Across the
-configuration's S seeds each bin shows the mean and the 95% Student t-interval
-``mean ± t(0.975, S - 1) * sd / sqrt(S)`` (sd with ddof 1; no band for a single seed or
-a bin fewer than two seeds reach).
+ended, on ``--bins`` equal bins from 0 to the shortest run of all (the range every run
+reached, printed); in each bin a run contributes the mean success, contacts and return
+of its episodes. Across the configuration's S seeds (one run per seed: two runs of one
+seed in a configuration are refused) each bin shows the mean and a 95% percentile
+bootstrap interval of the mean over the seeds, within the metric's range (no band for a
+single seed or a bin fewer than two seeds reach).
 
 Held-out table. Each run's model plays the held-out protocol of :mod:`train.heldout`
 (the same maps for every run: ``random_scenario(robots, obstacles, seed)`` for seeds
 ``0 .. count - 1``, which training never sees); the table gives each configuration's
-mean and 95% t-interval across its seeds of the per-run success, contacts per episode,
-steps and ATPD.
+mean and 95% bootstrap interval across its seeds of the per-run success, contacts per
+episode, steps and ATPD.
 
 Outputs in ``--out-dir``: ``compare.png`` (the curves), ``compare.md`` (the table) and
 ``compare.json`` (both, as numbers). Example::
@@ -39,13 +40,20 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from abc_env.agents.experiments.heldout import evaluate_heldout, heldout_scenarios
 from abc_env.files import atomic_write_text
 from abc_env.train.config import NOT_CONFIGURATION
 
-__all__ = ["CURVE_METRICS", "Run", "group_runs", "load_run", "main", "t_interval"]
+__all__ = [
+    "CURVE_METRICS",
+    "Run",
+    "common_samples",
+    "group_runs",
+    "load_run",
+    "main",
+    "seed_interval",
+]
 
 CURVE_METRICS = {"success": 3, "contacts": 4, "return": 1}
 """Curve name -> column of ``episodes.csv`` (timesteps, return, length, success, contacts)."""
@@ -107,10 +115,22 @@ def load_run(path: str | Path) -> Run:
 
 
 def group_runs(runs: Sequence[Run]) -> dict[str, list[Run]]:
-    """Runs by configuration, labelled by what tells the configurations apart."""
+    """Runs by configuration, labelled by what tells the configurations apart.
+
+    Raises:
+        ValueError: naming both directories, for two runs of one seed in one
+            configuration (a seed is one sample; two of them are not two seeds).
+    """
     groups: dict[tuple, list[Run]] = {}
     for run in runs:
-        groups.setdefault(run.key, []).append(run)
+        group = groups.setdefault(run.key, [])
+        twin = next((r for r in group if r.config.get("seed") == run.config.get("seed")), None)
+        if twin is not None:
+            raise ValueError(
+                f"{twin.path} and {run.path}: two runs of seed {run.config.get('seed')} in "
+                "one configuration; compare one run per seed (train-rl --seeds ...)"
+            )
+        group.append(run)
     keys = list(groups)
     varying = sorted({
         name for key in keys for name, value in key if any((name, value) not in k for k in keys)
@@ -124,8 +144,16 @@ def group_runs(runs: Sequence[Run]) -> dict[str, list[Run]]:
     return labelled
 
 
-def t_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, ...]:
-    """Mean and t-interval across seeds, per column, ignoring NaNs.
+BOOTSTRAP_RESAMPLES = 4000
+"""Resamples of the seeds behind each interval (drawn from a fixed generator)."""
+
+
+def seed_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, ...]:
+    """Mean and percentile-bootstrap interval across seeds, per column, ignoring NaNs.
+
+    The interval resamples the seeds with replacement (:data:`BOOTSTRAP_RESAMPLES`
+    times, a fixed generator) and takes the percentiles of the resampled means, so it
+    stays within the range the values can take (a success rate within [0, 1]).
 
     Args:
         values: (S, B) one row per seed.
@@ -138,14 +166,16 @@ def t_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray
     values = np.asarray(values, dtype=np.float64).reshape(len(values), -1)
     seeds = np.sum(~np.isnan(values), axis=0)
     mean = np.full(values.shape[1], np.nan)
-    half = np.full(values.shape[1], np.nan)
-    some, several = seeds > 0, seeds > 1
-    mean[some] = np.nanmean(values[:, some], axis=0)
-    if several.any():
-        sd = np.nanstd(values[:, several], axis=0, ddof=1)
-        quantile = stats.t.ppf(0.5 + confidence / 2.0, seeds[several] - 1)
-        half[several] = quantile * sd / np.sqrt(seeds[several])
-    return mean, mean - half, mean + half, seeds
+    low, high = mean.copy(), mean.copy()
+    rng = np.random.default_rng(0)
+    tail = 50.0 * (1.0 - confidence)
+    for column in np.flatnonzero(seeds > 0):
+        known = values[~np.isnan(values[:, column]), column]
+        mean[column] = known.mean()
+        if len(known) > 1:
+            means = rng.choice(known, (BOOTSTRAP_RESAMPLES, len(known))).mean(axis=1)
+            low[column], high[column] = np.percentile(means, [tail, 100.0 - tail])
+    return mean, low, high, seeds
 
 
 def binned(run: Run, edges: np.ndarray) -> dict[str, np.ndarray]:
@@ -162,15 +192,23 @@ def binned(run: Run, edges: np.ndarray) -> dict[str, np.ndarray]:
     return curves
 
 
+def common_samples(groups: dict[str, list[Run]]) -> int:
+    """The samples every run reached: the curves' common range ends here."""
+    return min(run.timesteps for runs in groups.values() for run in runs)
+
+
 def curves(groups: dict[str, list[Run]], bins: int) -> dict[str, dict[str, Any]]:
-    """Per configuration: bin centres and each metric's mean and band across seeds."""
+    """Per configuration: bin centres and each metric's mean and band across seeds.
+
+    Every configuration is binned on the same range, 0 to :func:`common_samples`.
+    """
     out: dict[str, dict[str, Any]] = {}
+    edges = np.linspace(0.0, common_samples(groups), bins + 1)
     for label, runs in groups.items():
-        edges = np.linspace(0.0, min(run.timesteps for run in runs), bins + 1)
         per_run = [binned(run, edges) for run in runs]
         entry: dict[str, Any] = {"samples": 0.5 * (edges[:-1] + edges[1:]), "seeds": len(runs)}
         for name in CURVE_METRICS:
-            mean, low, high, _ = t_interval(np.stack([c[name] for c in per_run]))
+            mean, low, high, _ = seed_interval(np.stack([c[name] for c in per_run]))
             entry[name] = {"mean": mean, "low": low, "high": high}
         out[label] = entry
     return out
@@ -192,18 +230,21 @@ def heldout_table(groups: dict[str, list[Run]], options: argparse.Namespace) -> 
         row = {"configuration": label, "seeds": len(runs),
                "samples": min(run.timesteps for run in runs)}  # fmt: skip
         for name in TABLE_METRICS:
-            mean, low, high, _ = t_interval(np.array([[r[name]] for r in per_run]))
+            runs_values = [np.nan if r[name] is None else float(r[name]) for r in per_run]
+            mean, low, high, _ = seed_interval(np.array(runs_values)[:, None])
             row[name] = {"mean": float(mean[0]), "low": float(low[0]), "high": float(high[0]),
-                         "runs": [float(r[name]) for r in per_run]}  # fmt: skip
+                         "runs": runs_values}  # fmt: skip
         rows.append(row)
     return rows
 
 
 def markdown(rows: list[dict], options: argparse.Namespace) -> str:
-    """The held-out table: mean [95% t-interval] across seeds."""
+    """The held-out table: mean [95% bootstrap interval] across seeds."""
 
     def cell(value: dict, scale: float = 1.0, digits: int = 2) -> str:
         mean, low, high = (scale * value[k] for k in ("mean", "low", "high"))
+        if np.isnan(mean):
+            return "-"
         if np.isnan(low):
             return f"{mean:.{digits}f}"
         return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
@@ -211,7 +252,7 @@ def markdown(rows: list[dict], options: argparse.Namespace) -> str:
     lines = [
         f"Held-out: {options.heldout_count} random maps, {options.robots} robots, "
         f"{options.obstacles} obstacles (seeds 0-{options.heldout_count - 1}); "
-        "mean [95% t-interval] across seeds.",
+        "mean [95% bootstrap interval] across seeds (one run per seed).",
         "",
         "| configuration | seeds | samples | success % | contacts / episode | steps | ATPD |",
         "|---|---:|---:|---:|---:|---:|---:|",
@@ -256,6 +297,8 @@ def main(args: Sequence[str] | None = None) -> dict[str, Path]:
         parser.error("--bins and --heldout-count must be >= 1")
     groups = group_runs([load_run(path) for path in options.runs])
     data = curves(groups, options.bins)
+    print(f"train-rl compare: curves over 0-{common_samples(groups)} samples, the range every "
+          "run reached")  # fmt: skip
     rows = heldout_table(groups, options)
     options.out_dir.mkdir(parents=True, exist_ok=True)
     paths = {name: options.out_dir / f"compare.{ext}"

@@ -21,6 +21,7 @@ from abc_env.envs.infos import agent_infos, check_info_layout
 from abc_env.envs.observations import ObservationModel
 from abc_env.envs.rewards import REWARD_TERMS, RewardWeights, reward_terms
 from abc_env.scenarios.files import load_scenario
+from abc_env.scenarios.procedural import scenario_generator
 from abc_env.scenarios.scenario import Scenario
 from abc_env.world.physics import CONTACT_KINDS, PhysicsWorld
 from abc_env.world.view import WorldView
@@ -97,8 +98,13 @@ class MultiRobotEnv(ParallelEnv):
 
     **Arguments.**
         scenario: a built-in map name (``abc_env.BUILTIN_SCENARIOS``), a TOML/JSON
-            path or a :class:`~abc_env.scenarios.scenario.Scenario`.
-        n_robots: keep the first ``n_robots`` robots of the scenario.
+            path, a :class:`~abc_env.scenarios.scenario.Scenario`, or a procedural
+            name (``"random"``, ``"crossing"``: a new map at each reset, see
+            :mod:`abc_env.scenarios.procedural`).
+        n_robots: keep the first ``n_robots`` robots of the scenario (required, the
+            robots of every map, for a procedural one).
+        n_obstacles, scenario_options: a procedural scenario's obstacle count and
+            generator keywords (``width``, ``layout``, ...).
         render_mode: None, ``"rgb_array"`` ((H, W, 3) uint8 frames) or ``"human"``
             (a pygame window; needs the ``viz`` extra).
         lidar_rays, lidar_range, k_nearest: the observation's lidar and neighbours.
@@ -146,6 +152,8 @@ class MultiRobotEnv(ParallelEnv):
         info_layout: str = "flat",
         action_mode: str = "heading",
         observation: str = "base",
+        n_obstacles: int | None = None,
+        scenario_options: Mapping[str, Any] | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -166,7 +174,9 @@ class MultiRobotEnv(ParallelEnv):
         ):  # fmt: skip
             raise ValueError(f"max_cycles: expected an integer >= 1 or None, got {max_cycles!r}")
         self.max_cycles = None if max_cycles is None else int(max_cycles)
-        self._set_scenario(load_scenario(scenario, n_robots))
+        self._generator = scenario_generator(scenario, n_robots, n_obstacles, scenario_options)
+        first = self._generator.draw(0) if self._generator else load_scenario(scenario, n_robots)
+        self._set_scenario(first)
         self.agents: list[str] = []
         self._world: PhysicsWorld | None = None
         self._renderer: Any = None
@@ -213,7 +223,8 @@ class MultiRobotEnv(ParallelEnv):
         Args:
             seed: seeds ``self.np_random`` (the dynamics themselves are deterministic).
             options: ``{"scenario": name | path | Scenario}`` plays another scenario with
-                the same number of robots from now on; other keys are ignored.
+                the same number of robots from now on; other keys are ignored. A
+                procedural env draws a new map otherwise (``seed``'s, or the next one).
 
         Returns:
             ``(observations, infos)`` for every agent.
@@ -228,6 +239,8 @@ class MultiRobotEnv(ParallelEnv):
                     f"{self.scenario.n_robots} agents; build a new env instead"
                 )
             self._set_scenario(scenario)
+        elif self._generator is not None:
+            self._set_scenario(self._generator.for_reset(seed, self.np_random))
         n = self.scenario.n_robots
         self._world = PhysicsWorld(self.scenario)
         self._velocities = np.zeros((n, 2))

@@ -88,9 +88,21 @@ class ProcessRunner:
             mp_context=context,
             initializer=_leave_interrupts_to_the_parent,
         )
+        waiting = iter(tasks)
+        futures: dict[Future, RunTask] = {}
+        pending: set[Future] = set()
+
+        def top_up() -> None:  # a few runs queued per worker, not all of them at once
+            while len(pending) < _QUEUED_PER_WORKER * self.workers:
+                task = next(waiting, None)
+                if task is None:
+                    return
+                future = pool.submit(play_task, task)
+                futures[future] = task
+                pending.add(future)
+
         try:
-            futures = {pool.submit(play_task, task): task for task in tasks}
-            pending: set[Future] = set(futures)
+            top_up()
             delivered = 0
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -102,6 +114,7 @@ class ProcessRunner:
                         delivered += 1
                 if failed:
                     raise _failure(failed, futures, delivered)
+                top_up()
         except KeyboardInterrupt:
             # Ctrl-C: the runs in flight are dropped whole (never half recorded).
             for process in list(getattr(pool, "_processes", {}).values()):
@@ -110,6 +123,10 @@ class ProcessRunner:
             raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+
+
+_QUEUED_PER_WORKER = 2
+"""Runs submitted ahead per worker process."""
 
 
 def _leave_interrupts_to_the_parent() -> None:

@@ -92,15 +92,29 @@ def _place_robots(
     """Draw starts, then goals: 2a from obstacles and walls, 3a from each other.
 
     Raises:
-        ValueError: if a point cannot be placed in 10,000 draws.
+        ValueError: if a point cannot be placed in 10,000 draws, or the placement
+            rejects :data:`PLACEMENT_REJECTIONS` draws in all, naming how many robots it
+            placed (the densest count this world took).
     """
+    rejected = 0
 
     def clear_point(taken: list[np.ndarray]) -> np.ndarray:
-        for _ in range(10_000):
+        nonlocal rejected
+        near = np.array(taken).reshape(-1, 2)
+        for _ in range(10_000 if rejected <= PLACEMENT_REJECTIONS else 0):
             point = rng.uniform([2 * a, 2 * a], [width - 2 * a, height - 2 * a])
-            if is_clear(point, taken, polygons, a):
+            if _is_clear(point, near, polygons, a):
                 return np.round(point, 3)
-        raise ValueError(f"n_robots: could not place {n_robots} robots in this world")
+            rejected += 1
+            if rejected > PLACEMENT_REJECTIONS:
+                break
+        placed = len(goals) if len(starts) == n_robots else 0
+        raise ValueError(
+            f"n_robots: could not place {n_robots} robots in this {width:g} x {height:g} "
+            f"world with {len(polygons)} obstacles (starts and goals 3 radii apart, goals "
+            f"{min_start_goal_distance:g} from their starts): {len(starts)} starts and "
+            f"{placed} goals placed; try fewer robots or a larger world"
+        )
 
     starts: list[np.ndarray] = []
     goals: list[np.ndarray] = []
@@ -111,8 +125,22 @@ def _place_robots(
             goal = clear_point(goals + [s for j, s in enumerate(starts) if j != index])
             if np.linalg.norm(goal - starts[index]) >= min_start_goal_distance:
                 break
+            rejected += 1
         goals.append(goal)
     return starts, goals
+
+
+PLACEMENT_REJECTIONS = 3_000
+"""Rejected draws (points too close, goals too near their starts) after which
+:func:`random_scenario` gives up on a crowded world; far above what a map it can draw
+needs, so only a world too small for its robots reaches it."""
+
+
+def _is_clear(point: np.ndarray, near: np.ndarray, polygons: list[np.ndarray], a: float) -> bool:
+    """:func:`is_clear` with the taken points as one (k, 2) array."""
+    if len(near) and (np.linalg.norm(point - near, axis=1) < 3 * a).any():
+        return False
+    return all(geometry.point_polygon_distance(point[None], p)[0] >= 2 * a for p in polygons)
 
 
 def random_scenario(

@@ -1,14 +1,13 @@
-"""train-rl compare: configurations, seed intervals (checked against scipy), figure, table."""
+"""train-rl compare: configurations, seed intervals, figure, table."""
 
 import json
 import math
 
 import numpy as np
 import pytest
-from scipy import stats
 
 from abc_env.train import compare
-from abc_env.train.compare import group_runs, load_run, t_interval
+from abc_env.train.compare import group_runs, load_run, seed_interval
 from abc_env.train.sb3.trainer import cli, main
 
 TINY_RUN = [
@@ -19,19 +18,25 @@ TINY_RUN = [
 ]  # fmt: skip
 
 
-def test_t_interval_is_scipys():
+def test_seed_interval_stays_within_the_metrics_range():
     values = np.array([[0.2, 1.0, np.nan], [0.6, 3.0, 5.0], [0.7, 2.0, np.nan]])
-    mean, low, high, seeds = t_interval(values)
+    mean, low, high, seeds = seed_interval(values)
     assert seeds.tolist() == [3, 3, 1]
-    for column in range(2):
-        column_values = values[:, column]
-        expected = stats.t.interval(0.95, 2, loc=column_values.mean(),
-                                    scale=stats.sem(column_values))  # fmt: skip
-        assert (low[column], high[column]) == pytest.approx(expected, rel=1e-12)
-    # by hand: t(0.975, 2) = 4.302652729911275
-    sd = np.std([0.2, 0.6, 0.7], ddof=1)
-    assert high[0] - mean[0] == pytest.approx(4.302652729911275 * sd / math.sqrt(3))
+    assert mean[:2] == pytest.approx([0.5, 2.0])
+    assert 0.2 <= low[0] < mean[0] < high[0] <= 0.7  # resampled means of the seeds
     assert mean[2] == 5.0 and math.isnan(low[2]) and math.isnan(high[2])  # one seed: no band
+    # a success rate of 0, 1, 1: a t-interval would reach 2.1; the bootstrap stays in [0, 1]
+    mean, low, high, _ = seed_interval(np.array([[0.0], [1.0], [1.0]]))
+    assert low[0] >= 0.0 and high[0] <= 1.0
+    again = seed_interval(np.array([[0.0], [1.0], [1.0]]))
+    assert (again[1][0], again[2][0]) == (low[0], high[0])  # a fixed generator
+
+
+def test_two_runs_of_one_seed_are_not_two_seeds(tmp_path):
+    first = compare.Run(tmp_path / "a", {"algo": "ppo", "seed": 0}, 100, np.zeros((0, 6)))
+    second = compare.Run(tmp_path / "b", {"algo": "ppo", "seed": 0}, 200, np.zeros((0, 6)))
+    with pytest.raises(ValueError, match="two runs of seed 0 in one configuration"):
+        group_runs([first, second])
 
 
 @pytest.fixture(scope="module")
@@ -55,28 +60,28 @@ def test_compare_two_configurations_of_two_seeds(four_runs, tmp_path, capsys):
     assert "| observation=base | 2 |" in capsys.readouterr().out
     assert (tmp_path / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     table = (tmp_path / "compare.md").read_text()
-    assert table.count("| observation=") == 2 and "95% t-interval" in table
+    assert table.count("| observation=") == 2 and "95% bootstrap interval" in table
     record = json.loads((tmp_path / "compare.json").read_text())
 
-    # every interval is computed across the two seeds, by hand: t(0.975, 1) = 12.706...
-    t = stats.t.ppf(0.975, 1)
+    # every interval is across the two seeds: resampled means of two lie in [min, max]
     for label, runs in groups.items():
         row = next(r for r in record["heldout"] if r["configuration"] == label)
         for metric in ("success", "contacts", "steps", "atpd"):
             a, b = row[metric]["runs"]
-            half = t * abs(a - b) / math.sqrt(2) / math.sqrt(2)  # sd of two = |a - b| / sqrt 2
+            if math.isnan(a + b):
+                continue  # ATPD of a model that finished no held-out map
             assert row[metric]["mean"] == pytest.approx((a + b) / 2)
-            assert row[metric]["high"] - row[metric]["mean"] == pytest.approx(half, abs=1e-9)
+            assert min(a, b) <= row[metric]["low"] <= row[metric]["high"] <= max(a, b)
         curve = record["curves"][label]
-        edges = np.linspace(0.0, min(r.timesteps for r in runs), 5)
+        common = min(r.timesteps for group in groups.values() for r in group)
+        edges = np.linspace(0.0, common, 5)
         per_seed = [compare.binned(r, edges)["success"] for r in runs]
         both = [k for k in range(4) if not np.isnan(per_seed[0][k] + per_seed[1][k])]
         assert both, "some bin holds episodes of both seeds"
         for k in both:
             a, b = per_seed[0][k], per_seed[1][k]
             assert curve["success"]["mean"][k] == pytest.approx((a + b) / 2)
-            assert curve["success"]["high"][k] == pytest.approx(
-                (a + b) / 2 + t * abs(a - b) / 2, abs=1e-9)  # fmt: skip
+            assert min(a, b) <= curve["success"]["high"][k] <= max(a, b)
 
 
 def test_compare_rejects_a_directory_that_is_no_run(tmp_path):

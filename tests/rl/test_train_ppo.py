@@ -199,8 +199,9 @@ def test_a_killed_background_run_writes_its_checkpoint_and_outputs(tmp_path, how
         time.sleep(0.2)
     process.send_signal(signal.SIGINT if ignore_sigint else signal.SIGTERM)
     output, _ = process.communicate(timeout=120)
-    assert process.returncode == 0, output
+    assert process.returncode == 130, output  # stopped, checkpoint written
     assert "train-rl: interrupted" in output
+    assert "Traceback" not in output and "BrokenPipeError" not in output
     sidecar = json.loads((out / "model.json").read_text())
     manifest = json.loads((out / "checkpoint.json").read_text())
     assert 1000 <= manifest["timesteps"] == sidecar["timesteps"] < 10000000
@@ -217,3 +218,27 @@ def test_a_fine_tuned_run_records_its_lineage_and_resumes(tmp_path):
     history = json.loads(resumed["sidecar"].read_text())["history"]
     assert history[0] == lineage and history[1]["from"] == 0
     assert history[1]["to"] == first_sidecar["timesteps"]
+
+
+def test_train_rl_refuses_to_replace_a_run_and_says_why_in_one_line(tmp_path, capsys):
+    from abc_env.train.sb3.trainer import cli
+
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "model.zip").write_bytes(b"a finished run's model")
+    with pytest.raises(SystemExit) as raised:
+        cli([*TINY_RUN, "--total-timesteps", "100", "--out-dir", str(out)])
+    assert raised.value.code == 1
+    error = capsys.readouterr().err.strip()
+    assert error.startswith(f"train-rl: error: --out-dir {out}: holds a run already (model.zip)")
+    assert "--resume" in error and "--overwrite" in error
+    assert (out / "model.zip").read_bytes() == b"a finished run's model"
+    for argv, message in (
+        (["--algo", "dqn"], "algo: expected one of"),
+        (["--resume", "--out-dir", str(tmp_path / "empty")], "--resume: no checkpoint at"),
+    ):
+        with pytest.raises(SystemExit) as raised:
+            cli([*TINY_RUN, *argv])
+        assert raised.value.code == 1
+        error = capsys.readouterr().err.strip()
+        assert len(error.splitlines()) == 1 and message in error
