@@ -3,11 +3,15 @@
 =========================================  ===================================================
 id                                         what
 =========================================  ===================================================
-``abc_env/MultiRobot-v1``                  flat numeric infos (the default; ``MultiRobotEnv``)
+``abc_env/MultiRobot-v2``                  contacts settle below 0.25 units of overlap, robots
+                                           park where they arrive (the default;
+                                           ``MultiRobotEnv``, ``physics="v2"``)
+``abc_env/MultiRobot-v1``                  the second release's contacts (``physics="v1"``)
 ``abc_env/MultiRobot-v0``                  the first release's nested infos
-                                           (``info_layout="nested"``)
-``abc_env/MultiRobotNeighbourGoals-v1``    v1 with ``observation="neighbour_goals"``: the
+                                           (``info_layout="nested"``, ``physics="v1"``)
+``abc_env/MultiRobotNeighbourGoals-v2``    v2 with ``observation="neighbour_goals"``: the
                                            K nearest robots' goal directions observed too
+``abc_env/MultiRobotNeighbourGoals-v1``    the same on v1's contacts
 =========================================  ===================================================
 
 The default observation has not changed since v0, so the neighbours' goals are an option
@@ -27,23 +31,43 @@ from typing import Any
 import gymnasium
 import pettingzoo
 
-ENV_ID = "abc_env/MultiRobot-v1"
-"""The current id (flat infos)."""
+ENV_ID = "abc_env/MultiRobot-v2"
+"""The current id (flat infos, v2 contacts)."""
+
+ENV_ID_V1 = "abc_env/MultiRobot-v1"
+"""The second release's id (flat infos, v1 contacts)."""
 
 ENV_ID_V0 = "abc_env/MultiRobot-v0"
 """The first release's id (nested infos)."""
 
-ENV_ID_NEIGHBOUR_GOALS = "abc_env/MultiRobotNeighbourGoals-v1"
-"""v1 whose observation adds the nearest robots' goal directions."""
+ENV_ID_NEIGHBOUR_GOALS = "abc_env/MultiRobotNeighbourGoals-v2"
+"""The current id whose observation adds the nearest robots' goal directions."""
 
 ENV_KWARGS: dict[str, dict[str, Any]] = {
-    ENV_ID: {"info_layout": "flat"},
-    ENV_ID_V0: {"info_layout": "nested"},
-    ENV_ID_NEIGHBOUR_GOALS: {"info_layout": "flat", "observation": "neighbour_goals"},
+    ENV_ID: {"info_layout": "flat", "physics": "v2"},
+    ENV_ID_V1: {"info_layout": "flat", "physics": "v1"},
+    ENV_ID_V0: {"info_layout": "nested", "physics": "v1"},
+    ENV_ID_NEIGHBOUR_GOALS: {
+        "info_layout": "flat",
+        "observation": "neighbour_goals",
+        "physics": "v2",
+    },
+    "abc_env/MultiRobotNeighbourGoals-v1": {
+        "info_layout": "flat",
+        "observation": "neighbour_goals",
+        "physics": "v1",
+    },
 }
 """The keyword arguments each id fixes."""
 
-__all__ = ["ENV_ID", "ENV_ID_NEIGHBOUR_GOALS", "ENV_ID_V0", "ENV_KWARGS", "register_envs"]
+__all__ = [
+    "ENV_ID",
+    "ENV_ID_NEIGHBOUR_GOALS",
+    "ENV_ID_V0",
+    "ENV_ID_V1",
+    "ENV_KWARGS",
+    "register_envs",
+]
 
 _ENTRY_POINTS = {
     "parallel": "abc_env.envs.parallel:parallel_env",

@@ -20,12 +20,12 @@ import pettingzoo
 from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 from ray.tune.registry import register_env
 
-import abc_env  # noqa: F401  (registers abc_env/MultiRobot-v1 with PettingZoo)
+import abc_env  # noqa: F401  (registers abc_env/MultiRobot-v2 with PettingZoo)
 
 
 def make_env(config: dict[str, Any]) -> ParallelPettingZooEnv:
     """An RLlib multi-agent env; ``config`` holds the env's keyword arguments."""
-    return ParallelPettingZooEnv(pettingzoo.make("parallel", "abc_env/MultiRobot-v1", **config))
+    return ParallelPettingZooEnv(pettingzoo.make("parallel", "abc_env/MultiRobot-v2", **config))
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -3,7 +3,7 @@
 TorchRL (and BenchMARL, built on it) groups the robots into one ``"robot"`` group of
 shape (n,); ``use_mask=True`` masks robots that have arrived, ``done_on_any=False`` ends
 the episode when every robot is done (arrived, or truncated at ``max_cycles``). The env's
-infos are flat numbers (``abc_env/MultiRobot-v1``), so TorchRL specs them as tensors
+infos are flat numbers (``abc_env/MultiRobot-v2``), so TorchRL specs them as tensors
 under ``("robot", "info", key)``. TorchRL passes an action for every robot of the group,
 arrived ones included: :class:`abc_env.envs.wrappers.IgnoreArrivedActions` drops those.
 
@@ -20,14 +20,14 @@ import pettingzoo
 import torch
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
-import abc_env  # noqa: F401  (registers abc_env/MultiRobot-v1 with PettingZoo)
+import abc_env  # noqa: F401  (registers abc_env/MultiRobot-v2 with PettingZoo)
 from abc_env.envs.wrappers import IgnoreArrivedActions
 
 
 def make_env(scenario: str, robots: int, max_cycles: int) -> PettingZooWrapper:
-    """A TorchRL env around ``pettingzoo.make("parallel", "abc_env/MultiRobot-v1", ...)``."""
+    """A TorchRL env around ``pettingzoo.make("parallel", "abc_env/MultiRobot-v2", ...)``."""
     parallel = pettingzoo.make(
-        "parallel", "abc_env/MultiRobot-v1", scenario=scenario, n_robots=robots,
+        "parallel", "abc_env/MultiRobot-v2", scenario=scenario, n_robots=robots,
         max_cycles=max_cycles,
     )  # fmt: skip
     return PettingZooWrapper(IgnoreArrivedActions(parallel), use_mask=True, done_on_any=False)

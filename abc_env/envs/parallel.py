@@ -23,7 +23,7 @@ from abc_env.envs.rewards import REWARD_TERMS, RewardWeights, reward_terms
 from abc_env.scenarios.files import load_scenario
 from abc_env.scenarios.procedural import scenario_generator
 from abc_env.scenarios.scenario import Scenario
-from abc_env.world.physics import CONTACT_KINDS, PhysicsWorld
+from abc_env.world.physics import CONTACT_KINDS, PHYSICS, PhysicsWorld
 from abc_env.world.view import WorldView
 
 __all__ = ["MultiRobotEnv", "env", "parallel_env"]
@@ -116,22 +116,19 @@ class MultiRobotEnv(ParallelEnv):
         action_mode: ``"heading"`` (default, the paper's) or ``"velocity"``; see Action
             space.
         observation: ``"base"`` (default) or ``"neighbour_goals"``; see Observation space.
+        physics: ``"v2"`` (default) or ``"v1"``, the contact handling; see Version history.
 
     **Bad input.** ``step`` before ``reset``, a missing or unknown agent, an agent that
     already arrived, an action of the wrong shape, NaN or inf, a speed fraction outside
     [0, 1] raise ``ValueError`` naming the agent, and leave the state unchanged.
 
-    **Version history.**
-        v1: flat numeric infos with fixed keys (TorchRL/BenchMARL can spec them); every
-        agent of the last step reads ``truncations[a] = True``; ``max_cycles``. Added
-        later in v1 (the default spaces unchanged): ``action_mode="velocity"``.
-        v0: first release (nested infos; ``abc_env/MultiRobot-v0`` still builds them).
-        ``observation="neighbour_goals"`` (``abc_env/MultiRobotNeighbourGoals-v1``) is an
-        option; the default observation is unchanged since v0.
+    **Version history** (ids in :mod:`abc_env.registration`). v2 (``physics="v2"``):
+    contacts settle below 0.25 units of overlap, robots park where they arrive. v1: flat
+    infos, ``truncations`` on the last step, ``max_cycles``. v0: nested infos.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 - PettingZoo's convention
-        "name": "abc_env_multirobot_v1",
+        "name": "abc_env_multirobot_v2",
         "render_modes": ["human", "rgb_array"],
         "render_fps": 10,
         "is_parallelizable": True,
@@ -154,6 +151,7 @@ class MultiRobotEnv(ParallelEnv):
         observation: str = "base",
         n_obstacles: int | None = None,
         scenario_options: Mapping[str, Any] | None = None,
+        physics: str = "v2",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -166,6 +164,9 @@ class MultiRobotEnv(ParallelEnv):
             ObservationModel, lidar_rays=lidar_rays, lidar_range=lidar_range,
             k_nearest=k_nearest, observation=observation,
         )  # fmt: skip
+        if physics not in PHYSICS:
+            raise ValueError(f"physics: expected one of {list(PHYSICS)}, got {physics!r}")
+        self.physics = physics
         self.info_layout = check_info_layout(info_layout)
         self.action_mode = check_action_mode(action_mode)
         if max_cycles is not None and (
@@ -242,7 +243,7 @@ class MultiRobotEnv(ParallelEnv):
         elif self._generator is not None:
             self._set_scenario(self._generator.for_reset(seed, self.np_random))
         n = self.scenario.n_robots
-        self._world = PhysicsWorld(self.scenario)
+        self._world = PhysicsWorld(self.scenario, **PHYSICS[self.physics])
         self._velocities = np.zeros((n, 2))
         self._path_lengths = np.zeros(n)
         self._contacts = np.zeros((n, len(CONTACT_KINDS)), dtype=np.int64)

@@ -20,11 +20,12 @@ from typing import Any, TypeAlias, TypedDict
 import numpy as np
 import pymunk
 import pymunk.batch
+from scipy.spatial import cKDTree
 
 from abc_env.scenarios.scenario import Scenario
 from abc_env.world import geometry
 
-__all__ = ["CONTACT_KINDS", "PhysicsWorld"]
+__all__ = ["CONTACT_KINDS", "PHYSICS", "PhysicsWorld"]
 
 CONTACT_KINDS: tuple[str, ...] = ("robot", "obstacle", "wall")
 """Kinds of contact counted per robot, in the column order of the contact arrays."""
@@ -36,11 +37,25 @@ _Event: TypeAlias = np.ndarray | tuple[np.ndarray, np.ndarray] | int
 """One entry of a world's history: a step's headings (with its fractions), or a parking."""
 
 
+PHYSICS: dict[str, dict[str, Any]] = {
+    "v2": {"settling_substeps": 24, "overlap_tolerance": 0.25, "park_at_goal": False},
+    "v1": {"settling_substeps": 2, "overlap_tolerance": None, "park_at_goal": True},
+}
+"""The env versions' contact handling (:class:`PhysicsWorld`'s keywords).
+
+v2: after a step's motion, settling substeps at rest, with the drives let go, run until
+no two discs (or a disc and a wall or obstacle) overlap by more than 0.25 units, at most
+24; a robot parks where it arrived (within the goal tolerance), so parking opens no
+overlap. v1 (the second release): two settling substeps with the drives holding, and a
+parked robot moved onto its goal point; crowds pushing each other ended steps
+overlapping by more than a unit."""
+
+
 class _WorldState(TypedDict):
     """A pickled :class:`PhysicsWorld` (see :meth:`PhysicsWorld.__getstate__`)."""
 
     scenario: Scenario
-    settings: tuple[float, float, int]  # dt, wall_thickness, solver_iterations
+    settings: tuple[Any, ...]  # PhysicsWorld's arguments after the scenario, in order
     history: list[_Event]
     positions: np.ndarray
 
@@ -86,6 +101,12 @@ class PhysicsWorld:
         dt: step duration, seconds.
         wall_thickness: thickness of the boxes around the world, world units.
         solver_iterations: pymunk solver iterations per substep.
+        settling_substeps: most substeps at rest after a step's motion (see below).
+        overlap_tolerance: None: always ``settling_substeps`` (with the drives holding,
+            stopping early once no contact is open); a number (world units): the drives
+            let go, settling until no overlap exceeds it. See :data:`PHYSICS`.
+        park_at_goal: a parked robot is moved onto its goal point (True) or stays where
+            it arrived (False).
 
     Attributes:
         positions: (n, 2) float64, robot centres after the last step, world units.
@@ -98,10 +119,18 @@ class PhysicsWorld:
         dt: float = 1.0,
         wall_thickness: float = 50.0,
         solver_iterations: int = 20,
+        settling_substeps: int = PHYSICS["v2"]["settling_substeps"],
+        overlap_tolerance: float | None = PHYSICS["v2"]["overlap_tolerance"],
+        park_at_goal: bool = PHYSICS["v2"]["park_at_goal"],
     ) -> None:
         self.scenario = scenario
         self.dt = float(dt)
-        self._settings = (self.dt, float(wall_thickness), int(solver_iterations))
+        self._settings = (
+            self.dt, float(wall_thickness), int(solver_iterations),
+            int(settling_substeps), overlap_tolerance, bool(park_at_goal),
+        )  # fmt: skip
+        self.overlap_tolerance = overlap_tolerance
+        self.park_at_goal = bool(park_at_goal)
         # Every step's headings (with its fractions, if any) and every parked index since
         # construction, in order: the world is copied and pickled by building it again
         # and replaying these.
@@ -109,7 +138,7 @@ class PhysicsWorld:
         n = scenario.n_robots
         a = scenario.robot_radius
         self.substeps = max(1, math.ceil(float(scenario.speeds.max()) * self.dt / (0.5 * a)))
-        self.settling_substeps = 2
+        self.settling_substeps = int(settling_substeps)
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         space.damping = 1.0
@@ -137,6 +166,7 @@ class PhysicsWorld:
         self._drivers: list[pymunk.Body] = []
         self._parts: list[tuple[pymunk.Body, pymunk.Circle, pymunk.Body, pymunk.Constraint]] = []
         max_force = 4.0 * float(scenario.speeds.max()) * self.substeps / self.dt
+        self._max_force = max_force
         # A drive: a kinematic body moving at the commanded velocity, tied to the robot
         # by a pivot joint that matches velocities only (max_bias = 0). The joint is
         # solved together with the contacts, so a robot pushing into a wall stops at
@@ -163,6 +193,8 @@ class PhysicsWorld:
         # Contacts open now, per robot: begin adds one, separate removes one. (A
         # pre_solve callback would say the same but runs every substep per contact.)
         self._open_contacts = np.zeros(n, dtype=np.int64)
+        self._open_by_kind = np.zeros((n, len(CONTACT_KINDS)), dtype=np.int64)
+        self._edges = geometry.polygon_edges(list(scenario.obstacles))
         for other in (_ROBOT, _PARKED, _OBSTACLE, _WALL):
             space.on_collision(_ROBOT, other, begin=self._on_begin, separate=self._on_separate)
         self.positions = np.array(scenario.starts, dtype=np.float64)
@@ -206,16 +238,21 @@ class PhysicsWorld:
         robot = self._robot_of[first]
         self._new_contacts[robot, column] += 1
         self._open_contacts[robot] += 1
+        self._open_by_kind[robot, column] += 1
         if second.collision_type == _ROBOT:
             other = self._robot_of[second]
             self._new_contacts[other, column] += 1
             self._open_contacts[other] += 1
+            self._open_by_kind[other, column] += 1
 
     def _on_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         first, second = arbiter.shapes
+        column = _KIND_COLUMN[second.collision_type]
         self._open_contacts[self._robot_of[first]] -= 1
+        self._open_by_kind[self._robot_of[first], column] -= 1
         if second.collision_type == _ROBOT:
             self._open_contacts[self._robot_of[second]] -= 1
+            self._open_by_kind[self._robot_of[second], column] -= 1
 
     def step(
         self, headings: np.ndarray, fractions: np.ndarray | None = None
@@ -256,35 +293,88 @@ class PhysicsWorld:
         substep = self.dt / self.substeps
         for _ in range(self.substeps):
             self._space.step(substep)
-        # Chipmunk integrates positions before it solves contacts, so a contact that
-        # begins in the last substep leaves an overlap of up to one substep's travel;
-        # the solver's push-out (a bias velocity) only moves the disc in the following
-        # substep. Two settling substeps with every robot at rest apply it, the second
-        # undoing overlaps that the first made by pushing a disc off a wall into a
-        # neighbour. A robot touching nothing does not move in them, so once no
-        # contact is open the rest are skipped.
+        self._settle(substep)
+        self._read_positions()
+        touching = touching_before | (self._open_contacts > 0) | self._new_contacts.any(axis=1)
+        return self._new_contacts.copy(), touching
+
+    def _settle(self, substep: float) -> None:
+        """Substeps at rest that resolve the overlaps the step's motion left.
+
+        Chipmunk integrates positions before it solves contacts, so a contact that
+        begins in the last substep leaves an overlap of up to one substep's travel; the
+        solver's push-out (a bias velocity) only moves the disc in the following
+        substep. A robot touching nothing does not move in them, so once no contact is
+        open the rest are skipped. With :attr:`overlap_tolerance`, the drives let go
+        (a held drive resists the push-out, and in a crowd pushing discs apart moves
+        others into their neighbours) and settling goes on while an overlap exceeds it.
+        """
         self._velocity_rows.fill(0.0)
+        released = self.overlap_tolerance is not None and self._open_contacts.any()
+        joints = [self._parts[i][3] for i in self._moving] if released else []
+        for joint in joints:
+            joint.max_force = 0.0
         for settle in range(self.settling_substeps):
             if settle and not self._open_contacts.any():
                 break
+            if settle > 1 and released:
+                self._read_positions()
+                if self.deepest_overlap() <= self.overlap_tolerance:
+                    break
             self._set_velocities()
             self._space.step(substep)
+        for joint in joints:
+            joint.max_force = self._max_force
+
+    def _read_positions(self) -> None:
+        """Copy the moving robots' centres from pymunk into :attr:`positions`."""
         self._positions_buffer.clear()
         pymunk.batch.get_space_bodies(
             self._space, pymunk.batch.BodyFields.POSITION, self._positions_buffer
         )
         rows = np.frombuffer(self._positions_buffer.float_buf(), dtype=np.float64)
+        moving = self._moving
         self.positions[moving] = rows.reshape(-1, 2)[self._moving_rows[: len(moving)]]
-        touching = touching_before | (self._open_contacts > 0) | self._new_contacts.any(axis=1)
-        return self._new_contacts.copy(), touching
+
+    def deepest_overlap(self) -> float:
+        """The deepest overlap now, world units (0 when nothing overlaps).
+
+        Of any two discs (moving or parked), a disc and a wall, and a disc and an
+        obstacle, computed from :attr:`positions` of the robots with an open contact
+        and the parked ones (a moving robot touching nothing overlaps nothing; a parked
+        disc's contacts are counted on the moving robot it touches).
+        """
+        a = self.scenario.robot_radius
+        touching = self._open_by_kind > 0
+        depth = 0.0
+        p = self.positions[touching[:, 0] | self.arrived]
+        if len(p) > 1:
+            pairs = cKDTree(p).query_pairs(2.0 * a, output_type="ndarray")
+            if len(pairs):
+                gaps = p[pairs[:, 0]] - p[pairs[:, 1]]
+                depth = 2.0 * a - float(np.sqrt((gaps**2).sum(axis=1)).min())
+        p = self.positions[touching[:, 2]]
+        if len(p):
+            low, high = p.min(axis=0), p.max(axis=0)
+            depth = max(depth, a - float(low.min()), a - (self.scenario.width - float(high[0])),
+                        a - (self.scenario.height - float(high[1])))  # fmt: skip
+        p = self.positions[touching[:, 1]]
+        if len(p) and len(self._edges):
+            # Distance to the nearest edge (a centre inside an obstacle, an overlap
+            # deeper than a radius, is far beyond any tolerance and never reached).
+            distance = geometry.point_segment_distance(
+                p[:, None, :], self._edges[None, :, 0], self._edges[None, :, 1]
+            )
+            depth = max(depth, a - float(distance.min()))
+        return max(depth, 0.0)
 
     def park(self, index: int) -> None:
-        """Park robot ``index`` on its goal as a static disc that others must avoid."""
+        """Park robot ``index`` as a static disc that others must avoid (see ``park_at_goal``)."""
         if self.arrived[index]:
             return
         self._history.append(int(index))
         self._space.remove(*self._parts[index])
-        goal = self.scenario.goals[index]
+        goal = self.scenario.goals[index] if self.park_at_goal else self.positions[index].copy()
         parked = pymunk.Circle(self._space.static_body, self.scenario.robot_radius,
                                offset=(float(goal[0]), float(goal[1])))  # fmt: skip
         parked.collision_type = _PARKED
@@ -314,8 +404,7 @@ class PhysicsWorld:
 
     def __setstate__(self, state: _WorldState) -> None:
         """Build the world again and replay its history (see :meth:`__getstate__`)."""
-        dt, wall_thickness, solver_iterations = state["settings"]
-        PhysicsWorld.__init__(self, state["scenario"], dt, wall_thickness, solver_iterations)
+        PhysicsWorld.__init__(self, state["scenario"], *state["settings"])
         for event in state["history"]:
             if isinstance(event, int):
                 self.park(event)

@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 import abc_env
 from abc_env import Scenario
 from abc_env.world import geometry
-from abc_env.world.physics import PhysicsWorld
+from abc_env.world.physics import PHYSICS, PhysicsWorld
 
 
 def overlaps(world, scenario):
@@ -134,13 +134,20 @@ def test_parked_robot_is_a_fixed_disc():
         starts=[[20.0, 50.0], [100.0, 50.0]],
         goals=[[60.0, 50.0], [10.0, 50.0]],
     )
-    world = PhysicsWorld(scenario)
+    world = PhysicsWorld(scenario, **PHYSICS["v1"])  # v1 parks a robot on its goal point
     world.park(0)
     np.testing.assert_array_equal(world.positions[0], [60.0, 50.0])
     for _ in range(8):
         world.step(np.array([0.0, np.pi]))
     np.testing.assert_array_equal(world.positions[0], [60.0, 50.0])
     assert world.positions[1, 0] >= 72.0 - 0.5
+    world = PhysicsWorld(scenario)  # v2 parks it where it is (within the goal tolerance)
+    world.park(0)
+    np.testing.assert_array_equal(world.positions[0], [20.0, 50.0])
+    for _ in range(8):
+        world.step(np.array([0.0, np.pi]))
+    np.testing.assert_array_equal(world.positions[0], [20.0, 50.0])
+    assert world.positions[1, 0] >= 32.0 - 0.25
 
 
 def _resident_kb():

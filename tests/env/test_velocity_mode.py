@@ -77,7 +77,8 @@ def test_last_step_stops_on_the_goal_and_full_fraction_is_heading_mode():
         velocity.step({a: np.array([up, 1.0], np.float32) for a in velocity.agents})
         assert velocity.world_view().positions.tobytes() == heading.world_view().positions.tobytes()
     assert velocity.agents == []
-    np.testing.assert_allclose(velocity.world_view().positions, scenario.goals, atol=1e-9)
+    # v2 parks a robot where it arrived: on its goal but for the float32 heading's cosine
+    np.testing.assert_allclose(velocity.world_view().positions, scenario.goals, atol=1e-4)
     # A slow robot arrives too: min(f v dt, distance) lands on the goal.
     slow = abc_env.parallel_env(scenario, action_mode="velocity")
     slow.reset(seed=0)
@@ -86,7 +87,7 @@ def test_last_step_stops_on_the_goal_and_full_fraction_is_heading_mode():
         slow.step({a: np.array([up, 0.5], np.float32) for a in slow.agents})
         steps += 1
     assert steps == int(np.ceil(200.0 / (0.5 * scenario.speeds.min())))
-    np.testing.assert_allclose(slow.world_view().positions, scenario.goals, atol=1e-9)
+    np.testing.assert_allclose(slow.world_view().positions, scenario.goals, atol=1e-4)
 
 
 @pytest.mark.parametrize(
@@ -134,7 +135,7 @@ def test_copy_and_pickle_continue_bit_for_bit_in_velocity_mode():
 
 
 def test_centralized_env_velocity_mode():
-    env = gymnasium.make("abc_env/MultiRobot-v1", scenario="paper_o4", n_robots=3,
+    env = gymnasium.make("abc_env/MultiRobot-v2", scenario="paper_o4", n_robots=3,
                          action_mode="velocity")  # fmt: skip
     space = env.action_space
     assert space.shape == (6,)
@@ -152,7 +153,7 @@ def test_centralized_env_velocity_mode():
     env.step(flat)
     moved = env.unwrapped.parallel_env.world_view().positions - before
     np.testing.assert_allclose(np.linalg.norm(moved, axis=1), [12.0, 6.0, 0.0], atol=1e-6)
-    other = gymnasium.make("abc_env/MultiRobot-v1", scenario="paper_o4", n_robots=3,
+    other = gymnasium.make("abc_env/MultiRobot-v2", scenario="paper_o4", n_robots=3,
                            action_mode="velocity")  # fmt: skip
     other.reset(seed=0)
     other.step(flat.reshape(3, 2))  # (n, 2) is the same action
