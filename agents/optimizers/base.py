@@ -1,8 +1,10 @@
-"""What the swarm optimizers share: the search box, the result, the evaluation budget.
+"""What the optimizers share: defaults, protocols, options, the result, the budget.
 
 An objective is any callable ``f(x: (P, D) float64) -> (P,) float64`` that scores a whole
-population in one call (see :class:`agents.objective.HeadingObjective`); a budget counts
-rows scored, i.e. objective evaluations.
+population in one call (see :class:`~abc_env.agents.objective.heading.HeadingObjective`); a
+budget counts rows scored, i.e. objective evaluations. The run itself is written once, in
+:class:`abc_env.agents.optimizers.optimizer.Optimizer`; the search box is
+:mod:`~abc_env.agents.optimizers.box` (re-exported here).
 """
 
 from __future__ import annotations
@@ -10,12 +12,14 @@ from __future__ import annotations
 import dataclasses
 import functools
 import sys
+import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import numpy as np
 
+from abc_env.agents.optimizers.box import SearchBox, headings_box
 from abc_env.agents.validation import check_int
 
 __all__ = [
@@ -32,43 +36,58 @@ __all__ = [
     "configured",
     "headings_box",
     "initial_population",
+    "protocol_iterations",
+    "renamed",
     "split_options",
     "take_options",
 ]
 
 POPULATION = 50
-"""Default population of the three optimizers (ABC's Np, DE's members, PSO's particles).
-
-[recon] Not in the paper; docs/model.md (section "ABC") reconstructs Np = 20. 50 is used
-instead: the objective is vectorized over candidates and a call has a fixed cost of ~50
-numpy calls, so at Np = 20 a candidate costs ~1.7x what it costs at 50. The budget
-(:data:`BUDGET` evaluations per step) is unchanged, so ABC runs ~19 cycles instead of ~48;
-the planning tests (every robot home without contact on paper_o4 and paper_o8, geodesic
-on every map) hold at 50. The same for all three, so comparisons stay fair;
-``n_sources=20`` (``population``, ``swarm``) gives the reconstructed value.
-"""
+"""Default population of every optimizer (ABC's Np food sources, DE's members, PSO's
+particles, random search's draws per iteration) [recon: the paper gives none;
+docs/model.md, section "ABC", reconstructs Np = 20, which ``population=20`` gives]."""
 
 BUDGET = 2000
 """Default objective evaluations per optimizer run (one planning step) [recon]: Np = 20
-food sources over max_iter = 50 cycles of 2 Np evaluations (docs/model.md, "ABC"). The
-same for ABC, DE and PSO under :data:`EQUAL_EVALUATIONS` (the equal-budget rule [recon]:
-the paper's pseudo-code runs every algorithm for ``Maxiter`` iterations and states no
-evaluation budget)."""
+food sources over max_iter = 50 cycles of 2 Np evaluations (docs/model.md, "ABC"); the
+same for every optimizer under :data:`EQUAL_EVALUATIONS`."""
 
 EQUAL_EVALUATIONS = "equal-evaluations"
 """Protocol [recon]: every optimizer spends the same objective evaluations per step
-(:data:`BUDGET`), so ABC (2 Np evaluations a cycle) runs about half the iterations of DE
-and PSO (Np a generation). The default; not the paper's: its pseudo-code runs every
-algorithm for ``Maxiter`` iterations and states no evaluation budget."""
+(:data:`BUDGET`), whatever an iteration costs it. The default; not the paper's: its
+pseudo-code runs every algorithm for ``Maxiter`` iterations and states no budget."""
 
 EQUAL_ITERATIONS = "equal-iterations"
-"""Protocol [recon]: every optimizer runs the same number of generations/cycles per step at
-the same population, and spends what that costs (counted, never capped): DE and PSO Np
-evaluations a generation, ABC 2 Np a cycle plus one per scout, each plus the Np of the
-initial population. The paper's reading of ``Maxiter``, whose value it does not give."""
+"""Protocol [recon]: every optimizer runs the same number of iterations per step at the
+same population and spends what that costs it, counted and never capped: the initial
+population plus ``iterations`` times its own
+:attr:`~abc_env.agents.optimizers.optimizer.Optimizer.evaluations_per_iteration`
+populations (ABC: plus one per scout). The paper's reading of ``Maxiter``, whose value it
+does not give (:func:`protocol_iterations`)."""
+
+ITERATION_POPULATIONS = 2
+"""The populations an iteration is charged when :func:`protocol_iterations` turns a budget
+into an iteration count [recon]: two, an ABC cycle's (employed bees and onlookers), so
+that ABC, the paper's algorithm, runs the same cycles under both protocols."""
 
 PROTOCOLS: tuple[str, ...] = (EQUAL_EVALUATIONS, EQUAL_ITERATIONS)
 """The comparison protocols a planner runs under (``PlannerConfig.protocol``)."""
+
+def protocol_iterations(budget: int, population: int) -> int:
+    """The iterations per step of :data:`EQUAL_ITERATIONS` when none are given [recon].
+
+    ``max(1, (budget - population) // (ITERATION_POPULATIONS * population))``: the whole
+    iterations of :data:`ITERATION_POPULATIONS` populations that fit in ``budget`` after
+    the initial population (19 at the defaults 2,000 and 50). The same count for every
+    optimizer; each then spends its own cost per iteration.
+
+    Raises:
+        ValueError: for a budget or population that is not an integer >= 1.
+    """
+    budget = check_int("budget", budget, minimum=1)
+    population = check_int("population", population, minimum=1)
+    return max(1, (budget - population) // (ITERATION_POPULATIONS * population))
+
 
 UNLIMITED = sys.maxsize
 """The evaluation limit of a run counted in iterations: no cap, only a count."""
@@ -111,6 +130,42 @@ def configured(
 def _default(kind: type[_Config]) -> _Config:
     """The one default instance of a frozen config type."""
     return kind()
+
+
+class _Alias(int):
+    """A deprecated field's value as read back: its new field's, ignored when passed again."""
+
+
+def renamed(config: Any, old: str, new: str, default: Any) -> str:
+    """Fold the deprecated field ``old`` of a frozen ``config`` into ``new``, with a warning.
+
+    Call first in ``__post_init__``; then validate ``new`` under the returned name, and
+    :func:`alias` the result back into ``old`` (so ``config.n_sources`` still reads, and
+    ``dataclasses.replace`` passes it back unnoticed).
+
+    Returns:
+        ``old`` if it was given (validate under the name the caller used), else ``new``.
+
+    Raises:
+        ValueError: if both are given with different values.
+    """
+    given = getattr(config, old)
+    if given is None or type(given) is _Alias:
+        return new
+    warnings.warn(
+        f"{old} is deprecated and goes in the next release: use {new}", DeprecationWarning,
+        stacklevel=4,
+    )  # fmt: skip
+    current = getattr(config, new)
+    if current != default and current != given:
+        raise ValueError(f"{old}: the old name of {new}, got {old}={given!r} and {new}={current!r}")
+    object.__setattr__(config, new, given)
+    return old
+
+
+def alias(config: Any, old: str, value: int) -> None:
+    """Set the deprecated field ``old`` of a frozen ``config`` to read ``value`` (see :func:`renamed`)."""
+    object.__setattr__(config, old, _Alias(value))
 
 
 Objective = Callable[[np.ndarray], np.ndarray]
@@ -161,179 +216,6 @@ class OptimizeResult:
         """The first row of least cost (a copy) among ``rows`` (n, D) with ``costs`` (n,)."""
         best = int(costs.argmin())
         return cls(x=rows[best].copy(), cost=float(costs[best]), evaluations=evaluations)
-
-
-@dataclass(frozen=True, eq=False)
-class SearchBox:
-    """The box ``[lower, upper]^D`` an optimizer searches, optionally periodic.
-
-    Periodic boxes (headings) identify ``lower`` with ``upper``: points wrap into
-    ``(lower, upper]`` (so headings land in (-pi, pi]) and the difference of two points
-    is the shortest signed arc, so an ABC/DE/PSO step never jumps the long way round
-    the circle [recon: the paper's eq. 9 writes the plain difference]. Non-periodic
-    boxes clip.
-
-    Attributes:
-        lower: (D,) float64 lower bounds.
-        upper: (D,) float64 upper bounds, > lower.
-        periodic: wrap instead of clip.
-    """
-
-    lower: np.ndarray
-    upper: np.ndarray
-    periodic: bool = False
-    _same: tuple[float, float, float] | None = field(init=False, repr=False, default=None)
-    _centred: bool = field(init=False, repr=False, default=False)
-
-    def __post_init__(self) -> None:
-        lower = np.array(self.lower, dtype=np.float64).reshape(-1)
-        upper = np.array(self.upper, dtype=np.float64).reshape(-1)
-        if lower.shape != upper.shape:
-            raise ValueError(f"upper: expected {lower.shape[0]} bounds, got {upper.shape[0]}")
-        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
-            raise ValueError(f"lower/upper: bounds must be finite, got {lower}, {upper}")
-        if np.any(upper <= lower):
-            index = int(np.flatnonzero(upper <= lower)[0])
-            raise ValueError(
-                f"upper[{index}]: must be > lower[{index}] = {lower[index]}, got {upper[index]}"
-            )
-        lower.setflags(write=False)
-        upper.setflags(write=False)
-        object.__setattr__(self, "lower", lower)
-        object.__setattr__(self, "upper", upper)
-        object.__setattr__(self, "periodic", bool(self.periodic))
-        object.__setattr__(self, "_centred", bool(np.all(lower == -upper)))
-        if np.all(lower == lower[0]) and np.all(upper == upper[0]):
-            # Every dimension has the same bounds: scalar arithmetic, no gathers.
-            same = (float(lower[0]), float(upper[0]), float(upper[0] - lower[0]))
-            object.__setattr__(self, "_same", same)
-
-    @property
-    def dim(self) -> int:
-        """Number of decision variables D."""
-        return len(self.lower)
-
-    @property
-    def uniform_bounds(self) -> bool:
-        """Whether every dimension has the same bounds."""
-        return self._same is not None
-
-    @property
-    def width(self) -> np.ndarray:
-        """(D,) float64, ``upper - lower``."""
-        return self.upper - self.lower
-
-    def project(self, x: np.ndarray, columns: np.ndarray | slice = slice(None)) -> np.ndarray:
-        """Wrap (periodic) or clip ``x`` into the box; ``columns`` picks the bounds used.
-
-        Args:
-            x: (..., k) values, where k matches the selected ``columns``.
-            columns: which dimensions the last axis of ``x`` holds (default: all D).
-        """
-        lower: float | np.ndarray  # scalars when every dimension has the same bounds
-        upper: float | np.ndarray
-        width: float | np.ndarray
-        if self._same is not None:
-            lower, upper, width = self._same
-        else:
-            lower, upper = self.lower[columns], self.upper[columns]
-            width = upper - lower
-        if self.periodic:
-            return upper - np.mod(upper - x, width)
-        return np.minimum(np.maximum(x, lower), upper)
-
-    def difference(
-        self, a: np.ndarray, b: np.ndarray, columns: np.ndarray | slice = slice(None)
-    ) -> np.ndarray:
-        """``a - b``, as the shortest signed arc when periodic.
-
-        Args:
-            a: (..., k) points.
-            b: (..., k) points.
-            columns: which dimensions the last axis holds (default: all D).
-        """
-        delta = a - b
-        if self.periodic:
-            width = self._same[2] if self._same is not None else self.width[columns]
-            delta -= width * np.rint(delta / width)
-        return delta
-
-    def fold(self, x: np.ndarray) -> np.ndarray:
-        """Bring ``x`` ((..., D) points less than one width outside the box) back, in place.
-
-        The cheap form of :meth:`project` for an optimizer's step from a point inside
-        the box: periodic boxes subtract ``width * rint(x / width)`` (centred boxes such
-        as the headings' (-pi, pi]; exact for points inside, which stay as they are, and
-        for points outside, which move by exactly one width), other boxes clip. A point
-        within rounding of a periodic box's edge may land on either side of it.
-
-        Returns:
-            ``x``, modified.
-        """
-        lower, upper, width = self._bounds
-        if self.periodic and self._centred:
-            turns = np.multiply(x, 1.0 / width)
-            np.rint(turns, out=turns)
-            turns *= width
-            x -= turns
-        elif self.periodic:
-            x[...] = self.project(x)
-        else:
-            np.minimum(x, upper, out=x)
-            np.maximum(x, lower, out=x)
-        return x
-
-    def arc(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """``a - b`` for points inside the box, as the shortest signed arc when periodic.
-
-        The cheap form of :meth:`difference` (same formula, fewer temporaries).
-
-        Args:
-            a: (..., D) points in the box.
-            b: (..., D) points in the box.
-
-        Returns:
-            A new (..., D) array.
-        """
-        delta = np.subtract(a, b)
-        if self.periodic:
-            width = self._bounds[2]
-            turns = np.multiply(delta, 1.0 / width)
-            np.rint(turns, out=turns)
-            turns *= width
-            delta -= turns
-        return delta
-
-    @property
-    def _bounds(self) -> tuple[Any, Any, Any]:
-        """(lower, upper, width): scalars when every dimension has the same bounds."""
-        if self._same is not None:
-            return self._same
-        return self.lower, self.upper, self.width
-
-    def uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """(n, D) points drawn uniformly in the box from ``rng``.
-
-        Shared bounds go to ``rng.uniform`` as scalars: the same numbers as the per-
-        dimension arrays (``low + (high - low) * u`` per element, in order; tested), at a
-        fifth of the cost.
-        """
-        if self._same is not None:
-            return rng.uniform(self._same[0], self._same[1], size=(n, self.dim))
-        return rng.uniform(self.lower, self.upper, size=(n, self.dim))
-
-
-def headings_box(dim: int) -> SearchBox:
-    """The periodic box (-pi, pi]^dim of ``dim`` absolute headings, radians.
-
-    Boxes are immutable, so one box per ``dim`` is built and then reused.
-    """
-    return _headings_box(check_int("dim", dim, minimum=1))
-
-
-@functools.lru_cache(maxsize=64)
-def _headings_box(dim: int) -> SearchBox:
-    return SearchBox(np.full(dim, -np.pi), np.full(dim, np.pi), periodic=True)
 
 
 FLOAT64 = np.dtype(np.float64)

@@ -9,24 +9,14 @@ states none of PSO's parameters: these, the swarm size and the budget are [recon
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from abc_env.agents.optimizers import kernels as optimizer_kernels
-from abc_env.agents.optimizers import loop as optimizer_loop
-from abc_env.agents.optimizers.base import (
-    BUDGET,
-    POPULATION,
-    Budget,
-    Objective,
-    OptimizeResult,
-    SearchBox,
-    configured,
-    initial_population,
-    run_limit,
-)
+from abc_env.agents.optimizers.base import BUDGET, POPULATION, alias, renamed
+from abc_env.agents.optimizers.box import SearchBox
+from abc_env.agents.optimizers.kernels import KERNELS
+from abc_env.agents.optimizers.optimizer import Bounds, Optimizer, Run
 from abc_env.agents.validation import check_int, check_real
 
 __all__ = ["PSOConfig", "ParticleSwarm"]
@@ -37,179 +27,83 @@ class PSOConfig:
     """The parameters of :class:`ParticleSwarm`, validated on construction.
 
     Attributes:
-        swarm: particles, >= 2 (default :data:`agents.search.POPULATION`, as ABC's Np)
-            [recon].
+        population: particles, >= 2 (default
+            :data:`~abc_env.agents.optimizers.base.POPULATION`) [recon].
         inertia: w in [0, 1) (default 0.729, Clerc & Kennedy) [recon].
         cognitive: c1 >= 0 (default 1.494) [recon].
         social: c2 >= 0 (default 1.494) [recon].
         v_max: velocity clamp as a fraction of the box width, in (0, 1] (default 0.2)
             [recon].
-        budget: objective evaluations per :meth:`ParticleSwarm.minimize`, >= swarm
-            (default :data:`agents.search.BUDGET`, as ABC: the equal-evaluations rule)
-            [recon].
+        budget: objective evaluations per :meth:`ParticleSwarm.minimize`, >= population
+            (default :data:`~abc_env.agents.optimizers.base.BUDGET`) [recon].
+        swarm: deprecated name of ``population`` (one release, with a
+            DeprecationWarning); reads as ``population``.
 
     Raises:
         ValueError: naming the field and value.
     """
 
-    swarm: int = POPULATION
+    population: int = POPULATION
     inertia: float = 0.729
     cognitive: float = 1.494
     social: float = 1.494
     v_max: float = 0.2
     budget: int = BUDGET
+    swarm: int | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        swarm = check_int("swarm", self.swarm, minimum=2)
+        name = renamed(self, "swarm", "population", POPULATION)
+        population = check_int(name, self.population, minimum=2)
+        alias(self, "swarm", population)
         checked = {
-            "swarm": swarm,
+            "population": population,
             "inertia": check_real("inertia", self.inertia, low=0.0, high=1.0, high_open=True),
             "cognitive": check_real("cognitive", self.cognitive, low=0.0),
             "social": check_real("social", self.social, low=0.0),
             "v_max": check_real("v_max", self.v_max, low=0.0, high=1.0, low_open=True),
         }
-        checked["budget"] = check_int("budget", self.budget, minimum=swarm)
+        checked["budget"] = check_int("budget", self.budget, minimum=population)
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 
 
-class ParticleSwarm:
+class ParticleSwarm(Optimizer):
     """Global-best PSO: ``v = w v + c1 r1 (pbest - x) + c2 r2 (gbest - x)``, clamped.
 
     All particles move at once from the same global best and are scored in one
-    objective call per iteration (the usual synchronous PSO). Velocities are clamped to
-    ``+-v_max * (upper - lower)`` per dimension. On a periodic box the attractions use
-    the shortest signed arc and positions wrap into (-pi, pi] [recon]; otherwise
-    positions clip to the box. The last iteration is cut short to land on the budget
-    exactly.
+    objective call per iteration (the usual synchronous PSO). Velocities start uniform
+    in, and are clamped to, ``+-v_max * (upper - lower)`` per dimension. On a periodic
+    box the attractions use the shortest signed arc and positions wrap into (-pi, pi]
+    [recon]; otherwise positions clip to the box. The last iteration is cut short to
+    land on the budget exactly.
 
     Args:
         config: the parameters (default ``PSOConfig()``).
         **overrides: fields of :class:`PSOConfig` replacing those of ``config``.
 
-    Attributes:
-        config: the validated parameters; ``swarm``, ``inertia``, ``cognitive``,
-            ``social``, ``v_max`` and ``budget`` read them.
-
     Raises:
         ValueError: naming the parameter and value.
     """
 
-    def __init__(self, config: PSOConfig | None = None, **overrides: Any) -> None:
-        self.config = configured(PSOConfig, config, overrides)
-        self.swarm = self.config.swarm
-        self.inertia = self.config.inertia
-        self.cognitive = self.config.cognitive
-        self.social = self.config.social
-        self.v_max = self.config.v_max
-        self.budget = self.config.budget
+    config_type = PSOConfig
 
-    @property
-    def size(self) -> int:
-        """Candidates per objective call (the population)."""
-        return self.swarm
-
-    def __repr__(self) -> str:
-        return (
-            f"ParticleSwarm(swarm={self.swarm}, inertia={self.inertia}, "
-            f"cognitive={self.cognitive}, social={self.social}, v_max={self.v_max}, "
-            f"budget={self.budget})"
-        )
-
-    def minimize(
+    def prepare(
         self,
-        objective: Objective,
+        members: np.ndarray,
+        costs: np.ndarray,
         box: SearchBox,
+        bounds: Bounds,
         rng: np.random.Generator,
-        initial: np.ndarray | None = None,
-        budget: int | None = None,
-        iterations: int | None = None,
-    ) -> OptimizeResult:
-        """Minimize ``objective`` over ``box`` with exactly ``budget`` evaluations.
-
-        Args:
-            objective: ``(P, D) -> (P,)`` population objective.
-            box: the search box (periodic for headings).
-            rng: the only source of randomness.
-            initial: (m, D) warm-start particles placed first (m <= swarm), or None.
-            budget: evaluations for this run (default: the ``budget`` attribute).
-            iterations: run exactly this many generations instead, uncapped (the
-                equal-iterations protocol [recon], :data:`agents.search.EQUAL_ITERATIONS`):
-                ``(iterations + 1) * population`` evaluations. Not with ``budget``.
-
-        Returns:
-            The best vector seen, its cost and the evaluations used.
-        """
-        n, dim = self.swarm, box.dim
-        evaluations, iterations = run_limit(self.budget, budget, iterations, n)
-        counter = Budget(objective, evaluations, track_best=False)
-        clamp = self.v_max * box.width
-        positions = initial_population(box, n, rng, initial)
-        bound = clamp[0] if box.uniform_bounds else clamp  # scalar: the same draws, cheaper
-        velocities = rng.uniform(-bound, bound, size=(n, dim))
-        costs = counter(positions)
-        best_positions = positions.copy()
-        best_costs = costs.copy()
-        if iterations is None:
-            iterations = -(-counter.remaining // n)
-        pulls = rng.random((iterations, 2, n, dim))  # r1, r2 of every iteration at once
-        kernels = optimizer_kernels.KERNELS
-        compiled = None if kernels is None else optimizer_kernels.box_constants(box)
-        if kernels is not None and compiled is not None:
-            # The same arithmetic, compiled: one call between two objective calls (the
-            # run's arrays and constants bound once).
-            bound = (positions, velocities, best_positions, best_costs, pulls, self.cognitive,
-                     self.social, self.inertia, clamp, *compiled)  # fmt: skip
-            if iterations:
-                optimizer_loop.drive(kernels.pso_generation, bound, counter, positions,
-                                     iterations)  # fmt: skip
-        else:
-            self._iterations(positions, velocities, best_positions, best_costs, counter, box,
-                             pulls, clamp)  # fmt: skip
+        iterations: int,
+    ) -> Run:
+        """The first velocities, then every iteration's r1, r2 at once."""
+        n, dim = members.shape
+        config = self.config
+        clamp = config.v_max * box.width
+        velocities = rng.uniform(-clamp[0], clamp[0], size=(n, dim))  # shared bounds
+        pulls = rng.random((iterations, 2, n, dim))
+        best_positions, best_costs = members.copy(), costs.copy()
+        bound = (members, velocities, best_positions, best_costs, pulls, config.cognitive,
+                 config.social, config.inertia, clamp, *bounds)  # fmt: skip
         # Personal bests only ever improve, so the best of them is the best row seen.
-        return OptimizeResult.best_of(best_positions, best_costs, counter.used)
-
-    def _iterations(
-        self,
-        positions: np.ndarray,
-        velocities: np.ndarray,
-        best_positions: np.ndarray,
-        best_costs: np.ndarray,
-        counter: Budget,
-        box: SearchBox,
-        pulls: np.ndarray,
-        clamp: np.ndarray,
-    ) -> None:
-        """The iterations on numpy (any box); the swarm's arrays updated in place.
-
-        Args:
-            positions: (n, D) particles.
-            velocities: (n, D) their velocities.
-            best_positions: (n, D) personal bests.
-            best_costs: (n,) their costs.
-            counter: the run's budget.
-            box: the search box.
-            pulls: (iterations, 2, n, D) r1, r2 draws in [0, 1).
-            clamp: (D,) the velocity bound.
-        """
-        n = len(positions)
-        pulls[:, 0] *= self.cognitive
-        pulls[:, 1] *= self.social
-        for iteration in range(len(pulls)):
-            count = min(n, counter.remaining)
-            leader = best_positions[int(best_costs.argmin())]
-            velocities *= self.inertia
-            pull = box.arc(best_positions, positions)
-            pull *= pulls[iteration, 0]
-            velocities += pull
-            pull = box.arc(leader, positions)
-            pull *= pulls[iteration, 1]
-            velocities += pull
-            np.minimum(velocities, clamp, out=velocities)
-            np.maximum(velocities, -clamp, out=velocities)
-            positions += velocities
-            box.fold(positions)  # |velocity| <= v_max * width <= width: one fold
-            costs = counter(positions[:count])
-            improved = costs < best_costs[:count]
-            np.copyto(best_positions[:count], positions[:count], where=improved[:, None])
-            np.copyto(best_costs[:count], costs, where=improved)
+        return Run(KERNELS.pso_generation, bound, members, ((best_positions, best_costs),))
