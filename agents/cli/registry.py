@@ -82,6 +82,9 @@ AGENTS: dict[str, AgentSpec] = {
     "abc": AgentSpec(f"{_PLANNERS}:ABCPlanner", "artificial bee colony, the paper's"),
     "de": AgentSpec(f"{_PLANNERS}:DEPlanner", "differential evolution, rand/1/bin"),
     "pso": AgentSpec(f"{_PLANNERS}:PSOPlanner", "global-best particle swarm"),
+    "random-search": AgentSpec(
+        f"{_PLANNERS}:RandomSearchPlanner", "uniform random headings, the best kept", default=False
+    ),
     "greedy": AgentSpec(f"{_BASELINES}.greedy:GreedyPolicy", "head at the goal, smallest turn"),
     "rl": AgentSpec(
         "abc_env.agents.rl.policy:RLPolicy", "shared PPO policy (train-rl)", requires=_RL_NEEDS

@@ -41,13 +41,14 @@ from scipy.sparse.csgraph import connected_components
 
 from abc_env.agents.objective.heading import HeadingObjective
 from abc_env.agents.optimizers.base import headings_box
-from abc_env.agents.planning.warm_start import prioritized_headings
+from abc_env.agents.planning.warm_start import warm_rows
 from abc_env.world.view import WorldView
 
 __all__ = [
     "REPAIR_ROUNDS",
     "ROBOT_BUDGET",
     "DecomposedStep",
+    "GroupSearch",
     "decomposed_headings",
     "interaction_groups",
 ]
@@ -141,6 +142,28 @@ class DecomposedStep:
     groups: list[np.ndarray]
 
 
+@dataclass(frozen=True)
+class GroupSearch:
+    """What a decomposed step takes from its planner, passed explicitly.
+
+    Attributes:
+        optimizer: ``minimize(objective, box, rng, initial, budget=, iterations=)`` and
+            ``size`` (its population), as :class:`~abc_env.agents.optimizers.optimizer.Optimizer`.
+        scan: warm-start scan headings per robot, >= 1.
+        budget: the planner's evaluations per step (a group's cap).
+        iterations: the optimizer's iterations per group run under equal iterations, or
+            None (equal evaluations: each group gets its share of ``budget``).
+        seed: this step's seed (one draw of the planner's stream); each group's stream
+            is seeded with it and the group's first robot.
+    """
+
+    optimizer: Any
+    scan: int
+    budget: int
+    iterations: int | None
+    seed: int
+
+
 def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tuple[np.ndarray, int]:
     """(m,) each robot's best heading on its own: a scan, then a finer scan near the best."""
     to_goal = objective.goals - objective.starts
@@ -154,18 +177,6 @@ def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tupl
     refined = np.concatenate([best[None, :], best[None, :] + near[:, None]])
     costs = objective.robot_costs(refined)
     return refined[np.argmin(costs, axis=0), np.arange(objective.dim)], len(headings) + fine
-
-
-def _warm_rows(objective: HeadingObjective, scan: int, previous: np.ndarray) -> np.ndarray:
-    """(4, m) the planner's warm-start rows: direct, alone, prioritized, previous."""
-    to_goal = objective.goals - objective.starts
-    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
-    offsets = 2.0 * np.pi * np.arange(scan) / scan
-    headings = direct[None, :] + offsets[:, None]
-    own, static = objective.robot_costs_and_violation(headings)
-    alone = headings[np.argmin(own, axis=0), np.arange(objective.dim)]
-    ordered = prioritized_headings(objective, headings, own, static)
-    return np.stack([direct, alone, ordered, previous])
 
 
 def _arrive(objective: HeadingObjective, headings: np.ndarray) -> np.ndarray:
@@ -195,7 +206,7 @@ def _feasible(objective: HeadingObjective, headings: np.ndarray) -> bool:
 
 
 def _optimize_group(
-    planner: Any,
+    search: GroupSearch,
     sub: HeadingObjective,
     rng: np.random.Generator,
     initial: np.ndarray,
@@ -209,17 +220,17 @@ def _optimize_group(
     (under equal iterations: twice the iterations); the first feasible result, or the
     cheapest, is kept.
     """
-    optimizer = planner.optimizer
+    optimizer = search.optimizer
     box = headings_box(sub.dim)
     best_x: np.ndarray | None = None
     best_cost, used = np.inf, 0
     for round_ in range(REPAIR_ROUNDS + 1):
-        if planner.iterations is None:
+        if search.iterations is None:
             result = optimizer.minimize(sub.evaluate, box, rng, initial,
                                         budget=budget * 2**round_)  # fmt: skip
         else:
             result = optimizer.minimize(sub.evaluate, box, rng, initial,
-                                        iterations=planner.iterations * 2**round_)  # fmt: skip
+                                        iterations=search.iterations * 2**round_)  # fmt: skip
         used += result.evaluations
         if best_x is None or result.cost < best_cost:
             best_x, best_cost = result.x, result.cost
@@ -231,7 +242,7 @@ def _optimize_group(
 
 
 def decomposed_headings(
-    planner: Any,
+    search: GroupSearch,
     objective: HeadingObjective,
     field: Any,
     previous: np.ndarray,
@@ -242,8 +253,7 @@ def decomposed_headings(
     """Optimize each interaction group of ``objective``'s robots on its own.
 
     Args:
-        planner: the :class:`agents.planners.SwarmPlanner` (its ``optimizer``, ``scan``,
-            ``budget``, ``iterations`` and random stream ``_rng`` are used).
+        search: the planner's optimizer, scan, budget, iterations and this step's seed.
         objective: this step's full objective.
         field: the geodesic field of the scenario, or None (Euclidean goal term).
         previous: (D,) last step's headings (goal direction for robots without one).
@@ -257,13 +267,12 @@ def decomposed_headings(
     """
     reach = 2.0 * objective.radius + objective.margin
     groups = interaction_groups(objective.starts, objective.step_lengths, reach)
-    step_seed = int(planner._rng.integers(2**63))
     headings = np.empty(objective.dim)
     if escaping is None:
         escaping = np.zeros(objective.dim, dtype=bool)
     singles = np.concatenate([g for g in groups if len(g) == 1] or [np.zeros(0, np.int64)])
     evaluations = 0
-    scan = planner.scan
+    scan = search.scan
     for batch, scale in ((singles[~escaping[singles]], 1.0),
                          (singles[escaping[singles]], obstacle_scale)):  # fmt: skip
         if batch.size:
@@ -271,15 +280,15 @@ def decomposed_headings(
             alone, used = _alone(sub, scan, previous[batch])
             headings[batch] = _arrive(sub, alone)
             evaluations += used
-    optimizer = planner.optimizer
+    optimizer = search.optimizer
     floor = optimizer.size + scan + 2 * optimizer.size  # a population, the scan, one cycle
     for group in (g for g in groups if len(g) > 1):
         scale = obstacle_scale if escaping[group].any() else 1.0
         sub = _sub_objective(objective, group, field, scale)
-        rng = np.random.default_rng([step_seed, int(objective.moving[group[0]])])
-        initial = _warm_rows(sub, scan, previous[group])
-        budget = min(planner.budget, max(floor, robot_budget * len(group))) - scan
-        x, used = _optimize_group(planner, sub, rng, initial, budget)
+        rng = np.random.default_rng([search.seed, int(objective.moving[group[0]])])
+        initial = warm_rows(sub, scan, previous[group])
+        budget = min(search.budget, max(floor, robot_budget * len(group))) - scan
+        x, used = _optimize_group(search, sub, rng, initial, budget)
         headings[group] = _arrive(sub, x)
         evaluations += used + scan
     cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])

@@ -1,15 +1,17 @@
-"""Centralized swarm planners: ABC, DE and PSO choose every robot's heading each step.
+"""Centralized swarm planners: an optimizer chooses every robot's heading each step.
 
 Bhattacharjee, Rakshit, Goswami, Konar, Nagar, "Multi-robot path-planning using
 artificial bee colony optimization algorithm", NaBIC 2011: each step, one optimizer
 run over the headings of all moving robots minimizes the objective of eq. 5-7
-(:class:`agents.objective.HeadingObjective`). The three planners differ only in the
-optimizer (:mod:`agents.abc`, :mod:`agents.de`, :mod:`agents.pso`); the objective, the
-warm start, the budget and the random stream are shared, so comparisons are fair.
+(:class:`agents.objective.HeadingObjective`). The planners differ only in the
+optimizer (ABC, DE, PSO and random search, :mod:`abc_env.agents.optimizers`); the
+objective, the warm start, the budget and the random stream are shared, so comparisons
+are fair.
 
 Every option is declared once, as a field of a frozen config: the optimizer's
 (:class:`~agents.abc.ABCConfig`, :class:`~agents.de.DEConfig`,
-:class:`~agents.pso.PSOConfig`), the objective's
+:class:`~agents.pso.PSOConfig`, :class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`),
+the objective's
 (:class:`~agents.objective_config.ObjectiveConfig`) and the warm start's
 (:class:`PlannerConfig`). A planner takes those configs, or any of their fields as
 keyword arguments (``ABCPlanner(budget=500, c_team=100)``), and passes them through.
@@ -33,14 +35,16 @@ from abc_env.agents.optimizers.base import (
     PROTOCOLS,
     configured,
     headings_box,
+    protocol_iterations,
     split_options,
     take_options,
 )
 from abc_env.agents.optimizers.de import DEConfig, DifferentialEvolution
 from abc_env.agents.optimizers.pso import ParticleSwarm, PSOConfig
+from abc_env.agents.optimizers.random_search import RandomSearch, RandomSearchConfig
 from abc_env.agents.planning.deadlock import DeadlockConfig, DeadlockMonitor
-from abc_env.agents.planning.decomposition import decomposed_headings
-from abc_env.agents.planning.warm_start import prioritized_headings
+from abc_env.agents.planning.decomposition import GroupSearch, decomposed_headings
+from abc_env.agents.planning.warm_start import warm_rows
 from abc_env.agents.validation import check_int
 from abc_env.scenarios.scenario import Scenario
 from abc_env.world.geometry import norms
@@ -54,6 +58,7 @@ __all__ = [
     "DEPlanner",
     "PSOPlanner",
     "PlannerConfig",
+    "RandomSearchPlanner",
     "SwarmPlanner",
 ]
 
@@ -87,11 +92,11 @@ class PlannerConfig:
             exactly the optimizer's ``budget`` evaluations per step;
             ``"equal-iterations"`` runs ``iterations`` generations/cycles per step and
             counts the evaluations they take (no cap).
-        iterations: generations (DE, PSO) or cycles (ABC) per step under
-            ``"equal-iterations"``, >= 1; None (default) derives it as the full cycles
-            ABC completes with the optimizer's budget and population,
-            ``max(1, (budget - population) // (2 population))`` (19 at the defaults
-            2,000 and 50) [recon]. Only with ``"equal-iterations"``.
+        iterations: the optimizer's iterations (generations, ABC's cycles) per step under
+            ``"equal-iterations"``, >= 1; None (default) means
+            :func:`~abc_env.agents.optimizers.base.protocol_iterations` of the optimizer's
+            budget and population (19 at the defaults 2,000 and 50), the same count for
+            every optimizer [recon]. Only with ``"equal-iterations"``.
         decompose: split each step into the groups of robots that can interact
             (:mod:`agents.decomposition`, beyond the paper [recon]), one of
             :data:`DECOMPOSE`: ``"auto"`` (default: with ``goal_metric="geodesic"``
@@ -212,11 +217,11 @@ class SwarmPlanner:
         room = optimizer.budget - optimizer.size  # the optimizer needs one population
         self.iterations: int | None = None
         if self.protocol == EQUAL_ITERATIONS:
-            derived = max(1, room // (2 * optimizer.size))
-            self.iterations = self.planner_config.iterations or derived
+            self.iterations = self.planner_config.iterations or protocol_iterations(
+                optimizer.budget, optimizer.size
+            )
             room = _SCAN  # the scan comes on top of the iterations' evaluations
         self.scan = max(1, min(_SCAN, room)) if scan is None else scan
-        self._scan_offsets = 2.0 * np.pi * np.arange(self.scan) / self.scan  # (scan,) radians
         if self.warm_start and self.protocol == EQUAL_EVALUATIONS and self.scan > room:
             raise ValueError(
                 f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
@@ -286,15 +291,8 @@ class SwarmPlanner:
 
     def _initial(self, objective: HeadingObjective) -> tuple[np.ndarray, int]:
         """(4, D) warm-start rows and the evaluations the scan used."""
-        direct = _goal_directions(objective)
-        headings = direct[None, :] + self._scan_offsets[:, None]  # (scan, D)
-        own, static = objective.robot_costs_and_violation(headings)
-        alone = headings[own.argmin(axis=0), np.arange(objective.dim)]
-        ordered = prioritized_headings(objective, headings, own, static)
-        rows = np.empty((4, objective.dim))
-        rows[0], rows[1], rows[2] = direct, alone, ordered
-        rows[3] = self._previous_headings(objective, direct)
-        return rows, self.scan
+        previous = self._previous_headings(objective, _goal_directions(objective))
+        return warm_rows(objective, self.scan, previous), self.scan
 
     def _previous_headings(
         self, objective: HeadingObjective, direct: np.ndarray | None = None
@@ -355,8 +353,10 @@ class SwarmPlanner:
                 field = geodesic_field(view.scenario, self.objective_config.field_spacing)
             assert self._deadlock is not None  # made by reset, which act requires
             escaping, field = self._deadlock.update(objective, field)
+            search = GroupSearch(self.optimizer, self.scan, self.budget, self.iterations,
+                                 int(self._rng.integers(2**63)))  # fmt: skip
             step = decomposed_headings(
-                self, objective, field, self._previous_headings(objective), escaping=escaping,
+                search, objective, field, self._previous_headings(objective), escaping=escaping,
                 obstacle_scale=self.deadlock_config.deadlock_obstacle_scale,
             )  # fmt: skip
             headings = step.headings.astype(np.float32)
@@ -389,7 +389,7 @@ class ABCPlanner(SwarmPlanner):
             :data:`~agents.search.POPULATION` = 50, limit :data:`~agents.abc.LIMIT` = 10,
             every exhausted source scouted, eq. 8 fitness, budget 2,000 per step; all
             [recon] but the scout loop and the fitness).
-        **options: fields of :class:`~agents.abc.ABCConfig` (``n_sources``, ``limit``,
+        **options: fields of :class:`~agents.abc.ABCConfig` (``population``, ``limit``,
             ``budget``, ``scouts``, ``fitness``) and the options of :class:`SwarmPlanner`.
     """
 
@@ -425,7 +425,7 @@ class PSOPlanner(SwarmPlanner):
         pso: the parameters (default ``PSOConfig()``: 50 particles, w = 0.729,
             c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step; all [recon]: the paper
             states none).
-        **options: fields of :class:`~agents.pso.PSOConfig` (``swarm``, ``inertia``,
+        **options: fields of :class:`~agents.pso.PSOConfig` (``population``, ``inertia``,
             ``cognitive``, ``social``, ``v_max``, ``budget``) and the options of
             :class:`SwarmPlanner`.
     """
@@ -435,3 +435,20 @@ class PSOPlanner(SwarmPlanner):
     def __init__(self, pso: PSOConfig | None = None, **options: Any) -> None:
         own, rest = take_options(PSOConfig, options)
         super().__init__(ParticleSwarm(pso, **own), **rest)
+
+
+class RandomSearchPlanner(SwarmPlanner):
+    """Random search over all headings each step: the floor the optimizers must beat.
+
+    Args:
+        random_search: the parameters (default ``RandomSearchConfig()``: 50 uniform
+            draws per iteration, budget 2,000 per step).
+        **options: fields of :class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`
+            (``population``, ``budget``) and the options of :class:`SwarmPlanner`.
+    """
+
+    config_types = (RandomSearchConfig, *SwarmPlanner.config_types)
+
+    def __init__(self, random_search: RandomSearchConfig | None = None, **options: Any) -> None:
+        own, rest = take_options(RandomSearchConfig, options)
+        super().__init__(RandomSearch(random_search, **own), **rest)

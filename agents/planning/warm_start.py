@@ -24,7 +24,26 @@ from abc_env.agents.objective.heading import HeadingObjective
 from abc_env.envs.observation_kernels import import_numba
 from abc_env.world import geometry
 
-__all__ = ["prioritized_headings"]
+__all__ = ["prioritized_headings", "warm_rows"]
+
+
+def warm_rows(objective: HeadingObjective, scan: int, previous: np.ndarray) -> np.ndarray:
+    """(4, D) a planner's warm-start rows: direct, alone, prioritized, previous.
+
+    Row 0 heads every robot straight at its goal; row 1 takes each robot's cheapest of
+    ``scan`` evenly spaced headings from the goal direction on its own
+    (:meth:`HeadingObjective.robot_costs_and_violation`, ``scan`` evaluations); row 2
+    chooses among the same headings robot by robot (:func:`prioritized_headings`); row 3
+    is ``previous``, (D,) last step's headings, radians.
+    """
+    to_goal = objective.goals - objective.starts
+    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    offsets = 2.0 * np.pi * np.arange(scan) / scan
+    headings = direct[None, :] + offsets[:, None]
+    own, static = objective.robot_costs_and_violation(headings)
+    alone = headings[np.argmin(own, axis=0), np.arange(objective.dim)]
+    ordered = prioritized_headings(objective, headings, own, static)
+    return np.stack([direct, alone, ordered, previous])
 
 
 def prioritized_headings(
