@@ -71,7 +71,8 @@ def test_options_come_from_the_config_types():
     assert abc["c_team"] == (float, 5000.0)
     assert set(agent_options("greedy")) == {"turns", "margin"}
     assert "shield" in agent_options("rl") and "shield" not in agent_options("rl-shield")
-    assert set(AGENTS) == {"abc", "de", "pso", "greedy", "rl", "rl-shield", "orca", "orca-heading"}
+    assert set(AGENTS) == {"abc", "de", "pso", "random-search", "greedy", "rl", "rl-shield", "orca",
+                           "orca-heading"}  # fmt: skip
 
 
 def test_population_is_declared_once():

@@ -1,22 +1,28 @@
-"""The compiled optimizer loops (agents.optimizer_kernels) give the numpy results bit for bit."""
+"""The compiled optimizer steps give their numpy references' results bit for bit (oracles).
+
+The references (:mod:`abc_reference`, :mod:`optimizer_reference`) draw the same numbers and
+do each element's arithmetic in the same order, so the tolerance is 0: the same bits.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from numba_cache import second_process_cache_counts
+from optimizer_reference import distinct_others as numpy_distinct_others
+from optimizer_reference import reference_minimize
 from planner_runs import sent_headings
 
-from abc_env.agents.optimizers import kernels as optimizer_kernels
 from abc_env.agents.optimizers.abc import ArtificialBeeColony
 from abc_env.agents.optimizers.base import SearchBox, headings_box
-from abc_env.agents.optimizers.de import DifferentialEvolution, _distinct_others
+from abc_env.agents.optimizers.de import DifferentialEvolution, distinct_others
 from abc_env.agents.optimizers.pso import ParticleSwarm
-from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
-
-pytestmark = pytest.mark.skipif(
-    optimizer_kernels.KERNELS is None,
-    reason="the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA",
+from abc_env.agents.optimizers.random_search import RandomSearch
+from abc_env.agents.planning.planners import (
+    ABCPlanner,
+    DEPlanner,
+    PSOPlanner,
+    RandomSearchPlanner,
 )
 
 DIM = 6
@@ -40,48 +46,52 @@ BOXES = {
 }
 
 OPTIMIZERS = {
-    "abc": lambda: ArtificialBeeColony(n_sources=20, budget=1500),
-    "abc-one-scout": lambda: ArtificialBeeColony(n_sources=20, budget=1500, limit=3, scouts="one"),
-    "abc-rank": lambda: ArtificialBeeColony(n_sources=20, budget=1517, limit=2, fitness="rank"),
+    "abc": lambda: ArtificialBeeColony(population=20, budget=1500),
+    "abc-one-scout": lambda: ArtificialBeeColony(population=20, budget=1500, limit=3,
+                                                 scouts="one"),  # fmt: skip
+    "abc-rank": lambda: ArtificialBeeColony(population=20, budget=1517, limit=2, fitness="rank"),
     "de": lambda: DifferentialEvolution(population=20, budget=1510),
     "de-best": lambda: DifferentialEvolution(population=20, budget=1500, strategy="best/1/bin"),
-    "pso": lambda: ParticleSwarm(swarm=20, budget=1510),
+    "de-current": lambda: DifferentialEvolution(population=20, budget=1503,
+                                                strategy="current-to-best/1/bin"),  # fmt: skip
+    "pso": lambda: ParticleSwarm(population=20, budget=1510),
+    "random": lambda: RandomSearch(population=20, budget=1507),
 }
 
 
-def _run(make, function, box, seed, initial):
+def _run(make, function, box, seed, initial, minimize=None, **options):
     optimizer = make()
-    result = optimizer.minimize(function, box, np.random.default_rng(seed), initial)
+    rng = np.random.default_rng(seed)
+    run = minimize or type(optimizer).minimize
+    result = run(optimizer, function, box, rng, initial, **options)
     return (
         result.x.tobytes(),
         result.cost,
         result.evaluations,
-        getattr(optimizer, "last_stats", None),
+        optimizer.last_stats,
+        rng.random(),  # the generator's state after the run
     )
 
 
 @pytest.mark.parametrize("box", sorted(BOXES))
 @pytest.mark.parametrize("name", sorted(OPTIMIZERS))
-def test_compiled_and_numpy_optimizers_give_identical_results(name, box, monkeypatch):
+def test_compiled_optimizers_give_their_references_results(name, box):
     runs = [
         (function, seed, np.full((2, DIM), 0.3) if seed == 1 else None)
         for function in (sphere, rastrigin, shifted)
         for seed in range(3)
     ]
     compiled = [_run(OPTIMIZERS[name], f, BOXES[box], s, i) for f, s, i in runs]
-    monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
-    numpy = [_run(OPTIMIZERS[name], f, BOXES[box], s, i) for f, s, i in runs]
+    numpy = [_run(OPTIMIZERS[name], f, BOXES[box], s, i, reference_minimize) for f, s, i in runs]
     assert compiled == numpy
     if name.startswith("abc") and box == "clip":  # scouts flew: the batched scouts agree
-        assert any(stats["scouts_per_step"] > 0 for *_, stats in compiled)
+        assert any(stats["scouts_per_step"] > 0 for *_, stats, _ in compiled)
 
 
-def test_compiled_distinct_picks_are_the_numpy_ones(monkeypatch):
+def test_compiled_distinct_picks_are_the_numpy_ones():
     for count in (1, 2, 3):
-        compiled = _distinct_others(np.random.default_rng(count), 7, 9, count)
-        monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
-        numpy = _distinct_others(np.random.default_rng(count), 7, 9, count)
-        monkeypatch.undo()
+        compiled = distinct_others(np.random.default_rng(count), 7, 9, count)
+        numpy = numpy_distinct_others(np.random.default_rng(count), 7, 9, count)
         np.testing.assert_array_equal(compiled, numpy)
         rows = np.concatenate(
             [compiled, np.broadcast_to(np.arange(9)[None, :, None], (7, 9, 1))], 2
@@ -89,10 +99,11 @@ def test_compiled_distinct_picks_are_the_numpy_ones(monkeypatch):
         assert all(len(set(row)) == count + 1 for row in rows.reshape(-1, count + 1).tolist())
 
 
-@pytest.mark.parametrize("planner_type", [ABCPlanner, DEPlanner, PSOPlanner])
-def test_planners_send_the_same_headings_on_both_paths(planner_type, monkeypatch):
+@pytest.mark.parametrize("planner_type", [ABCPlanner, DEPlanner, PSOPlanner, RandomSearchPlanner])
+def test_planners_send_their_references_headings(planner_type, monkeypatch):
     compiled = sent_headings(planner_type(), 12)
-    monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
+    optimizer_type = type(planner_type().optimizer)
+    monkeypatch.setattr(optimizer_type, "minimize", reference_minimize)
     assert sent_headings(planner_type(), 12) == compiled
 
 
@@ -132,7 +143,7 @@ class _Shrinking:
         return costs[:-1] if self.calls == self.bad_call else costs
 
 
-@pytest.mark.parametrize("name", ["abc", "de", "pso"])
+@pytest.mark.parametrize("name", ["abc", "de", "pso", "random"])
 def test_compiled_loops_refuse_costs_of_another_length(name):
     for bad_call in (1, 2, 5):  # the initial population's call, then the loop's
         with pytest.raises(ValueError, match=r"expected \(\d+,\) costs"):
@@ -140,8 +151,8 @@ def test_compiled_loops_refuse_costs_of_another_length(name):
                                         np.random.default_rng(0))  # fmt: skip
 
 
-@pytest.mark.parametrize("name", ["abc", "de", "pso"])
-def test_compiled_loops_take_costs_of_any_real_type_as_numpy_does(name, monkeypatch):
+@pytest.mark.parametrize("name", ["abc", "de", "pso", "random"])
+def test_compiled_loops_take_costs_of_any_real_type_as_numpy_does(name):
     def as_list(x: np.ndarray) -> list[float]:
         return sphere(x).tolist()
 
@@ -150,27 +161,19 @@ def test_compiled_loops_take_costs_of_any_real_type_as_numpy_does(name, monkeypa
 
     box = BOXES["clip"]
     runs = {f.__name__: _run(OPTIMIZERS[name], f, box, 3, None) for f in (as_list, as_float32)}
-    monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
     assert runs == {
-        f.__name__: _run(OPTIMIZERS[name], f, box, 3, None) for f in (as_list, as_float32)
+        f.__name__: _run(OPTIMIZERS[name], f, box, 3, None, reference_minimize)
+        for f in (as_list, as_float32)
     }
     assert runs["as_list"][2] == OPTIMIZERS[name]().budget  # the whole budget was spent
 
 
-@pytest.mark.parametrize("name", ["abc", "abc-one-scout", "de", "pso"])
-def test_compiled_and_numpy_runs_counted_in_iterations_agree(name, monkeypatch):
-    def run(seed: int):
-        optimizer = OPTIMIZERS[name]()
-        result = optimizer.minimize(rastrigin, BOXES["clip"], np.random.default_rng(seed),
-                                    iterations=9)  # fmt: skip
-        return (
-            result.x.tobytes(),
-            result.cost,
-            result.evaluations,
-            getattr(optimizer, "last_stats", None),
-        )
+@pytest.mark.parametrize("name", ["abc", "abc-one-scout", "de", "pso", "random"])
+def test_compiled_and_reference_runs_counted_in_iterations_agree(name):
+    def run(seed: int, minimize=None):
+        return _run(OPTIMIZERS[name], rastrigin, BOXES["clip"], seed, None, minimize,
+                    iterations=9)  # fmt: skip
 
     compiled = [run(seed) for seed in range(3)]
-    monkeypatch.setattr(optimizer_kernels, "KERNELS", None)
-    assert compiled == [run(seed) for seed in range(3)]
-    assert all(evaluations >= 20 * 10 for _, _, evaluations, _ in compiled)  # uncapped
+    assert compiled == [run(seed, reference_minimize) for seed in range(3)]
+    assert all(evaluations >= 20 * 10 for _, _, evaluations, _, _ in compiled)  # uncapped

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from abc_reference import Colony
 
 from abc_env.agents.optimizers.abc import (
     LIMIT,
@@ -12,7 +13,7 @@ from abc_env.agents.optimizers.abc import (
     abc_fitness,
     rank_fitness,
 )
-from abc_env.agents.optimizers.abc_colony import Colony, sorted_median
+from abc_env.agents.optimizers.abc_colony import sorted_median
 from abc_env.agents.optimizers.base import Budget, SearchBox, headings_box
 from abc_env.agents.optimizers.de import MUTATIONS, DifferentialEvolution
 from abc_env.agents.optimizers.pso import ParticleSwarm
@@ -35,9 +36,9 @@ BOX = SearchBox(np.full(DIM, -5.12), np.full(DIM, 5.12))
 def optimizers(budget: int = BUDGET) -> list:
     # population 20 (the planners' default is agents.search.POPULATION = 50)
     return [
-        ArtificialBeeColony(n_sources=20, budget=budget),
+        ArtificialBeeColony(population=20, budget=budget),
         DifferentialEvolution(population=20, budget=budget),
-        ParticleSwarm(swarm=20, budget=budget),
+        ParticleSwarm(population=20, budget=budget),
     ]
 
 
@@ -162,7 +163,7 @@ def test_abc_scouts_replace_worn_sources():
         seen.append(x.copy())
         return np.ones(len(x))
 
-    ArtificialBeeColony(n_sources=4, limit=1, budget=200).minimize(
+    ArtificialBeeColony(population=4, limit=1, budget=200).minimize(
         flat, BOX, np.random.default_rng(0)
     )
     rows = np.concatenate(seen)
@@ -236,7 +237,7 @@ def test_rank_fitness_ranks_linearly_and_ignores_the_spread():
 def test_abc_fitness_option_changes_the_search_and_reports_the_pressure():
     runs = {}
     for fitness in ("paper", "rank"):
-        colony = ArtificialBeeColony(n_sources=10, budget=600, fitness=fitness)
+        colony = ArtificialBeeColony(population=10, budget=600, fitness=fitness)
         result = colony.minimize(rastrigin, BOX, np.random.default_rng(4))
         runs[fitness] = (result.cost, colony.last_stats)
     assert runs["paper"][0] != runs["rank"][0]
@@ -252,7 +253,7 @@ def test_abc_changes_one_dimension_per_neighbour():
         seen.append(x.copy())
         return sphere(x)
 
-    ArtificialBeeColony(n_sources=5, budget=15).minimize(recorder, BOX, np.random.default_rng(0))
+    ArtificialBeeColony(population=5, budget=15).minimize(recorder, BOX, np.random.default_rng(0))
     sources, employed = seen[0], seen[1]
     assert np.all(np.count_nonzero(employed != sources, axis=1) <= 1)
 
@@ -271,7 +272,9 @@ def test_de_strategies_by_name():
 @pytest.mark.parametrize(
     ("factory", "name", "value"),
     [
-        (lambda v: ArtificialBeeColony(n_sources=v), "n_sources", 1),
+        (lambda v: ArtificialBeeColony(population=v), "population", 1),
+        (lambda v: ArtificialBeeColony(population=v), "population", 2.5),
+        (lambda v: ArtificialBeeColony(n_sources=v), "n_sources", 1),  # the old name's own
         (lambda v: ArtificialBeeColony(n_sources=v), "n_sources", 2.5),
         (lambda v: ArtificialBeeColony(limit=v), "limit", 0),
         (lambda v: ArtificialBeeColony(budget=v), "budget", 5),
@@ -280,6 +283,7 @@ def test_de_strategies_by_name():
         (lambda v: DifferentialEvolution(factor=v), "factor", float("nan")),
         (lambda v: DifferentialEvolution(crossover=v), "crossover", 1.5),
         (lambda v: DifferentialEvolution(budget=v), "budget", True),
+        (lambda v: ParticleSwarm(population=v), "population", 1),
         (lambda v: ParticleSwarm(swarm=v), "swarm", 1),
         (lambda v: ParticleSwarm(inertia=v), "inertia", 1.0),
         (lambda v: ParticleSwarm(cognitive=v), "cognitive", -0.1),

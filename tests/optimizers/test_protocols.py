@@ -43,7 +43,7 @@ def test_de_and_pso_spend_one_population_per_generation(kind, iterations):
 @pytest.mark.parametrize("iterations", [1, 5, 30])
 def test_abc_spends_two_populations_per_cycle_plus_its_scouts(iterations, limit):
     objective = Counted()
-    colony = ArtificialBeeColony(n_sources=20, limit=limit)
+    colony = ArtificialBeeColony(population=20, limit=limit)
     result = colony.minimize(objective, BOX, np.random.default_rng(1), iterations=iterations)
     assert result.evaluations == objective.rows
     scouts = objective.rows - 20 - iterations * 2 * 20
