@@ -10,6 +10,7 @@ section "ABC").
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
 import numpy as np
 
 from abc_env.agents.optimizers.abc_colony import abc_fitness, colony_stats, rank_fitness
@@ -145,8 +146,10 @@ class ArtificialBeeColony(Optimizer):
         rng: np.random.Generator,
         iterations: int,
     ) -> Run:
-        """Every cycle's draws (partners, dimensions, eq. 9 factors, roulette spins) at once;
-        the scouts' rows are drawn when they fly."""
+        """Every cycle's draws at once (partners, dimensions, eq. 9 factors, spins).
+
+        The scouts' rows are drawn when they fly.
+        """
         n, dim = members.shape
         limit = n * dim if self.config.limit is None else self.config.limit
         partner = rng.integers(n - 1, size=(iterations, 2, n))

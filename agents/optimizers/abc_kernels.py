@@ -16,7 +16,6 @@ from abc_env.agents.optimizers.kernel_base import (
     CLOCK_LIMIT,
     CLOCK_ROWS,
     CLOCK_USED,
-    DRAWS_DUE,
     arc,
     bring_in,
     clock_ask,
@@ -44,6 +43,7 @@ def eq9(x, partner, u, periodic, lower, upper, width, inverse):  # pragma: no co
 
 # -- ABC's phases (abc_scored below runs them in turn): the employed bees' candidates.
 
+
 @numba.njit(cache=True, fastmath=False)
 def abc_employed(sources, draws, columns, factors, worn, periodic, lower, upper, width,
                  inverse, batch, scouts, count, cycle):  # fmt: skip
@@ -64,7 +64,9 @@ def abc_employed(sources, draws, columns, factors, worn, periodic, lower, upper,
         batch[row, j] = eq9(sources[i, j], sources[k, j], u[i], periodic, lower, upper,
                             width, inverse)  # fmt: skip
 
+
 # -- The employed phase's selection, then the onlookers' roulette and candidates.
+
 
 @numba.njit(cache=True, fastmath=False)
 def abc_employed_done(sources, costs, trials, wheels, rank, spins, draws, columns, factors,
@@ -126,7 +128,9 @@ def abc_employed_done(sources, costs, trials, wheels, rank, spins, draws, column
         out[b, j] = eq9(sources[c, j], sources[k, j], u[b], periodic, lower, upper,
                         width, inverse)  # fmt: skip
 
+
 # -- The onlookers' selection, the scouts' choice, then the next employed candidates.
+
 
 @numba.njit(cache=True, fastmath=False)
 def abc_onlookers_done(sources, costs, trials, candidates, chosen, limit, every, worn,
@@ -184,6 +188,7 @@ def abc_onlookers_done(sources, costs, trials, candidates, chosen, limit, every,
                      width, inverse, candidates, 0, min(n, room), cycle)  # fmt: skip
     return w
 
+
 # -- ABC's run: the phases in turn, one call between two objective calls.
 
 
@@ -210,14 +215,17 @@ def abc_scouts_placed(sources, draws, columns, factors, worn, periodic, lower, u
 def abc_scored(sources, costs, trials, wheels, rank, spins, draws, columns, factors, chosen,
                batch, worn, kept_cost, kept_x, limit, every, periodic, lower, upper, width,
                inverse, clock, scored):  # fmt: skip  # pragma: no cover - compiled
-    # ABC's step: scored holds the costs of the rows of batch the clock asked for, of the
-    # phase clock[ABC_PHASE]. The employed bees' (and the scouts' at their head):
-    # abc_employed_done, then the onlookers' rows; the onlookers': abc_onlookers_done,
-    # then the next cycle's employed rows, or DRAWS_DUE for the scouts' rows (placed by
-    # abc_scouts_placed on the next call); the last scouts': their costs. The first call
-    # (clock[CLOCK_CALL] 0, nothing scored) makes the first cycle's employed rows.
-    # Returns the rows to score next, 0 at the end of the run, -1 for costs of another
-    # length, or DRAWS_DUE.
+    """ABC's step: select with the costs just scored, make the next phase's rows.
+
+    ``scored`` holds the costs of the rows of ``batch`` the clock asked for, of the phase
+    ``clock[ABC_PHASE]``. The employed bees' (and the scouts' at their head):
+    :func:`abc_employed_done`, then the onlookers' rows; the onlookers':
+    :func:`abc_onlookers_done`, then the next cycle's employed rows, or ``DRAWS_DUE`` for
+    the scouts' rows (placed by :func:`abc_scouts_placed` on the next call); the last
+    scouts': their costs. The first call (``clock[CLOCK_CALL]`` 0, nothing scored) makes
+    the first cycle's employed rows. Returns the rows to score next, 0 at the end of the
+    run, -1 for costs of another length, or ``DRAWS_DUE``.
+    """
     n = len(costs)
     rows = clock_take(clock, scored)
     if rows < 0:

@@ -73,6 +73,7 @@ that ABC, the paper's algorithm, runs the same cycles under both protocols."""
 PROTOCOLS: tuple[str, ...] = (EQUAL_EVALUATIONS, EQUAL_ITERATIONS)
 """The comparison protocols a planner runs under (``PlannerConfig.protocol``)."""
 
+
 def protocol_iterations(budget: int, population: int) -> int:
     """The iterations per step of :data:`EQUAL_ITERATIONS` when none are given [recon].
 
@@ -101,7 +102,7 @@ def configured(
     """``config`` (default ``kind()``) with ``overrides`` replacing some of its fields.
 
     Args:
-        kind: a frozen dataclass type (e.g. :class:`agents.abc.ABCConfig`).
+        kind: a frozen dataclass type (e.g. :class:`abc_env.agents.optimizers.abc.ABCConfig`).
         config: an instance of ``kind``, or None for its defaults.
         overrides: field name -> value; the dataclass validates the result.
 
@@ -164,7 +165,7 @@ def renamed(config: Any, old: str, new: str, default: Any) -> str:
 
 
 def alias(config: Any, old: str, value: int) -> None:
-    """Set the deprecated field ``old`` of a frozen ``config`` to read ``value`` (see :func:`renamed`)."""
+    """Make the deprecated field ``old`` of a frozen ``config`` read ``value`` (:func:`renamed`)."""
     object.__setattr__(config, old, _Alias(value))
 
 

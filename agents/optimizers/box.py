@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -24,7 +23,7 @@ class SearchBox:
 
     Periodic boxes (headings) identify ``lower`` with ``upper``: points wrap into
     ``(lower, upper]`` (so headings land in (-pi, pi]) and the difference of two points
-    is the shortest signed arc, so an ABC/DE/PSO step never jumps the long way round
+    is the shortest signed arc, so an optimizer's step never jumps the long way round
     the circle [recon: the paper's eq. 9 writes the plain difference]. Non-periodic
     boxes clip.
 
@@ -122,59 +121,6 @@ class SearchBox:
             width = self._same[2] if self._same is not None else self.width[columns]
             delta -= width * np.rint(delta / width)
         return delta
-
-    def fold(self, x: np.ndarray) -> np.ndarray:
-        """Bring ``x`` ((..., D) points less than one width outside the box) back, in place.
-
-        The cheap form of :meth:`project` for an optimizer's step from a point inside
-        the box: periodic boxes subtract ``width * rint(x / width)`` (centred boxes such
-        as the headings' (-pi, pi]; exact for points inside, which stay as they are, and
-        for points outside, which move by exactly one width), other boxes clip. A point
-        within rounding of a periodic box's edge may land on either side of it.
-
-        Returns:
-            ``x``, modified.
-        """
-        lower, upper, width = self._bounds
-        if self.periodic and self._centred:
-            turns = np.multiply(x, 1.0 / width)
-            np.rint(turns, out=turns)
-            turns *= width
-            x -= turns
-        elif self.periodic:
-            x[...] = self.project(x)
-        else:
-            np.minimum(x, upper, out=x)
-            np.maximum(x, lower, out=x)
-        return x
-
-    def arc(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """``a - b`` for points inside the box, as the shortest signed arc when periodic.
-
-        The cheap form of :meth:`difference` (same formula, fewer temporaries).
-
-        Args:
-            a: (..., D) points in the box.
-            b: (..., D) points in the box.
-
-        Returns:
-            A new (..., D) array.
-        """
-        delta = np.subtract(a, b)
-        if self.periodic:
-            width = self._bounds[2]
-            turns = np.multiply(delta, 1.0 / width)
-            np.rint(turns, out=turns)
-            turns *= width
-            delta -= turns
-        return delta
-
-    @property
-    def _bounds(self) -> tuple[Any, Any, Any]:
-        """(lower, upper, width): scalars when every dimension has the same bounds."""
-        if self._same is not None:
-            return self._same
-        return self.lower, self.upper, self.width
 
     def uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """(n, D) points drawn uniformly in the box from ``rng``.

@@ -80,9 +80,11 @@ def _random_loop(bound, rng, clock, batch, rows, lengths, field, arguments):  # 
     return _fused(_random, bound, rng, clock, batch, rows, lengths, field, arguments)
 
 
-_LOOPS: dict[Any, Any] = {} if _score is None else {
-    _abc: _abc_loop, _de: _de_loop, _pso: _pso_loop, _random: _random_loop
-}
+_LOOPS: dict[Any, Any] = (
+    {}
+    if _score is None
+    else {_abc: _abc_loop, _de: _de_loop, _pso: _pso_loop, _random: _random_loop}
+)
 """Kernel -> its fused loop (none without the compiled evaluate)."""
 
 

@@ -28,6 +28,7 @@ DRAWS_DUE = -2
 ``clock[CLOCK_DRAWS]`` rows of the batch with ``rng.random()`` (C order, as
 ``rng.random(out=batch[:k])``) and calls the kernel again with no costs."""
 
+
 def box_constants(box: Any) -> tuple[bool, float, float, float, float]:
     """``(periodic, lower, upper, width, 1 / width)`` of a box the kernels cover.
 

@@ -60,7 +60,6 @@ STRATEGIES: tuple[str, ...] = ("rand/1/bin", "best/1/bin", "current-to-best/1/bi
 """DE's mutations, by their index in :func:`de_generation` (``strategy``)."""
 
 
-
 class Kernels(NamedTuple):
     """The compiled functions a run calls from Python (contracts: the comment at each top)."""
 
@@ -71,14 +70,12 @@ class Kernels(NamedTuple):
     random_generation: Any
 
 
-
-
 # -- DE: greedy selection, then the next trials by the strategy, binomial crossover.
 
 
 @numba.njit(cache=True, fastmath=False)
 def de_generation(members, costs, trials, picks, uniforms, genes, strategy, crossover, factor,
-                  periodic, lower, upper, width, inverse, clock, trial_costs):  # fmt: skip  # pragma: no cover - compiled
+                  periodic, lower, upper, width, inverse, clock, trial_costs):  # fmt: skip
     # Greedy one-to-one selection of the trials just scored (a trial as good as its target
     # replaces it); then, before the run's last selection, the next trials: the mutant of
     # STRATEGIES[strategy] where uniform < crossover or at the forced gene, the target's

@@ -86,9 +86,9 @@ class Optimizer:
 
     def __getattr__(self, name: str) -> Any:
         """A field of :attr:`config` (only called for names the instance does not have)."""
-        if name != "config" and not name.startswith("_") and "config" in self.__dict__:
-            if name in type(self.config).__dataclass_fields__:
-                return getattr(self.config, name)
+        config = self.__dict__.get("config")
+        if config is not None and name in type(config).__dataclass_fields__:
+            return getattr(config, name)
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
@@ -168,8 +168,12 @@ class Optimizer:
         raise NotImplementedError
 
     def stats(self, run: Run, clock: np.ndarray | None) -> dict[str, float]:
-        """What the run measured (``last_stats``), from its arrays and its final clock
-        (None if no iteration ran). None by default."""
+        """What the run measured (``last_stats``); nothing by default.
+
+        Args:
+            run: the run, with its arrays.
+            clock: its clock at the end, or None if no iteration ran.
+        """
         return {}
 
 

@@ -18,7 +18,8 @@ feasibility constraints stay, so no contact is allowed), and its goal term reads
 distance field of its own goal built with every parked robot as an obstacle (a disc of
 radius a, so the field avoids passages that parked robots close), settled only as far
 as it is read (:class:`LazyGoalField`, with numba). Used by
-:func:`agents.decomposition.decomposed_headings` only: the paper's planner never sees it.
+:func:`~abc_env.agents.planning.decomposition.decomposed_headings` only: the paper's
+planner never sees it.
 """
 
 from __future__ import annotations

@@ -12,8 +12,8 @@ component's objective), so each component's headings are optimized on their own
   headings from the goal direction, refined by a second scan of ``scan // 4`` headings
   within one scan step of the best (its cost is :meth:`HeadingObjective.robot_costs`);
 * a group of two or more runs the planner's optimizer on its own small objective with
-  the planner's warm start (:func:`agents.prioritized.prioritized_headings` among the
-  rows) and ``min(budget, max(floor, robot_budget * m))`` evaluations for m robots;
+  the planner's warm start (:func:`~abc_env.agents.planning.warm_start.warm_rows`) and
+  ``min(budget, max(floor, robot_budget * m))`` evaluations for m robots;
 * each group draws from its own random stream, seeded by one draw of the planner's
   stream per step and the group's first robot, so a group's headings do not depend on
   the robots outside it;
@@ -21,11 +21,12 @@ component's objective), so each component's headings are optimized on their own
   (:func:`_arrive`);
 * a group whose optimizer ends infeasible runs again with twice the evaluations, up to
   :data:`REPAIR_ROUNDS` times (:func:`_optimize_group`);
-* the robots the planner's deadlock rule finds stuck (:mod:`agents.deadlock`) escape:
-  their groups' ``c_obs`` is scaled down and their goal term reads their own fields.
+* the robots the planner's deadlock rule finds stuck
+  (:mod:`~abc_env.agents.planning.deadlock`) escape: their groups' ``c_obs`` is scaled
+  down and their goal term reads their own fields.
 
-Used by :class:`agents.planners.SwarmPlanner` when ``decompose`` is on (``"auto"``: with
-the geodesic goal metric); the paper's planner (``goal_metric="euclidean"``) never
+Used by :class:`~abc_env.agents.planning.planners.SwarmPlanner` when ``decompose`` is on
+(``"auto"``: with the geodesic goal metric); the paper's planner (``goal_metric="euclidean"``) never
 decomposes.
 """
 
@@ -105,7 +106,8 @@ def _sub_objective(
 ) -> HeadingObjective:
     """The objective of the moving robots ``columns`` alone (parked robots kept).
 
-    ``obstacle_scale`` multiplies ``c_obs`` (an escaping robot's group, :mod:`agents.deadlock`).
+    ``obstacle_scale`` multiplies ``c_obs`` (an escaping robot's group,
+    :mod:`~abc_env.agents.planning.deadlock`).
     """
     view = objective.view
     robots = objective.moving[columns]
@@ -258,8 +260,9 @@ def decomposed_headings(
         field: the geodesic field of the scenario, or None (Euclidean goal term).
         previous: (D,) last step's headings (goal direction for robots without one).
         robot_budget: evaluations per robot of a group, >= 1 [recon].
-        escaping: (D,) bool, the robots escaping a deadlock (:mod:`agents.deadlock`);
-            their groups' ``c_obs`` is multiplied by ``obstacle_scale`` [recon].
+        escaping: (D,) bool, the robots escaping a deadlock
+            (:mod:`~abc_env.agents.planning.deadlock`); their groups' ``c_obs`` is
+            multiplied by ``obstacle_scale`` [recon].
         obstacle_scale: that factor, in [0, 1].
 
     Returns:

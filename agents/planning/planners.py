@@ -9,9 +9,9 @@ objective, the warm start, the budget and the random stream are shared, so compa
 are fair.
 
 Every option is declared once, as a field of a frozen config: the optimizer's
-(:class:`~agents.abc.ABCConfig`, :class:`~agents.de.DEConfig`,
-:class:`~agents.pso.PSOConfig`, :class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`),
-the objective's
+(:class:`~abc_env.agents.optimizers.abc.ABCConfig`,
+:class:`~abc_env.agents.optimizers.de.DEConfig`, :class:`~abc_env.agents.optimizers.pso.PSOConfig`,
+:class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`), the objective's
 (:class:`~agents.objective_config.ObjectiveConfig`) and the warm start's
 (:class:`PlannerConfig`). A planner takes those configs, or any of their fields as
 keyword arguments (``ABCPlanner(budget=500, c_team=100)``), and passes them through.
@@ -27,7 +27,7 @@ import numpy as np
 from abc_env.agents.fields.geodesic import geodesic_field
 from abc_env.agents.objective.config import ObjectiveConfig
 from abc_env.agents.objective.heading import HeadingObjective
-from abc_env.agents.optimizers.abc import ABCConfig, ArtificialBeeColony
+from abc_env.agents.optimizers.abc import ArtificialBeeColony
 from abc_env.agents.optimizers.base import (
     EQUAL_EVALUATIONS,
     EQUAL_ITERATIONS,
@@ -39,9 +39,10 @@ from abc_env.agents.optimizers.base import (
     split_options,
     take_options,
 )
-from abc_env.agents.optimizers.de import DEConfig, DifferentialEvolution
-from abc_env.agents.optimizers.pso import ParticleSwarm, PSOConfig
-from abc_env.agents.optimizers.random_search import RandomSearch, RandomSearchConfig
+from abc_env.agents.optimizers.de import DifferentialEvolution
+from abc_env.agents.optimizers.optimizer import Optimizer
+from abc_env.agents.optimizers.pso import ParticleSwarm
+from abc_env.agents.optimizers.random_search import RandomSearch
 from abc_env.agents.planning.deadlock import DeadlockConfig, DeadlockMonitor
 from abc_env.agents.planning.decomposition import GroupSearch, decomposed_headings
 from abc_env.agents.planning.warm_start import warm_rows
@@ -56,6 +57,7 @@ __all__ = [
     "STEP_STATS",
     "ABCPlanner",
     "DEPlanner",
+    "OptimizerPlanner",
     "PSOPlanner",
     "PlannerConfig",
     "RandomSearchPlanner",
@@ -88,8 +90,8 @@ class PlannerConfig:
         scan: headings per robot in the warm-start scan, >= 1; None (default) means 64,
             or ``budget - population`` if that is smaller (ignored without warm start).
         protocol: what the planners share per step [recon], one of
-            :data:`~agents.search.PROTOCOLS`: ``"equal-evaluations"`` (default) spends
-            exactly the optimizer's ``budget`` evaluations per step;
+            :data:`~abc_env.agents.optimizers.base.PROTOCOLS`: ``"equal-evaluations"``
+            (default) spends exactly the optimizer's ``budget`` evaluations per step;
             ``"equal-iterations"`` runs ``iterations`` generations/cycles per step and
             counts the evaluations they take (no cap).
         iterations: the optimizer's iterations (generations, ABC's cycles) per step under
@@ -98,7 +100,7 @@ class PlannerConfig:
             budget and population (19 at the defaults 2,000 and 50), the same count for
             every optimizer [recon]. Only with ``"equal-iterations"``.
         decompose: split each step into the groups of robots that can interact
-            (:mod:`agents.decomposition`, beyond the paper [recon]), one of
+            (:mod:`~abc_env.agents.planning.decomposition`, beyond the paper [recon]), one of
             :data:`DECOMPOSE`: ``"auto"`` (default: with ``goal_metric="geodesic"``
             only, so the paper's planner is unchanged), ``"on"`` or ``"off"``.
 
@@ -147,18 +149,16 @@ class SwarmPlanner:
     best heading on its own (teammates ignored) among ``scan`` evenly spaced headings
     starting at the goal direction, scored with :meth:`HeadingObjective.robot_costs`,
     (3) the same scan chosen robot by robot, each avoiding the moves of those before
-    it (:func:`agents.prioritized.prioritized_headings`), so the colony starts from a
-    jointly feasible vector whenever that simple scheme finds one, and (4) last step's
+    it (:func:`~abc_env.agents.planning.warm_start.warm_rows`), so the colony starts from
+    a jointly feasible vector whenever that simple scheme finds one, and (4) last step's
     chosen headings (goal direction for robots without one); the rest are uniform.
     The ``scan`` rows count as evaluations and come out of the budget, so a step
     always spends exactly ``budget`` evaluations.
 
     Protocol (``protocol``, :class:`PlannerConfig`) [recon]: under
     ``"equal-evaluations"`` (default) the optimizer stops when the step's ``budget`` is
-    spent; under ``"equal-iterations"`` it runs :attr:`iterations` generations/cycles
-    and the step counts what they cost, plus the warm-start scan on top (the same for
-    the three planners). The paper runs every algorithm for ``Maxiter`` iterations and
-    states neither that number nor an evaluation budget.
+    spent; under ``"equal-iterations"`` it runs :attr:`iterations` iterations and the
+    step counts what they cost, plus the warm-start scan on top.
 
     The heading sent is the optimizer's best rounded to float32 (the env's action
     type); the free-space prediction :attr:`last_prediction` uses that rounded value,
@@ -251,7 +251,7 @@ class SwarmPlanner:
 
     @property
     def deadlock_escapes(self) -> int:
-        """Robots the deadlock rule found stuck this episode (:mod:`agents.deadlock`, [recon]).
+        """Robots the deadlock rule found stuck this episode [recon].
 
         Counted by the decomposed planner only; 0 without decomposition or before reset.
         """
@@ -381,74 +381,69 @@ def _goal_directions(objective: HeadingObjective) -> np.ndarray:
     return np.arctan2(to_goal[:, 1], to_goal[:, 0])
 
 
-class ABCPlanner(SwarmPlanner):
+class OptimizerPlanner(SwarmPlanner):
+    """A :class:`SwarmPlanner` over the optimizer :attr:`optimizer_type`, built from options.
+
+    Args:
+        config: the optimizer's parameters (an instance of its ``config_type``; default:
+            its defaults).
+        **options: fields of the optimizer's config and the options of
+            :class:`SwarmPlanner`.
+    """
+
+    optimizer_type: ClassVar[type[Optimizer]]
+    """The optimizer; a subclass sets it, and its config joins :attr:`config_types`."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.config_types = (cls.optimizer_type.config_type, *SwarmPlanner.config_types)
+
+    def __init__(self, config: Any = None, **options: Any) -> None:
+        own, rest = take_options(self.optimizer_type.config_type, options)
+        super().__init__(self.optimizer_type(config, **own), **rest)
+
+
+class ABCPlanner(OptimizerPlanner):
     """The paper's planner: artificial bee colony over all headings each step.
 
-    Args:
-        abc: the colony's parameters (default ``ABCConfig()``: Np =
-            :data:`~agents.search.POPULATION` = 50, limit :data:`~agents.abc.LIMIT` = 10,
-            every exhausted source scouted, eq. 8 fitness, budget 2,000 per step; all
-            [recon] but the scout loop and the fitness).
-        **options: fields of :class:`~agents.abc.ABCConfig` (``population``, ``limit``,
-            ``budget``, ``scouts``, ``fitness``) and the options of :class:`SwarmPlanner`.
+    Its config (:class:`~abc_env.agents.optimizers.abc.ABCConfig`, default: Np = 50, limit
+    10, every exhausted source scouted, eq. 8 fitness, budget 2,000 per step; all [recon]
+    but the scout loop and the fitness) takes ``population``, ``limit``, ``budget``,
+    ``scouts`` and ``fitness``.
     """
 
-    config_types = (ABCConfig, *SwarmPlanner.config_types)
-
-    def __init__(self, abc: ABCConfig | None = None, **options: Any) -> None:
-        own, rest = take_options(ABCConfig, options)
-        super().__init__(ArtificialBeeColony(abc, **own), **rest)
+    optimizer_type = ArtificialBeeColony
 
 
-class DEPlanner(SwarmPlanner):
-    """DE/rand/1/bin over all headings each step, at ABC's population and budget.
+class DEPlanner(OptimizerPlanner):
+    """DE over all headings each step, at ABC's population and budget.
 
-    Args:
-        de: the parameters (default ``DEConfig()``: 50 members, F = 0.5, CR = 0.9,
-            rand/1/bin, budget 2,000 per step; all [recon]: the paper states none).
-        **options: fields of :class:`~agents.de.DEConfig` (``population``, ``factor``,
-            ``crossover``, ``budget``, ``strategy``) and the options of
-            :class:`SwarmPlanner`.
+    Its config (:class:`~abc_env.agents.optimizers.de.DEConfig`, default: 50 members,
+    F = 0.5, CR = 0.9, rand/1/bin, budget 2,000 per step; all [recon]: the paper states
+    none) takes ``population``, ``factor``, ``crossover``, ``budget`` and ``strategy``.
     """
 
-    config_types = (DEConfig, *SwarmPlanner.config_types)
-
-    def __init__(self, de: DEConfig | None = None, **options: Any) -> None:
-        own, rest = take_options(DEConfig, options)
-        super().__init__(DifferentialEvolution(de, **own), **rest)
+    optimizer_type = DifferentialEvolution
 
 
-class PSOPlanner(SwarmPlanner):
+class PSOPlanner(OptimizerPlanner):
     """Global-best PSO over all headings each step, at ABC's population and budget.
 
-    Args:
-        pso: the parameters (default ``PSOConfig()``: 50 particles, w = 0.729,
-            c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step; all [recon]: the paper
-            states none).
-        **options: fields of :class:`~agents.pso.PSOConfig` (``population``, ``inertia``,
-            ``cognitive``, ``social``, ``v_max``, ``budget``) and the options of
-            :class:`SwarmPlanner`.
+    Its config (:class:`~abc_env.agents.optimizers.pso.PSOConfig`, default: 50 particles,
+    w = 0.729, c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step; all [recon]: the
+    paper states none) takes ``population``, ``inertia``, ``cognitive``, ``social``,
+    ``v_max`` and ``budget``.
     """
 
-    config_types = (PSOConfig, *SwarmPlanner.config_types)
-
-    def __init__(self, pso: PSOConfig | None = None, **options: Any) -> None:
-        own, rest = take_options(PSOConfig, options)
-        super().__init__(ParticleSwarm(pso, **own), **rest)
+    optimizer_type = ParticleSwarm
 
 
-class RandomSearchPlanner(SwarmPlanner):
+class RandomSearchPlanner(OptimizerPlanner):
     """Random search over all headings each step: the floor the optimizers must beat.
 
-    Args:
-        random_search: the parameters (default ``RandomSearchConfig()``: 50 uniform
-            draws per iteration, budget 2,000 per step).
-        **options: fields of :class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`
-            (``population``, ``budget``) and the options of :class:`SwarmPlanner`.
+    Its config (:class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`,
+    default: 50 uniform draws per iteration, budget 2,000 per step) takes ``population``
+    and ``budget``.
     """
 
-    config_types = (RandomSearchConfig, *SwarmPlanner.config_types)
-
-    def __init__(self, random_search: RandomSearchConfig | None = None, **options: Any) -> None:
-        own, rest = take_options(RandomSearchConfig, options)
-        super().__init__(RandomSearch(random_search, **own), **rest)
+    optimizer_type = RandomSearch

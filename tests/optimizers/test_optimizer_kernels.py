@@ -47,13 +47,13 @@ BOXES = {
 
 OPTIMIZERS = {
     "abc": lambda: ArtificialBeeColony(population=20, budget=1500),
-    "abc-one-scout": lambda: ArtificialBeeColony(population=20, budget=1500, limit=3,
-                                                 scouts="one"),  # fmt: skip
+    "abc-one-scout": lambda: ArtificialBeeColony(population=20, budget=1500, limit=3, scouts="one"),
     "abc-rank": lambda: ArtificialBeeColony(population=20, budget=1517, limit=2, fitness="rank"),
     "de": lambda: DifferentialEvolution(population=20, budget=1510),
     "de-best": lambda: DifferentialEvolution(population=20, budget=1500, strategy="best/1/bin"),
-    "de-current": lambda: DifferentialEvolution(population=20, budget=1503,
-                                                strategy="current-to-best/1/bin"),  # fmt: skip
+    "de-current": lambda: DifferentialEvolution(
+        population=20, budget=1503, strategy="current-to-best/1/bin"
+    ),
     "pso": lambda: ParticleSwarm(population=20, budget=1510),
     "random": lambda: RandomSearch(population=20, budget=1507),
 }

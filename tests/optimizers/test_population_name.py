@@ -40,15 +40,17 @@ def test_every_optimizer_and_planner_says_population():
         assert config.population == 9
     assert ABCPlanner(population=9).optimizer.population == 9
     assert PSOPlanner(population=9).optimizer.size == 9
-    with pytest.warns(DeprecationWarning):
+    with pytest.warns(DeprecationWarning, match="n_sources"):
         assert ABCPlanner(n_sources=9).optimizer.population == 9
-    with pytest.warns(DeprecationWarning):
+    with pytest.warns(DeprecationWarning, match="swarm"):
         assert agent_factory("pso", swarm=9)().optimizer.population == 9
 
 
 def test_both_names_with_different_values_is_an_error():
-    with pytest.raises(ValueError, match="n_sources: the old name of population"):
-        with pytest.warns(DeprecationWarning):
-            ABCConfig(population=10, n_sources=12)
-    with pytest.warns(DeprecationWarning):
+    with (
+        pytest.raises(ValueError, match="n_sources: the old name of population"),
+        pytest.warns(DeprecationWarning, match="n_sources"),
+    ):
+        ABCConfig(population=10, n_sources=12)
+    with pytest.warns(DeprecationWarning, match="n_sources"):
         assert ABCConfig(population=12, n_sources=12).population == 12
