@@ -226,22 +226,17 @@ FLOAT64`` (:meth:`Budget.checked`, and the compiled loops' inline test of the sa
 
 
 class Budget:
-    """Counts objective evaluations against a limit and remembers the best row seen.
+    """Counts objective evaluations (rows scored) against a limit.
 
     Args:
         objective: the population objective.
         limit: the most rows that may be scored.
-        track_best: remember the best row seen (an optimizer that keeps its best
-            members itself passes False and saves an argmin and a copy per call).
     """
 
-    def __init__(self, objective: Objective, limit: int, track_best: bool = True) -> None:
+    def __init__(self, objective: Objective, limit: int) -> None:
         self._objective = objective
         self.limit = limit
-        self.track_best = track_best
         self.used = 0
-        self.best_x: np.ndarray | None = None
-        self.best_cost = np.inf
 
     @property
     def remaining(self) -> int:
@@ -249,18 +244,17 @@ class Budget:
         return self.limit - self.used
 
     def __call__(self, population: np.ndarray) -> np.ndarray:
-        """Score ``population`` ((P, D), P <= remaining) and track the best row."""
+        """Score ``population`` ((P, D), P <= remaining): (P,) float64 costs.
+
+        Raises:
+            RuntimeError: past the limit.
+            ValueError: for costs of another shape than (P,).
+        """
         count = len(population)
         if count > self.limit - self.used:
             raise RuntimeError(f"budget: {count} rows asked, {self.remaining} left")
         costs = self.checked(self._objective(population), count)
         self.used += count
-        if count and self.track_best:
-            best = int(costs.argmin())
-            cost = float(costs[best])
-            if cost < self.best_cost:
-                self.best_cost = cost
-                self.best_x = population[best].copy()
         return costs
 
     @property
@@ -283,20 +277,12 @@ class Budget:
     def record(self, rows: int) -> None:
         """Count ``rows`` scored by a loop that called :attr:`objective` itself.
 
-        Only for a budget that does not track the best row (it never saw the rows).
-
         Raises:
-            RuntimeError: past the limit, or for a budget that tracks the best row.
+            RuntimeError: past the limit.
         """
-        if self.track_best or rows > self.limit - self.used:
+        if rows > self.limit - self.used:
             raise RuntimeError(f"budget: {rows} rows recorded, {self.remaining} left")
         self.used += rows
-
-    def result(self) -> OptimizeResult:
-        """The best row seen so far as an :class:`OptimizeResult`."""
-        if self.best_x is None:
-            raise RuntimeError("budget: nothing was evaluated")
-        return OptimizeResult(x=self.best_x, cost=self.best_cost, evaluations=self.used)
 
 
 def initial_population(

@@ -136,7 +136,7 @@ class Optimizer:
         n = self.size
         limit, iterations = run_limit(self.config.budget, budget, iterations, n)
         bounds = box_constants(box)
-        counter = Budget(objective, limit, track_best=False)
+        counter = Budget(objective, limit)
         members = initial_population(box, n, rng, initial)
         costs = counter(members)
         if iterations is None:

@@ -349,7 +349,7 @@ def abc_minimize(
     n, dim = config.population, box.dim
     limit = n * dim if config.limit is None else config.limit
     evaluations, iterations = run_limit(config.budget, budget, iterations, n)
-    counter = Budget(objective, evaluations, track_best=False)
+    counter = Budget(objective, evaluations)
     state = Colony(initial_population(box, n, rng, initial), counter, FITNESS[config.fitness],
                    box)  # fmt: skip
     cycles = -(-counter.remaining // (2 * n)) if iterations is None else iterations

@@ -68,7 +68,7 @@ def de_minimize(de: DifferentialEvolution, objective: Objective, box: SearchBox,
     config = de.config
     n, dim = config.population, box.dim
     evaluations, iterations = run_limit(config.budget, budget, iterations, n)
-    counter = Budget(objective, evaluations, track_best=False)
+    counter = Budget(objective, evaluations)
     members = initial_population(box, n, rng, initial)
     costs = counter(members)
     generations = -(-counter.remaining // n) if iterations is None else iterations
@@ -99,7 +99,7 @@ def pso_minimize(pso: ParticleSwarm, objective: Objective, box: SearchBox,
     config = pso.config
     n, dim = config.population, box.dim
     evaluations, iterations = run_limit(config.budget, budget, iterations, n)
-    counter = Budget(objective, evaluations, track_best=False)
+    counter = Budget(objective, evaluations)
     clamp = config.v_max * box.width
     positions = initial_population(box, n, rng, initial)
     velocities = rng.uniform(-clamp[0], clamp[0], size=(n, dim))
@@ -139,14 +139,16 @@ def random_minimize(search: RandomSearch, objective: Objective, box: SearchBox,
     config = search.config
     n = config.population
     evaluations, iterations = run_limit(config.budget, budget, iterations, n)
-    counter = Budget(objective, evaluations)  # it tracks the best row seen
-    counter(initial_population(box, n, rng, initial))
+    counter = Budget(objective, evaluations)
+    rows = [initial_population(box, n, rng, initial)]
+    costs = [counter(rows[0])]
     if iterations is None:
         iterations = -(-counter.remaining // n)
     for _ in range(iterations):
-        counter(box.uniform(rng, min(n, counter.remaining)))
+        rows.append(box.uniform(rng, min(n, counter.remaining)))
+        costs.append(counter(rows[-1]))
     search.last_stats = {}
-    return counter.result()
+    return OptimizeResult.best_of(np.concatenate(rows), np.concatenate(costs), counter.used)
 
 
 REFERENCES: dict[type, Callable[..., OptimizeResult]] = {
