@@ -30,7 +30,7 @@ __all__ = ["NONFINITE", "fused_loop"]
 NONFINITE = -3
 """A fused loop's return when a score is not finite (``evaluate`` raises there)."""
 
-_score = None if EVALUATE is None else EVALUATE.score  # None: no compiled evaluate
+_score: Any = None if EVALUATE is None else EVALUATE.score  # None: no compiled evaluate
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
