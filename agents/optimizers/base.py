@@ -27,12 +27,14 @@ __all__ = [
     "EQUAL_EVALUATIONS",
     "EQUAL_ITERATIONS",
     "FLOAT64",
+    "ITERATION_POPULATIONS",
     "POPULATION",
     "PROTOCOLS",
     "Budget",
     "Objective",
     "OptimizeResult",
     "SearchBox",
+    "alias",
     "configured",
     "headings_box",
     "initial_population",
@@ -44,8 +46,9 @@ __all__ = [
 
 POPULATION = 50
 """Default population of every optimizer (ABC's Np food sources, DE's members, PSO's
-particles, random search's draws per iteration) [recon: the paper gives none;
-docs/model.md, section "ABC", reconstructs Np = 20, which ``population=20`` gives]."""
+particles, random search's draws per iteration) [recon]: the paper gives none;
+docs/model.md (section "ABC") reconstructs Np = 20 (``population=20``) and says why the
+default is 50."""
 
 BUDGET = 2000
 """Default objective evaluations per optimizer run (one planning step) [recon]: Np = 20
@@ -67,8 +70,9 @@ does not give (:func:`protocol_iterations`)."""
 
 ITERATION_POPULATIONS = 2
 """The populations an iteration is charged when :func:`protocol_iterations` turns a budget
-into an iteration count [recon]: two, an ABC cycle's (employed bees and onlookers), so
-that ABC, the paper's algorithm, runs the same cycles under both protocols."""
+into an iteration count [recon]: two, an ABC cycle's (employed bees, then onlookers), so
+that ABC, the paper's algorithm, runs the whole cycles its budget holds. A protocol
+constant, not any optimizer's cost (each spends its own per iteration)."""
 
 PROTOCOLS: tuple[str, ...] = (EQUAL_EVALUATIONS, EQUAL_ITERATIONS)
 """The comparison protocols a planner runs under (``PlannerConfig.protocol``)."""

@@ -23,7 +23,8 @@ import numba
 import numpy as np
 
 from abc_env.agents.objective.evaluate_kernels import EVALUATE
-from abc_env.agents.optimizers.kernels import CLOCK_DRAWS, DRAWS_DUE, KERNELS
+from abc_env.agents.optimizers.kernel_base import CLOCK_DRAWS, DRAWS_DUE
+from abc_env.agents.optimizers.kernels import KERNELS
 
 __all__ = ["NONFINITE", "fused_loop"]
 

@@ -92,6 +92,17 @@ def clock_ask(clock, n):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
+def clock_next(clock, count):  # pragma: no cover - compiled
+    # After a selection of count rows (-1: refused), the generation whose candidates are
+    # made next, counted; -1 when the run is over (its last generation selected) or refused.
+    generation = clock[CLOCK_CALL]
+    clock[CLOCK_CALL] = generation + 1
+    if count < 0 or generation == clock[CLOCK_CALLS]:
+        return -1
+    return generation
+
+
+@numba.njit(cache=True, fastmath=False, inline="always")
 def clock_draw(clock, n):  # pragma: no cover - compiled
     # Ask the loop for n rows of draws (DRAWS_DUE), nothing scored meanwhile.
     clock[CLOCK_DRAWS] = n

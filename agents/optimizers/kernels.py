@@ -27,31 +27,21 @@ import numpy as np
 
 from abc_env.agents.optimizers.abc_kernels import abc_scored
 from abc_env.agents.optimizers.kernel_base import (
-    CLOCK_CALL,
-    CLOCK_CALLS,
     CLOCK_DRAWS,
     CLOCK_LIMIT,
     CLOCK_ROWS,
-    CLOCK_SIZE,
     CLOCK_USED,
-    DRAWS_DUE,
     arc,
     box_constants,
     bring_in,
     clock_ask,
     clock_draw,
+    clock_next,
     clock_take,
     least,
 )
 
-__all__ = [
-    "CLOCK_SIZE",
-    "DRAWS_DUE",
-    "KERNELS",
-    "STRATEGIES",
-    "Kernels",
-    "box_constants",
-]
+__all__ = ["KERNELS", "STRATEGIES", "Kernels", "box_constants"]
 
 RANDOM_DRAWN = 6
 """Random search's field of the clock: 1 while its batch holds fresh draws to map."""
@@ -88,10 +78,9 @@ def de_generation(members, costs, trials, picks, uniforms, genes, strategy, cros
         if trial_costs[i] <= costs[i]:
             members[i, :] = trials[i, :]
             costs[i] = trial_costs[i]
-    generation = clock[CLOCK_CALL]
-    clock[CLOCK_CALL] = generation + 1
-    if count < 0 or generation == clock[CLOCK_CALLS]:
-        return count if count < 0 else 0
+    generation = clock_next(clock, count)
+    if generation < 0:
+        return min(count, 0)
     n, dim = members.shape
     others, uniform, forced = picks[generation], uniforms[generation], genes[generation]
     best = least(costs, n)
@@ -156,10 +145,9 @@ def pso_generation(positions, velocities, best_positions, best_costs, draws, cog
         if costs[i] < best_costs[i]:
             best_positions[i, :] = positions[i, :]
             best_costs[i] = costs[i]
-    iteration = clock[CLOCK_CALL]
-    clock[CLOCK_CALL] = iteration + 1
-    if count < 0 or iteration == clock[CLOCK_CALLS]:
-        return count if count < 0 else 0
+    iteration = clock_next(clock, count)
+    if iteration < 0:
+        return min(count, 0)
     n, dim = positions.shape
     pulls = draws[iteration]
     leader = least(best_costs, n)
@@ -201,10 +189,9 @@ def random_generation(batch, best_x, best_cost, periodic, lower, upper, width, i
         if costs[i] < best_cost[0]:
             best_cost[0] = costs[i]
             best_x[0, :] = batch[i, :]
-    iteration = clock[CLOCK_CALL]
-    clock[CLOCK_CALL] = iteration + 1
-    if count < 0 or iteration == clock[CLOCK_CALLS]:
-        return count if count < 0 else 0
+    iteration = clock_next(clock, count)
+    if iteration < 0:
+        return min(count, 0)
     rows = min(len(batch), clock[CLOCK_LIMIT] - clock[CLOCK_USED])
     if rows == 0:
         return 0

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from abc_env.agents.optimizers.fused_loop import NONFINITE, fused_loop
-from abc_env.agents.optimizers.kernels import (
+from abc_env.agents.optimizers.kernel_base import (
     CLOCK_CALLS,
     CLOCK_DRAWS,
     CLOCK_LIMIT,
