@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FITNESS", "abc_fitness", "colony_stats", "rank_fitness", "sorted_median"]
+__all__ = ["abc_fitness", "colony_stats", "rank_fitness", "sorted_median"]
 
 
 def abc_fitness(costs: np.ndarray) -> np.ndarray:
@@ -45,9 +45,6 @@ def rank_fitness(costs: np.ndarray) -> np.ndarray:
     fitness = np.empty(n)
     fitness[np.argsort(costs, kind="stable")] = np.arange(n, 0, -1) / n
     return fitness
-
-
-FITNESS = {"paper": abc_fitness, "rank": rank_fitness}
 
 
 def sorted_median(rows: np.ndarray) -> np.ndarray:

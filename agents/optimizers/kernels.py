@@ -1,4 +1,4 @@
-"""The compiled steps of the optimizers (numba): box arithmetic, the run's clock, DE, PSO, random.
+"""The compiled steps of the optimizers (numba): DE, PSO and random search; ABC's imported.
 
 Every optimizer step between two objective calls (select with the costs just scored, make
 the next candidates) is one compiled call: ``kernel(*bound, clock, costs) -> rows``, where
@@ -6,16 +6,19 @@ the next candidates) is one compiled call: ``kernel(*bound, clock, costs) -> row
 ``CLOCK_*``, and ABC's ``ABC_*`` in :mod:`~abc_env.agents.optimizers.abc_kernels`) and
 ``costs`` the costs of the rows the last call asked for (none on the first call). A kernel
 returns the rows of its batch to score next, 0 at the end of the run, -1 for costs of
-another length than asked, or :data:`DRAWS_DUE`. The loops that call the kernels are
+another length than asked, or ``DRAWS_DUE``
+(:mod:`~abc_env.agents.optimizers.kernel_base` has the clock and the box arithmetic the
+steps share). The loops that call the kernels are
 :func:`abc_env.agents.optimizers.loop.drive` and the fused loops of
 :mod:`~abc_env.agents.optimizers.fused_loop`.
 
 Every random number is drawn from the run's numpy Generator, by the optimizer before the
-run or by the loop when a kernel returns :data:`DRAWS_DUE`; the kernels only compute (no
+run or by the loop when a kernel returns ``DRAWS_DUE``; the kernels only compute (no
 fast-math: each element's arithmetic is numpy's, in numpy's order).
 
 Boxes covered: every dimension shares one pair of bounds, and a periodic box is centred
-(the headings' (-pi, pi]); :func:`box_constants` raises for any other.
+(the headings' (-pi, pi]); :func:`box_constants` raises for any other. A kernel is
+one function even past 80 lines where a split would put a call in its inner loop.
 """
 
 from __future__ import annotations

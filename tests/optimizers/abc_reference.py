@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from abc_env.agents.optimizers.abc import ArtificialBeeColony
-from abc_env.agents.optimizers.abc_colony import FITNESS, colony_stats
+from abc_env.agents.optimizers.abc_colony import abc_fitness, colony_stats, rank_fitness
 from abc_env.agents.optimizers.base import (
     Budget,
     OptimizeResult,
@@ -24,6 +24,9 @@ from abc_env.agents.optimizers.base import (
     initial_population,
     run_limit,
 )
+
+FITNESS = {"paper": abc_fitness, "rank": rank_fitness}
+"""The onlooker fitness rules by name (the compiled phases compute them inline)."""
 
 
 def fold(box: SearchBox, x: np.ndarray) -> np.ndarray:
