@@ -17,8 +17,7 @@ run or by the loop when a kernel returns ``DRAWS_DUE``; the kernels only compute
 fast-math: each element's arithmetic is numpy's, in numpy's order).
 
 Boxes covered: every dimension shares one pair of bounds, and a periodic box is centred
-(the headings' (-pi, pi]); :func:`box_constants` raises for any other. A kernel is
-one function even past 80 lines where a split would put a call in its inner loop.
+(the headings' (-pi, pi]); :func:`box_constants` raises for any other.
 """
 
 from __future__ import annotations

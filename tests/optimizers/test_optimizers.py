@@ -337,3 +337,12 @@ def test_budget_refuses_to_overrun():
     counter(np.zeros((5, 2)))
     with pytest.raises(RuntimeError, match="budget"):
         counter(np.zeros((1, 2)))
+
+
+@pytest.mark.parametrize("index", [0, 1, 2], ids=["abc", "de", "pso"])
+def test_boxes_the_compiled_steps_do_not_cover_are_refused_by_name(index):
+    uneven = SearchBox(np.array([-1.0, -2.0]), np.array([1.0, 2.0]))
+    off_centre = SearchBox(np.zeros(2), np.full(2, 1.0), periodic=True)
+    for box in (uneven, off_centre):
+        with pytest.raises(ValueError, match="box: the optimizers search boxes"):
+            optimizers(100)[index].minimize(sphere, box, np.random.default_rng(0))
