@@ -85,7 +85,7 @@ def de_generation(members, costs, trials, picks, uniforms, genes, strategy, cros
         return min(count, 0)
     n, dim = members.shape
     others, uniform, forced = picks[generation], uniforms[generation], genes[generation]
-    best = least(costs, n)
+    best = 0 if strategy == 0 else least(costs, n)  # rand/1 needs no best
     for i in range(n):
         r1, r2 = others[i, 0], others[i, 1]
         for d in range(dim):
