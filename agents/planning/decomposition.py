@@ -12,8 +12,8 @@ component's objective), so each component's headings are optimized on their own
   headings from the goal direction, refined by a second scan of ``scan // 4`` headings
   within one scan step of the best (its cost is :meth:`HeadingObjective.robot_costs`);
 * a group of two or more runs the planner's optimizer on its own small objective with
-  the planner's warm start (:func:`agents.prioritized.prioritized_headings` among the
-  rows) and ``min(budget, max(floor, robot_budget * m))`` evaluations for m robots;
+  the planner's warm start (:func:`~abc_env.agents.planning.warm_start.warm_rows`) and
+  ``min(budget, max(floor, robot_budget * m))`` evaluations for m robots;
 * each group draws from its own random stream, seeded by one draw of the planner's
   stream per step and the group's first robot, so a group's headings do not depend on
   the robots outside it;
@@ -21,11 +21,12 @@ component's objective), so each component's headings are optimized on their own
   (:func:`_arrive`);
 * a group whose optimizer ends infeasible runs again with twice the evaluations, up to
   :data:`REPAIR_ROUNDS` times (:func:`_optimize_group`);
-* the robots the planner's deadlock rule finds stuck (:mod:`agents.deadlock`) escape:
-  their groups' ``c_obs`` is scaled down and their goal term reads their own fields.
+* the robots the planner's deadlock rule finds stuck
+  (:mod:`~abc_env.agents.planning.deadlock`) escape: their groups' ``c_obs`` is scaled
+  down and their goal term reads their own fields.
 
-Used by :class:`agents.planners.SwarmPlanner` when ``decompose`` is on (``"auto"``: with
-the geodesic goal metric); the paper's planner (``goal_metric="euclidean"``) never
+Used by :class:`~abc_env.agents.planning.planners.SwarmPlanner` when ``decompose`` is on
+(``"auto"``: with the geodesic goal metric); the paper's planner (``goal_metric="euclidean"``) never
 decomposes.
 """
 
@@ -41,13 +42,14 @@ from scipy.sparse.csgraph import connected_components
 
 from abc_env.agents.objective.heading import HeadingObjective
 from abc_env.agents.optimizers.base import headings_box
-from abc_env.agents.planning.warm_start import prioritized_headings
+from abc_env.agents.planning.warm_start import warm_rows
 from abc_env.world.view import WorldView
 
 __all__ = [
     "REPAIR_ROUNDS",
     "ROBOT_BUDGET",
     "DecomposedStep",
+    "GroupSearch",
     "decomposed_headings",
     "interaction_groups",
 ]
@@ -104,7 +106,8 @@ def _sub_objective(
 ) -> HeadingObjective:
     """The objective of the moving robots ``columns`` alone (parked robots kept).
 
-    ``obstacle_scale`` multiplies ``c_obs`` (an escaping robot's group, :mod:`agents.deadlock`).
+    ``obstacle_scale`` multiplies ``c_obs`` (an escaping robot's group,
+    :mod:`~abc_env.agents.planning.deadlock`).
     """
     view = objective.view
     robots = objective.moving[columns]
@@ -141,6 +144,28 @@ class DecomposedStep:
     groups: list[np.ndarray]
 
 
+@dataclass(frozen=True)
+class GroupSearch:
+    """What a decomposed step takes from its planner, passed explicitly.
+
+    Attributes:
+        optimizer: ``minimize(objective, box, rng, initial, budget=, iterations=)`` and
+            ``size`` (its population), as :class:`~abc_env.agents.optimizers.optimizer.Optimizer`.
+        scan: warm-start scan headings per robot, >= 1.
+        budget: the planner's evaluations per step (a group's cap).
+        iterations: the optimizer's iterations per group run under equal iterations, or
+            None (equal evaluations: each group gets its share of ``budget``).
+        seed: this step's seed (one draw of the planner's stream); each group's stream
+            is seeded with it and the group's first robot.
+    """
+
+    optimizer: Any
+    scan: int
+    budget: int
+    iterations: int | None
+    seed: int
+
+
 def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tuple[np.ndarray, int]:
     """(m,) each robot's best heading on its own: a scan, then a finer scan near the best."""
     to_goal = objective.goals - objective.starts
@@ -154,18 +179,6 @@ def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tupl
     refined = np.concatenate([best[None, :], best[None, :] + near[:, None]])
     costs = objective.robot_costs(refined)
     return refined[np.argmin(costs, axis=0), np.arange(objective.dim)], len(headings) + fine
-
-
-def _warm_rows(objective: HeadingObjective, scan: int, previous: np.ndarray) -> np.ndarray:
-    """(4, m) the planner's warm-start rows: direct, alone, prioritized, previous."""
-    to_goal = objective.goals - objective.starts
-    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
-    offsets = 2.0 * np.pi * np.arange(scan) / scan
-    headings = direct[None, :] + offsets[:, None]
-    own, static = objective.robot_costs_and_violation(headings)
-    alone = headings[np.argmin(own, axis=0), np.arange(objective.dim)]
-    ordered = prioritized_headings(objective, headings, own, static)
-    return np.stack([direct, alone, ordered, previous])
 
 
 def _arrive(objective: HeadingObjective, headings: np.ndarray) -> np.ndarray:
@@ -195,7 +208,7 @@ def _feasible(objective: HeadingObjective, headings: np.ndarray) -> bool:
 
 
 def _optimize_group(
-    planner: Any,
+    search: GroupSearch,
     sub: HeadingObjective,
     rng: np.random.Generator,
     initial: np.ndarray,
@@ -209,17 +222,17 @@ def _optimize_group(
     (under equal iterations: twice the iterations); the first feasible result, or the
     cheapest, is kept.
     """
-    optimizer = planner.optimizer
+    optimizer = search.optimizer
     box = headings_box(sub.dim)
     best_x: np.ndarray | None = None
     best_cost, used = np.inf, 0
     for round_ in range(REPAIR_ROUNDS + 1):
-        if planner.iterations is None:
+        if search.iterations is None:
             result = optimizer.minimize(sub.evaluate, box, rng, initial,
                                         budget=budget * 2**round_)  # fmt: skip
         else:
             result = optimizer.minimize(sub.evaluate, box, rng, initial,
-                                        iterations=planner.iterations * 2**round_)  # fmt: skip
+                                        iterations=search.iterations * 2**round_)  # fmt: skip
         used += result.evaluations
         if best_x is None or result.cost < best_cost:
             best_x, best_cost = result.x, result.cost
@@ -231,7 +244,7 @@ def _optimize_group(
 
 
 def decomposed_headings(
-    planner: Any,
+    search: GroupSearch,
     objective: HeadingObjective,
     field: Any,
     previous: np.ndarray,
@@ -242,14 +255,14 @@ def decomposed_headings(
     """Optimize each interaction group of ``objective``'s robots on its own.
 
     Args:
-        planner: the :class:`agents.planners.SwarmPlanner` (its ``optimizer``, ``scan``,
-            ``budget``, ``iterations`` and random stream ``_rng`` are used).
+        search: the planner's optimizer, scan, budget, iterations and this step's seed.
         objective: this step's full objective.
         field: the geodesic field of the scenario, or None (Euclidean goal term).
         previous: (D,) last step's headings (goal direction for robots without one).
         robot_budget: evaluations per robot of a group, >= 1 [recon].
-        escaping: (D,) bool, the robots escaping a deadlock (:mod:`agents.deadlock`);
-            their groups' ``c_obs`` is multiplied by ``obstacle_scale`` [recon].
+        escaping: (D,) bool, the robots escaping a deadlock
+            (:mod:`~abc_env.agents.planning.deadlock`); their groups' ``c_obs`` is
+            multiplied by ``obstacle_scale`` [recon].
         obstacle_scale: that factor, in [0, 1].
 
     Returns:
@@ -257,13 +270,12 @@ def decomposed_headings(
     """
     reach = 2.0 * objective.radius + objective.margin
     groups = interaction_groups(objective.starts, objective.step_lengths, reach)
-    step_seed = int(planner._rng.integers(2**63))
     headings = np.empty(objective.dim)
     if escaping is None:
         escaping = np.zeros(objective.dim, dtype=bool)
     singles = np.concatenate([g for g in groups if len(g) == 1] or [np.zeros(0, np.int64)])
     evaluations = 0
-    scan = planner.scan
+    scan = search.scan
     for batch, scale in ((singles[~escaping[singles]], 1.0),
                          (singles[escaping[singles]], obstacle_scale)):  # fmt: skip
         if batch.size:
@@ -271,15 +283,15 @@ def decomposed_headings(
             alone, used = _alone(sub, scan, previous[batch])
             headings[batch] = _arrive(sub, alone)
             evaluations += used
-    optimizer = planner.optimizer
+    optimizer = search.optimizer
     floor = optimizer.size + scan + 2 * optimizer.size  # a population, the scan, one cycle
     for group in (g for g in groups if len(g) > 1):
         scale = obstacle_scale if escaping[group].any() else 1.0
         sub = _sub_objective(objective, group, field, scale)
-        rng = np.random.default_rng([step_seed, int(objective.moving[group[0]])])
-        initial = _warm_rows(sub, scan, previous[group])
-        budget = min(planner.budget, max(floor, robot_budget * len(group))) - scan
-        x, used = _optimize_group(planner, sub, rng, initial, budget)
+        rng = np.random.default_rng([search.seed, int(objective.moving[group[0]])])
+        initial = warm_rows(sub, scan, previous[group])
+        budget = min(search.budget, max(floor, robot_budget * len(group))) - scan
+        x, used = _optimize_group(search, sub, rng, initial, budget)
         headings[group] = _arrive(sub, x)
         evaluations += used + scan
     cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])

@@ -1,15 +1,17 @@
-"""Centralized swarm planners: ABC, DE and PSO choose every robot's heading each step.
+"""Centralized swarm planners: an optimizer chooses every robot's heading each step.
 
 Bhattacharjee, Rakshit, Goswami, Konar, Nagar, "Multi-robot path-planning using
 artificial bee colony optimization algorithm", NaBIC 2011: each step, one optimizer
 run over the headings of all moving robots minimizes the objective of eq. 5-7
-(:class:`agents.objective.HeadingObjective`). The three planners differ only in the
-optimizer (:mod:`agents.abc`, :mod:`agents.de`, :mod:`agents.pso`); the objective, the
-warm start, the budget and the random stream are shared, so comparisons are fair.
+(:class:`agents.objective.HeadingObjective`). The planners differ only in the
+optimizer (ABC, DE, PSO and random search, :mod:`abc_env.agents.optimizers`); the
+objective, the warm start, the budget and the random stream are shared, so comparisons
+are fair.
 
 Every option is declared once, as a field of a frozen config: the optimizer's
-(:class:`~agents.abc.ABCConfig`, :class:`~agents.de.DEConfig`,
-:class:`~agents.pso.PSOConfig`), the objective's
+(:class:`~abc_env.agents.optimizers.abc.ABCConfig`,
+:class:`~abc_env.agents.optimizers.de.DEConfig`, :class:`~abc_env.agents.optimizers.pso.PSOConfig`,
+:class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`), the objective's
 (:class:`~agents.objective_config.ObjectiveConfig`) and the warm start's
 (:class:`PlannerConfig`). A planner takes those configs, or any of their fields as
 keyword arguments (``ABCPlanner(budget=500, c_team=100)``), and passes them through.
@@ -25,7 +27,7 @@ import numpy as np
 from abc_env.agents.fields.geodesic import geodesic_field
 from abc_env.agents.objective.config import ObjectiveConfig
 from abc_env.agents.objective.heading import HeadingObjective
-from abc_env.agents.optimizers.abc import ABCConfig, ArtificialBeeColony
+from abc_env.agents.optimizers.abc import ArtificialBeeColony
 from abc_env.agents.optimizers.base import (
     EQUAL_EVALUATIONS,
     EQUAL_ITERATIONS,
@@ -33,14 +35,17 @@ from abc_env.agents.optimizers.base import (
     PROTOCOLS,
     configured,
     headings_box,
+    protocol_iterations,
     split_options,
     take_options,
 )
-from abc_env.agents.optimizers.de import DEConfig, DifferentialEvolution
-from abc_env.agents.optimizers.pso import ParticleSwarm, PSOConfig
+from abc_env.agents.optimizers.de import DifferentialEvolution
+from abc_env.agents.optimizers.optimizer import Optimizer
+from abc_env.agents.optimizers.pso import ParticleSwarm
+from abc_env.agents.optimizers.random_search import RandomSearch
 from abc_env.agents.planning.deadlock import DeadlockConfig, DeadlockMonitor
-from abc_env.agents.planning.decomposition import decomposed_headings
-from abc_env.agents.planning.warm_start import prioritized_headings
+from abc_env.agents.planning.decomposition import GroupSearch, decomposed_headings
+from abc_env.agents.planning.warm_start import warm_rows
 from abc_env.agents.validation import check_int
 from abc_env.scenarios.scenario import Scenario
 from abc_env.world.geometry import norms
@@ -52,8 +57,10 @@ __all__ = [
     "STEP_STATS",
     "ABCPlanner",
     "DEPlanner",
+    "OptimizerPlanner",
     "PSOPlanner",
     "PlannerConfig",
+    "RandomSearchPlanner",
     "SwarmPlanner",
 ]
 
@@ -83,17 +90,17 @@ class PlannerConfig:
         scan: headings per robot in the warm-start scan, >= 1; None (default) means 64,
             or ``budget - population`` if that is smaller (ignored without warm start).
         protocol: what the planners share per step [recon], one of
-            :data:`~agents.search.PROTOCOLS`: ``"equal-evaluations"`` (default) spends
-            exactly the optimizer's ``budget`` evaluations per step;
+            :data:`~abc_env.agents.optimizers.base.PROTOCOLS`: ``"equal-evaluations"``
+            (default) spends exactly the optimizer's ``budget`` evaluations per step;
             ``"equal-iterations"`` runs ``iterations`` generations/cycles per step and
             counts the evaluations they take (no cap).
-        iterations: generations (DE, PSO) or cycles (ABC) per step under
-            ``"equal-iterations"``, >= 1; None (default) derives it as the full cycles
-            ABC completes with the optimizer's budget and population,
-            ``max(1, (budget - population) // (2 population))`` (19 at the defaults
-            2,000 and 50) [recon]. Only with ``"equal-iterations"``.
+        iterations: the optimizer's iterations (generations, ABC's cycles) per step under
+            ``"equal-iterations"``, >= 1; None (default) means
+            :func:`~abc_env.agents.optimizers.base.protocol_iterations` of the optimizer's
+            budget and population (19 at the defaults 2,000 and 50), the same count for
+            every optimizer [recon]. Only with ``"equal-iterations"``.
         decompose: split each step into the groups of robots that can interact
-            (:mod:`agents.decomposition`, beyond the paper [recon]), one of
+            (:mod:`~abc_env.agents.planning.decomposition`, beyond the paper [recon]), one of
             :data:`DECOMPOSE`: ``"auto"`` (default: with ``goal_metric="geodesic"``
             only, so the paper's planner is unchanged), ``"on"`` or ``"off"``.
 
@@ -142,18 +149,16 @@ class SwarmPlanner:
     best heading on its own (teammates ignored) among ``scan`` evenly spaced headings
     starting at the goal direction, scored with :meth:`HeadingObjective.robot_costs`,
     (3) the same scan chosen robot by robot, each avoiding the moves of those before
-    it (:func:`agents.prioritized.prioritized_headings`), so the colony starts from a
-    jointly feasible vector whenever that simple scheme finds one, and (4) last step's
+    it (:func:`~abc_env.agents.planning.warm_start.warm_rows`), so the colony starts from
+    a jointly feasible vector whenever that simple scheme finds one, and (4) last step's
     chosen headings (goal direction for robots without one); the rest are uniform.
     The ``scan`` rows count as evaluations and come out of the budget, so a step
     always spends exactly ``budget`` evaluations.
 
     Protocol (``protocol``, :class:`PlannerConfig`) [recon]: under
     ``"equal-evaluations"`` (default) the optimizer stops when the step's ``budget`` is
-    spent; under ``"equal-iterations"`` it runs :attr:`iterations` generations/cycles
-    and the step counts what they cost, plus the warm-start scan on top (the same for
-    the three planners). The paper runs every algorithm for ``Maxiter`` iterations and
-    states neither that number nor an evaluation budget.
+    spent; under ``"equal-iterations"`` it runs :attr:`iterations` iterations and the
+    step counts what they cost, plus the warm-start scan on top.
 
     The heading sent is the optimizer's best rounded to float32 (the env's action
     type); the free-space prediction :attr:`last_prediction` uses that rounded value,
@@ -212,11 +217,11 @@ class SwarmPlanner:
         room = optimizer.budget - optimizer.size  # the optimizer needs one population
         self.iterations: int | None = None
         if self.protocol == EQUAL_ITERATIONS:
-            derived = max(1, room // (2 * optimizer.size))
-            self.iterations = self.planner_config.iterations or derived
+            self.iterations = self.planner_config.iterations or protocol_iterations(
+                optimizer.budget, optimizer.size
+            )
             room = _SCAN  # the scan comes on top of the iterations' evaluations
         self.scan = max(1, min(_SCAN, room)) if scan is None else scan
-        self._scan_offsets = 2.0 * np.pi * np.arange(self.scan) / self.scan  # (scan,) radians
         if self.warm_start and self.protocol == EQUAL_EVALUATIONS and self.scan > room:
             raise ValueError(
                 f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
@@ -246,7 +251,7 @@ class SwarmPlanner:
 
     @property
     def deadlock_escapes(self) -> int:
-        """Robots the deadlock rule found stuck this episode (:mod:`agents.deadlock`, [recon]).
+        """Robots the deadlock rule found stuck this episode [recon].
 
         Counted by the decomposed planner only; 0 without decomposition or before reset.
         """
@@ -286,15 +291,8 @@ class SwarmPlanner:
 
     def _initial(self, objective: HeadingObjective) -> tuple[np.ndarray, int]:
         """(4, D) warm-start rows and the evaluations the scan used."""
-        direct = _goal_directions(objective)
-        headings = direct[None, :] + self._scan_offsets[:, None]  # (scan, D)
-        own, static = objective.robot_costs_and_violation(headings)
-        alone = headings[own.argmin(axis=0), np.arange(objective.dim)]
-        ordered = prioritized_headings(objective, headings, own, static)
-        rows = np.empty((4, objective.dim))
-        rows[0], rows[1], rows[2] = direct, alone, ordered
-        rows[3] = self._previous_headings(objective, direct)
-        return rows, self.scan
+        previous = self._previous_headings(objective, _goal_directions(objective))
+        return warm_rows(objective, self.scan, previous), self.scan
 
     def _previous_headings(
         self, objective: HeadingObjective, direct: np.ndarray | None = None
@@ -355,8 +353,10 @@ class SwarmPlanner:
                 field = geodesic_field(view.scenario, self.objective_config.field_spacing)
             assert self._deadlock is not None  # made by reset, which act requires
             escaping, field = self._deadlock.update(objective, field)
+            search = GroupSearch(self.optimizer, self.scan, self.budget, self.iterations,
+                                 int(self._rng.integers(2**63)))  # fmt: skip
             step = decomposed_headings(
-                self, objective, field, self._previous_headings(objective), escaping=escaping,
+                search, objective, field, self._previous_headings(objective), escaping=escaping,
                 obstacle_scale=self.deadlock_config.deadlock_obstacle_scale,
             )  # fmt: skip
             headings = step.headings.astype(np.float32)
@@ -381,57 +381,69 @@ def _goal_directions(objective: HeadingObjective) -> np.ndarray:
     return np.arctan2(to_goal[:, 1], to_goal[:, 0])
 
 
-class ABCPlanner(SwarmPlanner):
+class OptimizerPlanner(SwarmPlanner):
+    """A :class:`SwarmPlanner` over the optimizer :attr:`optimizer_type`, built from options.
+
+    Args:
+        config: the optimizer's parameters (an instance of its ``config_type``; default:
+            its defaults).
+        **options: fields of the optimizer's config and the options of
+            :class:`SwarmPlanner`.
+    """
+
+    optimizer_type: ClassVar[type[Optimizer]]
+    """The optimizer; a subclass sets it, and its config joins :attr:`config_types`."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.config_types = (cls.optimizer_type.config_type, *SwarmPlanner.config_types)
+
+    def __init__(self, config: Any = None, **options: Any) -> None:
+        own, rest = take_options(self.optimizer_type.config_type, options)
+        super().__init__(self.optimizer_type(config, **own), **rest)
+
+
+class ABCPlanner(OptimizerPlanner):
     """The paper's planner: artificial bee colony over all headings each step.
 
-    Args:
-        abc: the colony's parameters (default ``ABCConfig()``: Np =
-            :data:`~agents.search.POPULATION` = 50, limit :data:`~agents.abc.LIMIT` = 10,
-            every exhausted source scouted, eq. 8 fitness, budget 2,000 per step; all
-            [recon] but the scout loop and the fitness).
-        **options: fields of :class:`~agents.abc.ABCConfig` (``n_sources``, ``limit``,
-            ``budget``, ``scouts``, ``fitness``) and the options of :class:`SwarmPlanner`.
+    Its config (:class:`~abc_env.agents.optimizers.abc.ABCConfig`, default: Np = 50, limit
+    10, every exhausted source scouted, eq. 8 fitness, budget 2,000 per step; all [recon]
+    but the scout loop and the fitness) takes ``population``, ``limit``, ``budget``,
+    ``scouts`` and ``fitness``.
     """
 
-    config_types = (ABCConfig, *SwarmPlanner.config_types)
-
-    def __init__(self, abc: ABCConfig | None = None, **options: Any) -> None:
-        own, rest = take_options(ABCConfig, options)
-        super().__init__(ArtificialBeeColony(abc, **own), **rest)
+    optimizer_type = ArtificialBeeColony
 
 
-class DEPlanner(SwarmPlanner):
-    """DE/rand/1/bin over all headings each step, at ABC's population and budget.
+class DEPlanner(OptimizerPlanner):
+    """DE over all headings each step, at ABC's population and budget.
 
-    Args:
-        de: the parameters (default ``DEConfig()``: 50 members, F = 0.5, CR = 0.9,
-            rand/1/bin, budget 2,000 per step; all [recon]: the paper states none).
-        **options: fields of :class:`~agents.de.DEConfig` (``population``, ``factor``,
-            ``crossover``, ``budget``, ``strategy``) and the options of
-            :class:`SwarmPlanner`.
+    Its config (:class:`~abc_env.agents.optimizers.de.DEConfig`, default: 50 members,
+    F = 0.5, CR = 0.9, rand/1/bin, budget 2,000 per step; all [recon]: the paper states
+    none) takes ``population``, ``factor``, ``crossover``, ``budget`` and ``strategy``.
     """
 
-    config_types = (DEConfig, *SwarmPlanner.config_types)
-
-    def __init__(self, de: DEConfig | None = None, **options: Any) -> None:
-        own, rest = take_options(DEConfig, options)
-        super().__init__(DifferentialEvolution(de, **own), **rest)
+    optimizer_type = DifferentialEvolution
 
 
-class PSOPlanner(SwarmPlanner):
+class PSOPlanner(OptimizerPlanner):
     """Global-best PSO over all headings each step, at ABC's population and budget.
 
-    Args:
-        pso: the parameters (default ``PSOConfig()``: 50 particles, w = 0.729,
-            c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step; all [recon]: the paper
-            states none).
-        **options: fields of :class:`~agents.pso.PSOConfig` (``swarm``, ``inertia``,
-            ``cognitive``, ``social``, ``v_max``, ``budget``) and the options of
-            :class:`SwarmPlanner`.
+    Its config (:class:`~abc_env.agents.optimizers.pso.PSOConfig`, default: 50 particles,
+    w = 0.729, c1 = c2 = 1.494, v_max = 0.2, budget 2,000 per step; all [recon]: the
+    paper states none) takes ``population``, ``inertia``, ``cognitive``, ``social``,
+    ``v_max`` and ``budget``.
     """
 
-    config_types = (PSOConfig, *SwarmPlanner.config_types)
+    optimizer_type = ParticleSwarm
 
-    def __init__(self, pso: PSOConfig | None = None, **options: Any) -> None:
-        own, rest = take_options(PSOConfig, options)
-        super().__init__(ParticleSwarm(pso, **own), **rest)
+
+class RandomSearchPlanner(OptimizerPlanner):
+    """Random search over all headings each step: the floor the optimizers must beat.
+
+    Its config (:class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`,
+    default: 50 uniform draws per iteration, budget 2,000 per step) takes ``population``
+    and ``budget``.
+    """
+
+    optimizer_type = RandomSearch
