@@ -14,10 +14,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from abc_env.agents.optimizers.abc_colony import abc_fitness, colony_stats, rank_fitness
-from abc_env.agents.optimizers.abc_kernels import ABC_PHASES, ABC_SCOUTED
 from abc_env.agents.optimizers.base import BUDGET, POPULATION, alias, renamed
 from abc_env.agents.optimizers.box import SearchBox
-from abc_env.agents.optimizers.kernels import KERNELS
+from abc_env.agents.optimizers.engine.abc_kernels import ABC_PHASES, ABC_SCOUTED
+from abc_env.agents.optimizers.engine.kernels import KERNELS
 from abc_env.agents.optimizers.optimizer import Bounds, Optimizer, Run
 from abc_env.agents.validation import check_int
 

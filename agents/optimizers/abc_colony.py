@@ -1,7 +1,7 @@
 """ABC's onlooker fitness rules and the statistics of a run.
 
 :func:`abc_fitness` (eq. 8) and :func:`rank_fitness` are the onlooker fitness rules (the
-compiled phases, :mod:`~abc_env.agents.optimizers.abc_kernels`, compute the same numbers);
+compiled phases, :mod:`~abc_env.agents.optimizers.engine.abc_kernels`, compute the same numbers);
 :func:`colony_stats` reads a run's roulette wheels. See
 :mod:`abc_env.agents.optimizers.abc` for the algorithm and its references.
 """

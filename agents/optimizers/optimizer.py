@@ -5,7 +5,7 @@ iteration costs (:attr:`Optimizer.evaluations_per_iteration`, in populations) an
 :meth:`Optimizer.prepare`: the draws of the run and its compiled step bound to the run's
 arrays (a :class:`Run`). :meth:`Optimizer.minimize` does the rest for all of them: the
 protocol's limit, the initial population and its costs, the iteration count, the loop
-(:func:`~abc_env.agents.optimizers.loop.drive`), the statistics and the best row.
+(:func:`~abc_env.agents.optimizers.engine.loop.drive`), the statistics and the best row.
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ from abc_env.agents.optimizers.base import (
     run_limit,
 )
 from abc_env.agents.optimizers.box import SearchBox
-from abc_env.agents.optimizers.kernels import box_constants
-from abc_env.agents.optimizers.loop import drive
+from abc_env.agents.optimizers.engine.kernels import box_constants
+from abc_env.agents.optimizers.engine.loop import drive
 
 __all__ = ["Bounds", "Optimizer", "Run"]
 
@@ -41,7 +41,7 @@ class Run:
 
     Attributes:
         kernel: the compiled step, ``kernel(*bound, clock, costs) -> rows`` (the contract of
-            :mod:`~abc_env.agents.optimizers.kernels`).
+            :mod:`~abc_env.agents.optimizers.engine.kernels`).
         bound: its leading arguments: the run's arrays and constants.
         batch: (rows, D) float64, the candidates whose first rows the kernel asks scored.
         best: ``(rows, costs)`` pairs, (k, D) and (k,): the result is the first row of

@@ -13,7 +13,7 @@ import numpy as np
 
 from abc_env.agents.optimizers.base import BUDGET, POPULATION
 from abc_env.agents.optimizers.box import SearchBox
-from abc_env.agents.optimizers.kernels import KERNELS
+from abc_env.agents.optimizers.engine.kernels import KERNELS
 from abc_env.agents.optimizers.optimizer import Bounds, Optimizer, Run
 from abc_env.agents.validation import check_int
 

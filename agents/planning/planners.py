@@ -19,7 +19,6 @@ keyword arguments (``ABCPlanner(budget=500, c_team=100)``), and passes them thro
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -43,10 +42,11 @@ from abc_env.agents.optimizers.de import DifferentialEvolution
 from abc_env.agents.optimizers.optimizer import Optimizer
 from abc_env.agents.optimizers.pso import ParticleSwarm
 from abc_env.agents.optimizers.random_search import RandomSearch
+from abc_env.agents.planning.config import PlannerConfig
 from abc_env.agents.planning.deadlock import DeadlockConfig, DeadlockMonitor
 from abc_env.agents.planning.decomposition import GroupSearch, decomposed_headings
+from abc_env.agents.planning.goal_take import goal_directions, take_reachable_goals
 from abc_env.agents.planning.warm_start import warm_rows
-from abc_env.agents.validation import check_int
 from abc_env.scenarios.scenario import Scenario
 from abc_env.world.geometry import norms
 from abc_env.world.view import WorldView
@@ -73,67 +73,8 @@ STEP_STATS: tuple[str, ...] = (
 the optimizer's ``last_stats`` under these names, None where it has no such number (DE
 and PSO have no scouts and compare costs, so no fitness ratio: None)."""
 
-DECOMPOSE: tuple[str, ...] = ("auto", "on", "off")
-"""Values of :attr:`PlannerConfig.decompose`."""
-
 _SCAN = 64
 """Warm-start scan headings per robot when ``scan`` is None (fewer if the budget is short)."""
-
-
-@dataclass(frozen=True)
-class PlannerConfig:
-    """The warm start and the comparison protocol shared by the three planners.
-
-    Attributes:
-        warm_start: seed the initial population with good guesses (default True;
-            False gives the paper's uniform random start), see :class:`SwarmPlanner`.
-        scan: headings per robot in the warm-start scan, >= 1; None (default) means 64,
-            or ``budget - population`` if that is smaller (ignored without warm start).
-        protocol: what the planners share per step [recon], one of
-            :data:`~abc_env.agents.optimizers.base.PROTOCOLS`: ``"equal-evaluations"``
-            (default) spends exactly the optimizer's ``budget`` evaluations per step;
-            ``"equal-iterations"`` runs ``iterations`` generations/cycles per step and
-            counts the evaluations they take (no cap).
-        iterations: the optimizer's iterations (generations, ABC's cycles) per step under
-            ``"equal-iterations"``, >= 1; None (default) means
-            :func:`~abc_env.agents.optimizers.base.protocol_iterations` of the optimizer's
-            budget and population (19 at the defaults 2,000 and 50), the same count for
-            every optimizer [recon]. Only with ``"equal-iterations"``.
-        decompose: split each step into the groups of robots that can interact
-            (:mod:`~abc_env.agents.planning.decomposition`, beyond the paper [recon]), one of
-            :data:`DECOMPOSE`: ``"auto"`` (default: with ``goal_metric="geodesic"``
-            only, so the paper's planner is unchanged), ``"on"`` or ``"off"``.
-
-    Raises:
-        ValueError: naming the field and value.
-    """
-
-    warm_start: bool = True
-    scan: int | None = None
-    protocol: str = EQUAL_EVALUATIONS
-    iterations: int | None = None
-    decompose: str = "auto"
-
-    def __post_init__(self) -> None:
-        if self.decompose not in DECOMPOSE:
-            raise ValueError(f"decompose: expected one of {DECOMPOSE}, got {self.decompose!r}")
-        if not isinstance(self.warm_start, bool | np.bool_):
-            raise ValueError(f"warm_start: expected True or False, got {self.warm_start!r}")
-        object.__setattr__(self, "warm_start", bool(self.warm_start))
-        if self.scan is not None:
-            object.__setattr__(self, "scan", check_int("scan", self.scan, minimum=1))
-        if self.protocol not in PROTOCOLS:
-            raise ValueError(
-                f"protocol: expected one of {', '.join(PROTOCOLS)}, got {self.protocol!r}"
-            )
-        if self.iterations is not None:
-            iterations = check_int("iterations", self.iterations, minimum=1)
-            if self.protocol != EQUAL_ITERATIONS:
-                raise ValueError(
-                    f"iterations: only with protocol={EQUAL_ITERATIONS!r}, got {iterations} "
-                    f"with protocol={self.protocol!r}"
-                )
-            object.__setattr__(self, "iterations", iterations)
 
 
 class SwarmPlanner:
@@ -291,7 +232,7 @@ class SwarmPlanner:
 
     def _initial(self, objective: HeadingObjective) -> tuple[np.ndarray, int]:
         """(4, D) warm-start rows and the evaluations the scan used."""
-        previous = self._previous_headings(objective, _goal_directions(objective))
+        previous = self._previous_headings(objective, goal_directions(objective))
         return warm_rows(objective, self.scan, previous), self.scan
 
     def _previous_headings(
@@ -299,7 +240,7 @@ class SwarmPlanner:
     ) -> np.ndarray:
         """(D,) last step's headings (the goal direction ``direct`` for robots without one)."""
         if direct is None:
-            direct = _goal_directions(objective)
+            direct = goal_directions(objective)
         previous = self._previous
         return np.array(
             [previous.get(i, d) for i, d in zip(objective.moving.tolist(), direct.tolist(),
@@ -364,6 +305,8 @@ class SwarmPlanner:
             self.last_stats = dict.fromkeys(STEP_STATS)
         else:
             headings = self._optimized(objective)
+        if self.planner_config.take_goals:
+            headings = take_reachable_goals(objective, headings)
         self.last_headings = headings
         landed = objective.next_positions(headings.astype(np.float64)[None])[0]  # (D, 2)
         arrive = norms(landed - objective.goals) <= view.scenario.goal_tolerance
@@ -373,12 +316,6 @@ class SwarmPlanner:
         self._previous = dict(zip(moving, headings.tolist(), strict=True))
         actions = headings[:, None].copy()  # (D, 1) float32: one row per robot
         return {view.agents[i]: row for i, row in zip(moving, actions, strict=True)}
-
-
-def _goal_directions(objective: HeadingObjective) -> np.ndarray:
-    """(D,) each moving robot's heading straight at its goal, radians."""
-    to_goal = objective.goals - objective.starts
-    return np.arctan2(to_goal[:, 1], to_goal[:, 0])
 
 
 class OptimizerPlanner(SwarmPlanner):

@@ -172,3 +172,35 @@ def test_free_straight_segments_need_no_visibility_graph(monkeypatch):
     monkeypatch.setattr(ShortestPaths, "_graph_with_points", refuse)
     lengths = paths.lengths(scenario.starts, scenario.goals)
     assert np.array_equal(lengths, np.full(100, 1900.0))
+
+
+DOORWAY = textwrap.dedent("""
+    name = "doorway"
+    width = 300.0
+    height = 200.0
+    max_steps = 60
+    [[robots]]
+    start = [40.0, 40.0]
+    goal = [260.0, 40.0]
+    [[robots]]
+    start = [40.0, 160.0]
+    goal = [260.0, 160.0]
+    # a wall across the world with a doorway at y 90-110, far from the straight lines
+    [[obstacles]]
+    vertices = [[145.0, 0.0], [155.0, 0.0], [155.0, 90.0], [145.0, 90.0]]
+    [[obstacles]]
+    vertices = [[145.0, 110.0], [155.0, 110.0], [155.0, 200.0], [145.0, 200.0]]
+""")
+
+
+def test_a_doorway_names_the_geodesic_metric(tmp_path, capsys):
+    doorway = tmp_path / "doorway.toml"
+    doorway.write_text(DOORWAY)
+    argv = ["--agents", "abc,abc@goal_metric=geodesic", "--scenario", str(doorway), "--runs",
+            "1", "--budget", "300", "--out", str(tmp_path / "out"), "--quiet", "--no-figures"]  # fmt: skip
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    success = {r["policy"]: r["success"] for r in read_jsonl(tmp_path / "out" / "runs.jsonl")}
+    assert success == {"abc@budget=300": False, "abc@goal_metric=geodesic,budget=300": True}
+    assert "straight-line planners left robots on doorway" in printed
+    assert "--goal-metric geodesic" in printed

@@ -1,7 +1,7 @@
 """Reference oracles: ABC's phases on numpy, run from the same draws (and box helpers).
 
-The runtime runs the compiled steps (:mod:`abc_env.agents.optimizers.kernels`,
-:mod:`~abc_env.agents.optimizers.abc_kernels`). These are the numpy versions they were
+The runtime runs the compiled steps (:mod:`abc_env.agents.optimizers.engine.kernels`,
+:mod:`~abc_env.agents.optimizers.engine.abc_kernels`). These are the numpy versions they were
 written from, kept here to check them: every number is drawn from the generator in the
 runtime's order and each element's arithmetic is the same IEEE operations in the same
 order, so the oracle tests compare results exactly (tolerance 0: same bits).

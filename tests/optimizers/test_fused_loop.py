@@ -9,7 +9,7 @@ from planner_runs import sent_headings
 
 import abc_env
 from abc_env.agents.objective.heading import HeadingObjective
-from abc_env.agents.optimizers import fused_loop
+from abc_env.agents.optimizers.engine import fused_loop
 from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 
 pytestmark = pytest.mark.skipif(not fused_loop._LOOPS, reason="no fused loops (numba, fma)")
@@ -96,7 +96,7 @@ def test_non_finite_scores_raise_as_evaluate_does(monkeypatch):
 
 _CACHE_PROBE = """
 import abc_env
-from abc_env.agents.optimizers import fused_loop
+from abc_env.agents.optimizers.engine import fused_loop
 from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 env = abc_env.parallel_env(scenario="paper_o8", n_robots=10)
 env.reset(seed=0)

@@ -109,7 +109,7 @@ def test_planners_send_their_references_headings(planner_type, monkeypatch):
 
 _CACHE_PROBE = """
 import numpy as np
-from abc_env.agents.optimizers import kernels as optimizer_kernels
+from abc_env.agents.optimizers.engine import kernels as optimizer_kernels
 from abc_env.agents.optimizers.abc import ArtificialBeeColony
 from abc_env.agents.optimizers.de import DifferentialEvolution
 from abc_env.agents.optimizers.pso import ParticleSwarm

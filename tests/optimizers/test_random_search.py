@@ -91,7 +91,7 @@ def test_it_runs_through_the_registry_and_the_cli(tmp_path, capsys):
             "--runs", "1", "--budget", "300", "--out", str(out), "--quiet", "--no-figures"]  # fmt: skip
     assert main(argv) == 0
     records = read_jsonl(out / "runs.jsonl")
-    assert [r["policy"] for r in records] == ["random-search"]
+    assert [r["policy"] for r in records] == ["random-search@budget=300"]
     assert records[0]["evaluations_per_step"] == 300.0
 
 

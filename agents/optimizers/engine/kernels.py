@@ -3,14 +3,14 @@
 Every optimizer step between two objective calls (select with the costs just scored, make
 the next candidates) is one compiled call: ``kernel(*bound, clock, costs) -> rows``, where
 ``bound`` holds the run's arrays and constants, ``clock`` the run's counts (the fields
-``CLOCK_*``, and ABC's ``ABC_*`` in :mod:`~abc_env.agents.optimizers.abc_kernels`) and
+``CLOCK_*``, and ABC's ``ABC_*`` in :mod:`~abc_env.agents.optimizers.engine.abc_kernels`) and
 ``costs`` the costs of the rows the last call asked for (none on the first call). A kernel
 returns the rows of its batch to score next, 0 at the end of the run, -1 for costs of
 another length than asked, or ``DRAWS_DUE``
-(:mod:`~abc_env.agents.optimizers.kernel_base` has the clock and the box arithmetic the
+(:mod:`~abc_env.agents.optimizers.engine.kernel_base` has the clock and the box arithmetic the
 steps share). The loops that call the kernels are
-:func:`abc_env.agents.optimizers.loop.drive` and the fused loops of
-:mod:`~abc_env.agents.optimizers.fused_loop`.
+:func:`abc_env.agents.optimizers.engine.loop.drive` and the fused loops of
+:mod:`~abc_env.agents.optimizers.engine.fused_loop`.
 
 Every random number is drawn from the run's numpy Generator, by the optimizer before the
 run or by the loop when a kernel returns ``DRAWS_DUE``; the kernels only compute (no
@@ -27,8 +27,8 @@ from typing import Any, NamedTuple
 import numba
 import numpy as np
 
-from abc_env.agents.optimizers.abc_kernels import abc_scored
-from abc_env.agents.optimizers.kernel_base import (
+from abc_env.agents.optimizers.engine.abc_kernels import abc_scored
+from abc_env.agents.optimizers.engine.kernel_base import (
     CLOCK_DRAWS,
     CLOCK_LIMIT,
     CLOCK_ROWS,

@@ -1,7 +1,7 @@
 """ABC's compiled phases (numba): employed bees, onlookers, scouts, one call between scores.
 
-:func:`abc_scored` is ABC's step for :func:`abc_env.agents.optimizers.loop.drive` (the
-contract of :mod:`~abc_env.agents.optimizers.kernels`); the phases are those of
+:func:`abc_scored` is ABC's step for :func:`abc_env.agents.optimizers.engine.loop.drive` (the
+contract of :mod:`~abc_env.agents.optimizers.engine.kernels`); the phases are those of
 :class:`abc_env.agents.optimizers.abc.ArtificialBeeColony`, synchronous within a phase.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from abc_env.agents.optimizers.kernel_base import (
+from abc_env.agents.optimizers.engine.kernel_base import (
     CLOCK_CALL,
     CLOCK_CALLS,
     CLOCK_LIMIT,

@@ -1,13 +1,13 @@
 """An optimizer's run and the heading objective in one compiled loop (numba).
 
-:func:`abc_env.agents.optimizers.loop.drive` returns to Python for every objective call.
+:func:`abc_env.agents.optimizers.engine.loop.drive` returns to Python for every objective call.
 When the objective is a :class:`~abc_env.agents.objective.heading.HeadingObjective` whose
 ``evaluate`` is the compiled one
 (:meth:`~abc_env.agents.objective.heading.HeadingObjective.fused_arguments`), the loop here
 calls the optimizer's kernel and ``EVALUATE.score`` in turn without leaving compiled code,
 the draws a kernel asks for included (from the run's numpy generator), until the run ends.
 The kernels, the scores and the draws are the same calls on the same arrays and generator
-as :func:`~abc_env.agents.optimizers.loop.drive`'s, so the result and the generator's state
+as :func:`~abc_env.agents.optimizers.engine.loop.drive`'s, so the result and the generator's state
 after the run are the same bit for bit.
 
 The loop is written once (:func:`_fused`, inlined); each kernel has a three-line entry
@@ -23,8 +23,8 @@ import numba
 import numpy as np
 
 from abc_env.agents.objective.evaluate_kernels import EVALUATE
-from abc_env.agents.optimizers.kernel_base import CLOCK_DRAWS, DRAWS_DUE
-from abc_env.agents.optimizers.kernels import KERNELS
+from abc_env.agents.optimizers.engine.kernel_base import CLOCK_DRAWS, DRAWS_DUE
+from abc_env.agents.optimizers.engine.kernels import KERNELS
 
 __all__ = ["NONFINITE", "fused_loop"]
 

@@ -2,10 +2,10 @@
 
 :func:`drive` runs one optimizer run (:class:`~abc_env.agents.optimizers.optimizer.Run`):
 the objective (Python) scores the rows the kernel asks for, the kernel selects with the
-costs and makes the next rows (the contract of :mod:`~abc_env.agents.optimizers.kernels`),
+costs and makes the next rows (the contract of :mod:`~abc_env.agents.optimizers.engine.kernels`),
 and the run's counts live in its clock, so no Python bookkeeping runs between two
 objective calls. For the heading objective the rest of the run is one compiled call
-(:mod:`~abc_env.agents.optimizers.fused_loop`).
+(:mod:`~abc_env.agents.optimizers.engine.fused_loop`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from abc_env.agents.optimizers.fused_loop import NONFINITE, fused_loop
-from abc_env.agents.optimizers.kernel_base import (
+from abc_env.agents.optimizers.engine.fused_loop import NONFINITE, fused_loop
+from abc_env.agents.optimizers.engine.kernel_base import (
     CLOCK_CALLS,
     CLOCK_DRAWS,
     CLOCK_LIMIT,

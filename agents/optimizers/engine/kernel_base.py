@@ -1,7 +1,7 @@
 """What every compiled optimizer step shares (numba): the run's clock, the box, one element.
 
-The contract of a step is in :mod:`~abc_env.agents.optimizers.kernels`; ABC's steps
-(:mod:`~abc_env.agents.optimizers.abc_kernels`) and the others read these inlined helpers
+The contract of a step is in :mod:`~abc_env.agents.optimizers.engine.kernels`; ABC's steps
+(:mod:`~abc_env.agents.optimizers.engine.abc_kernels`) and the others read these inlined helpers
 and clock fields.
 """
 

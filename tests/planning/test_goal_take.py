@@ -1,0 +1,31 @@
+"""The goal-take rule: a planner finishes what greedy finishes next to a parked robot."""
+
+import pytest
+
+from abc_env.agents.cli.registry import agent_factory
+from abc_env.evaluation import evaluate
+from abc_env.scenarios.scenario import Scenario
+
+NEAR_GOALS = Scenario(
+    width=200.0,
+    height=200.0,
+    starts=[[20.0, 100.0], [180.0, 30.0]],
+    goals=[[100.0, 100.0], [112.0, 110.0]],  # 15.6 apart: robot_1 ends beside a parked disc
+    max_steps=60,
+    name="near_goals",
+)
+
+
+@pytest.mark.parametrize("name", ["abc", "de", "pso", "random-search"])
+def test_every_optimizer_finishes_beside_a_parked_robot(name):
+    policies = {
+        "rule": agent_factory(name, budget=400, warm_start=False),
+        "paper": agent_factory(name, budget=400, warm_start=False, take_goals=False),
+        "greedy": agent_factory("greedy"),
+    }
+    results = evaluate(policies, {"near": NEAR_GOALS}, runs=2, seed=0)
+    success = {row["policy"]: row["success_rate"] for row in results.aggregates()}
+    assert success["greedy"] == 1.0
+    assert success["rule"] == 1.0
+    if name != "random-search":  # the paper's objective hovers off the goal for ever
+        assert success["paper"] == 0.0
