@@ -15,10 +15,9 @@ import numpy as np
 
 from abc_env.agents.optimizers.abc_colony import abc_fitness, colony_stats, rank_fitness
 from abc_env.agents.optimizers.base import BUDGET, POPULATION, alias, renamed
-from abc_env.agents.optimizers.box import SearchBox
 from abc_env.agents.optimizers.engine.abc_kernels import ABC_PHASES, ABC_SCOUTED
 from abc_env.agents.optimizers.engine.kernels import KERNELS
-from abc_env.agents.optimizers.optimizer import Bounds, Optimizer, Run
+from abc_env.agents.optimizers.optimizer import Optimizer, Run, RunStart
 from abc_env.agents.validation import check_int
 
 __all__ = [
@@ -137,19 +136,12 @@ class ArtificialBeeColony(Optimizer):
     config_type = ABCConfig
     evaluations_per_iteration = 2
 
-    def prepare(
-        self,
-        members: np.ndarray,
-        costs: np.ndarray,
-        box: SearchBox,
-        bounds: Bounds,
-        rng: np.random.Generator,
-        iterations: int,
-    ) -> Run:
+    def prepare(self, start: RunStart) -> Run:
         """Every cycle's draws at once (partners, dimensions, eq. 9 factors, spins).
 
         The scouts' rows are drawn when they fly.
         """
+        members, costs, _, bounds, rng, iterations = start
         n, dim = members.shape
         limit = n * dim if self.config.limit is None else self.config.limit
         partner = rng.integers(n - 1, size=(iterations, 2, n))

@@ -14,9 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from abc_env.agents.optimizers.base import BUDGET, POPULATION
-from abc_env.agents.optimizers.box import SearchBox
 from abc_env.agents.optimizers.engine.kernels import KERNELS, STRATEGIES
-from abc_env.agents.optimizers.optimizer import Bounds, Optimizer, Run
+from abc_env.agents.optimizers.optimizer import Optimizer, Run, RunStart
 from abc_env.agents.validation import check_int, check_real
 
 __all__ = ["MUTATIONS", "DEConfig", "DifferentialEvolution", "distinct_others"]
@@ -94,26 +93,15 @@ class DifferentialEvolution(Optimizer):
     wrap into (-pi, pi] [recon]. The last generation is cut short to land on the budget
     exactly.
 
-    Args:
-        config: the parameters (default ``DEConfig()``).
-        **overrides: fields of :class:`DEConfig` replacing those of ``config``.
-
-    Raises:
-        ValueError: naming the parameter and value.
+    Built as every :class:`~abc_env.agents.optimizers.optimizer.Optimizer` is, from a
+    :class:`DEConfig` and its fields as keywords (a ValueError names a bad one).
     """
 
     config_type = DEConfig
 
-    def prepare(
-        self,
-        members: np.ndarray,
-        costs: np.ndarray,
-        box: SearchBox,
-        bounds: Bounds,
-        rng: np.random.Generator,
-        iterations: int,
-    ) -> Run:
+    def prepare(self, start: RunStart) -> Run:
         """Every generation's partners, crossover draws and forced genes at once."""
+        members, costs, _, bounds, rng, iterations = start
         n, dim = members.shape
         picks = MUTATIONS[self.config.strategy]
         others = distinct_others(rng, iterations, n, picks)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -29,10 +29,30 @@ from abc_env.agents.optimizers.box import SearchBox
 from abc_env.agents.optimizers.engine.kernels import box_constants
 from abc_env.agents.optimizers.engine.loop import drive
 
-__all__ = ["Bounds", "Optimizer", "Run"]
+__all__ = ["Bounds", "Optimizer", "Run", "RunStart"]
 
 Bounds = tuple[bool, float, float, float, float]
 """A box as the kernels read it: ``(periodic, lower, upper, width, 1 / width)``."""
+
+
+class RunStart(NamedTuple):
+    """What :meth:`Optimizer.prepare` prepares a run from.
+
+    Attributes:
+        members: (n, D) the initial population (the run may change it in place).
+        costs: (n,) its costs.
+        box: the search box.
+        bounds: the box as the kernels read it.
+        rng: the run's generator (every draw made before the run comes from it).
+        iterations: the iterations of the run, >= 0 (0: the loop does not run).
+    """
+
+    members: np.ndarray
+    costs: np.ndarray
+    box: SearchBox
+    bounds: Bounds
+    rng: np.random.Generator
+    iterations: int
 
 
 @dataclass
@@ -141,30 +161,13 @@ class Optimizer:
         costs = counter(members)
         if iterations is None:
             iterations = -(-counter.remaining // (self.evaluations_per_iteration * n))
-        run = self.prepare(members, costs, box, bounds, rng, iterations)
+        run = self.prepare(RunStart(members, costs, box, bounds, rng, iterations))
         clock = drive(run, counter, iterations, rng) if iterations else None
         self.last_stats = self.stats(run, clock)
         return _best(run.best, counter.used)
 
-    def prepare(
-        self,
-        members: np.ndarray,
-        costs: np.ndarray,
-        box: SearchBox,
-        bounds: Bounds,
-        rng: np.random.Generator,
-        iterations: int,
-    ) -> Run:
-        """The run's draws and its compiled step bound to the run's arrays.
-
-        Args:
-            members: (n, D) the initial population (the run may change it in place).
-            costs: (n,) its costs.
-            box: the search box.
-            bounds: the box as the kernels read it.
-            rng: the run's generator (every draw made before the run comes from it).
-            iterations: the iterations of the run, >= 0 (0: the loop does not run).
-        """
+    def prepare(self, start: RunStart) -> Run:
+        """The run's draws and its compiled step bound to the arrays ``start`` holds."""
         raise NotImplementedError
 
     def stats(self, run: Run, clock: np.ndarray | None) -> dict[str, float]:

@@ -11,12 +11,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from abc_env.agents.optimizers.base import BUDGET, POPULATION, alias, renamed
-from abc_env.agents.optimizers.box import SearchBox
 from abc_env.agents.optimizers.engine.kernels import KERNELS
-from abc_env.agents.optimizers.optimizer import Bounds, Optimizer, Run
+from abc_env.agents.optimizers.optimizer import Optimizer, Run, RunStart
 from abc_env.agents.validation import check_int, check_real
 
 __all__ = ["PSOConfig", "ParticleSwarm"]
@@ -77,26 +74,15 @@ class ParticleSwarm(Optimizer):
     [recon]; otherwise positions clip to the box. The last iteration is cut short to
     land on the budget exactly.
 
-    Args:
-        config: the parameters (default ``PSOConfig()``).
-        **overrides: fields of :class:`PSOConfig` replacing those of ``config``.
-
-    Raises:
-        ValueError: naming the parameter and value.
+    Built as every :class:`~abc_env.agents.optimizers.optimizer.Optimizer` is, from a
+    :class:`PSOConfig` and its fields as keywords (a ValueError names a bad one).
     """
 
     config_type = PSOConfig
 
-    def prepare(
-        self,
-        members: np.ndarray,
-        costs: np.ndarray,
-        box: SearchBox,
-        bounds: Bounds,
-        rng: np.random.Generator,
-        iterations: int,
-    ) -> Run:
+    def prepare(self, start: RunStart) -> Run:
         """The first velocities, then every iteration's r1, r2 at once."""
+        members, costs, box, bounds, rng, iterations = start
         n, dim = members.shape
         config = self.config
         clamp = config.v_max * box.width

@@ -12,9 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from abc_env.agents.optimizers.base import BUDGET, POPULATION
-from abc_env.agents.optimizers.box import SearchBox
 from abc_env.agents.optimizers.engine.kernels import KERNELS
-from abc_env.agents.optimizers.optimizer import Bounds, Optimizer, Run
+from abc_env.agents.optimizers.optimizer import Optimizer, Run, RunStart
 from abc_env.agents.validation import check_int
 
 __all__ = ["RandomSearch", "RandomSearchConfig"]
@@ -51,26 +50,15 @@ class RandomSearch(Optimizer):
     (``rng.random``, mapped to ``lower + width * u`` as ``rng.uniform`` does); the last
     iteration draws fewer to land on the budget exactly.
 
-    Args:
-        config: the parameters (default ``RandomSearchConfig()``).
-        **overrides: fields of :class:`RandomSearchConfig` replacing those of ``config``.
-
-    Raises:
-        ValueError: naming the parameter and value.
+    Built as every :class:`~abc_env.agents.optimizers.optimizer.Optimizer` is, from a
+    :class:`RandomSearchConfig` and its fields as keywords (a ValueError names a bad one).
     """
 
     config_type = RandomSearchConfig
 
-    def prepare(
-        self,
-        members: np.ndarray,
-        costs: np.ndarray,
-        box: SearchBox,
-        bounds: Bounds,
-        rng: np.random.Generator,
-        iterations: int,
-    ) -> Run:
+    def prepare(self, start: RunStart) -> Run:
         """The best of the initial population; the draws come as the run asks for them."""
+        members, costs, _, bounds, _, _ = start
         first = int(costs.argmin())
         best_x, best_cost = members[first : first + 1].copy(), costs[first : first + 1].copy()
         batch = np.empty_like(members)
