@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # On Python 3.10 and 3.13 (pyenv), a core-only install of the wheel (no extras: no torch, no
-# matplotlib) imports, resets an env, and runs `evaluate-agents --agents greedy` to the end
-# (exit 0, records written). Usage: .ci/check_pythons.sh [WHEEL]
+# matplotlib; numba is core) imports, resets an env, and runs `evaluate-agents --agents
+# greedy` to the end (exit 0, records written). Usage: .ci/check_pythons.sh [WHEEL]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 wheel="$(realpath "${1:-$(.ci/build_wheel.sh | tail -1)}")"
@@ -21,8 +21,9 @@ import sys
 
 import abc_env
 
-for extra in ("torch", "matplotlib", "pygame", "stable_baselines3", "numba"):
+for extra in ("torch", "matplotlib", "pygame", "stable_baselines3"):
     assert importlib.util.find_spec(extra) is None, f"{extra} is installed: not a core install"
+assert importlib.util.find_spec("numba") is not None, "numba (a core dependency) is missing"
 env = abc_env.parallel_env("paper_o4", 2)
 observations, infos = env.reset(seed=0)
 assert set(observations) == {"robot_0", "robot_1"}

@@ -2,7 +2,8 @@
 
 :class:`ObservationModel` precomputes everything that depends only on the scenario
 (ray directions, the obstacle and wall segments, ray/segment denominators) and then
-computes all n observations in one vectorized call per step.
+computes all n observations per step, the lidar and the nearest robots by the compiled
+loops of :mod:`abc_env.envs.observation_kernels`.
 """
 
 from __future__ import annotations
@@ -19,26 +20,6 @@ __all__ = ["OBSERVATION_LAYOUTS", "ObservationModel"]
 OBSERVATION_LAYOUTS = ("base", "neighbour_goals")
 """The observation layouts: ``"base"`` (the default, the first release's) and
 ``"neighbour_goals"`` (``"base"`` followed by the K nearest robots' goal directions)."""
-
-
-def _offsets(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(n, n) x and y offsets from robot i to robot j, and their squared lengths."""
-    offset_x = positions[None, :, 0] - positions[:, None, 0]
-    offset_y = positions[None, :, 1] - positions[:, None, 1]
-    return offset_x, offset_y, offset_x * offset_x + offset_y * offset_y
-
-
-def _lower_by_robot(nearest: np.ndarray, near: np.ndarray, hits: np.ndarray) -> None:
-    """Lower ``nearest`` ((n, R)) to the smallest of each robot's rows of ``hits``.
-
-    ``hits`` ((P, R)) has one row per True of ``near`` ((n, m)), in ``np.nonzero``
-    order, so each robot's rows are contiguous. Misses are lifted above any distance
-    (1e30), which costs less than ``np.where`` on arrays this small.
-    """
-    counts = near.sum(axis=1)
-    seen = counts > 0
-    starts = (np.cumsum(counts) - counts)[seen]
-    nearest[seen] = np.minimum(nearest[seen], np.minimum.reduceat(hits, starts, axis=0))
 
 
 class ObservationModel:
@@ -75,14 +56,12 @@ class ObservationModel:
         lidar_rays: number of rays R, >= 1.
         lidar_range: the lidar's reach beyond the robot's rim, world units, > 0.
         k_nearest: number K of nearest robots observed, >= 0.
-        compiled: use the numba lidar kernel (:mod:`abc_env.envs.observation_kernels`; the default
-            when numba is installed) instead of numpy; both compute the same values.
         observation: the layout, one of :data:`OBSERVATION_LAYOUTS`.
     """
 
     def __init__(
         self, scenario: Scenario, lidar_rays: int = 16, lidar_range: float = 120.0,
-        k_nearest: int = 4, compiled: bool | None = None, observation: str = "base",
+        k_nearest: int = 4, observation: str = "base",
     ) -> None:  # fmt: skip
         if isinstance(lidar_rays, bool) or not isinstance(lidar_rays, int) or lidar_rays < 1:
             raise ValueError(f"lidar_rays: expected an integer >= 1, got {lidar_rays!r}")
@@ -94,9 +73,6 @@ class ObservationModel:
             raise ValueError(
                 f"observation: expected one of {OBSERVATION_LAYOUTS}, got {observation!r}"
             )
-        if compiled and compiled_lidar is None:
-            raise ValueError("compiled: the numba kernel is unavailable (pip install numba)")
-        self.compiled = compiled_lidar is not None if compiled is None else bool(compiled)
         self.scenario = scenario
         self.lidar_rays = lidar_rays
         self.lidar_range = float(lidar_range)
@@ -128,7 +104,6 @@ class ObservationModel:
         # length of its midpoint, robots only by robots within range + two radii.
         middles = a + 0.5 * s
         self._edge_middles = middles  # (E, 2)
-        self._edge_middle_x, self._edge_middle_y = middles[:, 0], middles[:, 1]
         half = 0.5 * np.hypot(s[:, 0], s[:, 1])
         radius = scenario.robot_radius
         self._edge_reach_squared = (self.lidar_range + radius + half) ** 2  # (E,)
@@ -162,67 +137,12 @@ class ObservationModel:
         Rays see obstacle edges, the world's walls and every other robot's disc; a reading
         is capped at ``lidar_range``.
         """
-        return self._lidar(positions, None)
-
-    def _lidar(
-        self, positions: np.ndarray,
-        offsets: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
-    ) -> np.ndarray:  # fmt: skip
-        """The lidar (see :meth:`lidar`); the numpy path reuses the (n, n) offsets if given.
-
-        Args:
-            positions: (n, 2) float64 robot centres, world units.
-            offsets: :func:`_offsets` of ``positions``, or None to compute them here.
-        """
-        if self.compiled:
-            assert compiled_lidar is not None  # __init__ checked it; this narrows the type
-            return compiled_lidar(
-                positions, self.ray_directions, self._far_wall, self._inverse_direction,
-                self._edge_back, self._edge_inverse_cross, self._edge_vectors,
-                self._a_cross_s, self._a_cross_d, self._edge_middles,
-                self._edge_reach_squared, self._robot_reach_squared,
-                self.scenario.robot_radius, self.lidar_range,
-            )  # fmt: skip
-        if offsets is None:
-            offsets = _offsets(positions)
-        return self._numpy_lidar(positions, *offsets)
-
-    def _numpy_lidar(
-        self, positions: np.ndarray, offset_x: np.ndarray, offset_y: np.ndarray,
-        gap: np.ndarray,
-    ) -> np.ndarray:  # fmt: skip
-        radius = self.scenario.robot_radius
-        d = self.ray_directions
-        x, y = positions[:, 0], positions[:, 1]
-        nearest = np.minimum(
-            (self._far_wall[:, 0] - x[:, None]) * self._inverse_direction[:, 0],
-            (self._far_wall[:, 1] - y[:, None]) * self._inverse_direction[:, 1],
-        )  # (n, R): the walls
-        # Obstacle edges: (robot, edge) pairs within reach, grouped by robot.
-        gap_x = self._edge_middle_x - x[:, None]
-        gap_y = self._edge_middle_y - y[:, None]
-        near = gap_x * gap_x + gap_y * gap_y <= self._edge_reach_squared  # (n, E)
-        robot, edge = np.nonzero(near)
-        if len(robot):
-            s = self._edge_vectors[edge]
-            p_cross_s = s[:, 1] * x[robot] - s[:, 0] * y[robot]
-            p_cross_d = d[:, 1] * x[:, None] - d[:, 0] * y[:, None]  # (n, R)
-            inverse = self._edge_inverse_cross[edge]  # (P, R)
-            t = (self._a_cross_s[edge] - p_cross_s)[:, None] * inverse
-            u = (self._a_cross_d[edge] - p_cross_d[robot]) * inverse
-            miss = (t < 0.0) | (u < 0.0) | (u > 1.0) | self._edge_back[edge]
-            _lower_by_robot(nearest, near, np.maximum(t, 0.0) + miss * 1e30)
-        # Other robots' discs: (robot, robot) pairs within reach, grouped likewise.
-        near = (gap <= self._robot_reach_squared) & (gap > radius * radius)  # not itself
-        robot, other = np.nonzero(near)
-        if len(robot):
-            dx, dy = offset_x[robot, other][:, None], offset_y[robot, other][:, None]
-            along = dx * d[:, 0] + dy * d[:, 1]
-            discriminant = along * along - gap[robot, other][:, None] + radius * radius
-            t = along - np.sqrt(np.maximum(discriminant, 0.0))  # (P, R)
-            miss = (discriminant < 0.0) | (t < 0.0)
-            _lower_by_robot(nearest, near, np.maximum(t, 0.0) + miss * 1e30)
-        return np.clip(nearest - radius, 0.0, self.lidar_range)
+        return compiled_lidar(
+            positions, self.ray_directions, self._far_wall, self._inverse_direction,
+            self._edge_back, self._edge_inverse_cross, self._edge_vectors, self._a_cross_s,
+            self._a_cross_d, self._edge_middles, self._edge_reach_squared,
+            self._robot_reach_squared, self.scenario.robot_radius, self.lidar_range,
+        )  # fmt: skip
 
     def __call__(self, positions: np.ndarray, velocities: np.ndarray) -> np.ndarray:
         """Observations of all robots.
@@ -245,25 +165,11 @@ class ObservationModel:
         out[:, 3:5] = velocities / self.speed_scale
         r = self.lidar_rays
         k = min(self.k_nearest, n - 1)
-        if self.compiled:
-            out[:, 5 : 5 + r] = self._lidar(positions, None) / self.lidar_range
-            if k > 0:
-                assert compiled_neighbours is not None  # __init__ checked it (as compiled_lidar)
-                out[:, 5 + r : 5 + r + 4 * k], nearest = compiled_neighbours(
-                    positions, velocities, k, self.lidar_range, self.speed_scale
-                )
-        else:
-            offset_x, offset_y, gap = _offsets(positions)
-            out[:, 5 : 5 + r] = self._lidar(positions, (offset_x, offset_y, gap)) / self.lidar_range
-            if k > 0:
-                gap = gap.copy()
-                np.fill_diagonal(gap, np.inf)
-                nearest = np.argsort(gap, axis=1, kind="stable")[:, :k]  # (n, k)
-                rows = np.arange(n)[:, None]
-                block = out[:, 5 + r : 5 + r + 4 * k].reshape(n, k, 4)  # a view
-                block[..., 0] = offset_x[rows, nearest] / self.lidar_range
-                block[..., 1] = offset_y[rows, nearest] / self.lidar_range
-                block[..., 2:] = (velocities[nearest] - velocities[:, None, :]) / self.speed_scale
+        out[:, 5 : 5 + r] = self.lidar(positions) / self.lidar_range
+        if k > 0:
+            out[:, 5 + r : 5 + r + 4 * k], nearest = compiled_neighbours(
+                positions, velocities, k, self.lidar_range, self.speed_scale
+            )
         if self.neighbour_goals and k > 0:  # k < n, so every index is a robot's
             start = self.base_dim
             out[:, start : start + 2 * k] = goal_directions[nearest].reshape(n, 2 * k)

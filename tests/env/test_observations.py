@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from observation_oracle import oracle_lidar, oracle_observations
 
 import abc_env
 from abc_env.envs.observations import ObservationModel
@@ -78,16 +79,17 @@ def test_bad_observation_settings(field, value):
         ObservationModel(abc_env.load_scenario("paper_o2"), **{field: value})
 
 
-def test_compiled_kernels_give_the_numpy_values():
-    from abc_env.envs import observation_kernels as kernels
+def test_the_kernels_give_the_numpy_oracle_s_values():
+    """The compiled observations against :mod:`observation_oracle`'s numpy arrays.
 
-    if kernels.compiled_lidar is None:
-        pytest.skip("the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA")
+    Tolerance: 1e-6 absolute on the float32 observations (lengths over ``lidar_range``),
+    a few float32 ulps; the two use the same float64 operations, so here they agree
+    exactly, but the oracle's whole-array calls may round otherwise elsewhere.
+    """
     for name in ("paper_o2", "paper_o8", "paper_o10"):
         scenario = abc_env.load_scenario(name)
         for k in (0, 3, 4, 9, 12):
-            plain = ObservationModel(scenario, k_nearest=k, compiled=False)
-            compiled = ObservationModel(scenario, k_nearest=k, compiled=True)
+            model = ObservationModel(scenario, k_nearest=k)
             rng = np.random.default_rng(k)
             for trial in range(10):
                 positions = np.clip(
@@ -96,16 +98,15 @@ def test_compiled_kernels_give_the_numpy_values():
                 if trial == 0:  # equal distances: ties go to the lower index in both
                     positions[3], positions[4] = positions[1] + [5, 0], positions[1] - [5, 0]
                 velocities = rng.normal(0.0, 5.0, positions.shape)
-                np.testing.assert_array_equal(
-                    compiled(positions, velocities), plain(positions, velocities)
+                np.testing.assert_allclose(
+                    model(positions, velocities),
+                    oracle_observations(model, positions, velocities),
+                    rtol=0,
+                    atol=1e-6,
                 )
-
-
-def test_compiled_is_the_default_when_numba_is_there():
-    from abc_env.envs import observation_kernels as kernels
-
-    model = ObservationModel(abc_env.load_scenario("paper_o2"))
-    assert model.compiled == (kernels.compiled_lidar is not None)
+                np.testing.assert_allclose(
+                    model.lidar(positions), oracle_lidar(model, positions), rtol=0, atol=1e-9
+                )
 
 
 def reference_neighbour_goals(scenario, positions, k):
@@ -124,18 +125,11 @@ def reference_neighbour_goals(scenario, positions, k):
     return out
 
 
-@pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize(("n_robots", "k"), [(10, 4), (3, 4), (6, 0), (10, 9)])
-def test_neighbour_goals_match_the_definition(compiled, n_robots, k):
-    from abc_env.envs import observation_kernels as kernels
-
-    if compiled and kernels.compiled_lidar is None:
-        pytest.skip("the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA")
+def test_neighbour_goals_match_the_definition(n_robots, k):
     scenario = abc_env.load_scenario("paper_o4", n_robots)
-    base = ObservationModel(scenario, k_nearest=k, compiled=compiled)
-    model = ObservationModel(
-        scenario, k_nearest=k, compiled=compiled, observation="neighbour_goals"
-    )
+    base = ObservationModel(scenario, k_nearest=k)
+    model = ObservationModel(scenario, k_nearest=k, observation="neighbour_goals")
     assert model.dim == 5 + 16 + 6 * k and model.space.shape == (model.dim,)
     rng = np.random.default_rng(n_robots + k)
     positions = scenario.starts + rng.normal(0.0, 30.0, scenario.starts.shape)
@@ -155,24 +149,21 @@ def test_neighbour_goals_match_the_definition(compiled, n_robots, k):
         assert np.all((np.abs(norms - 1.0) < 1e-6) | (norms == 0.0))
 
 
-def test_compiled_neighbour_goals_give_the_numpy_values():
-    from abc_env.envs import observation_kernels as kernels
-
-    if kernels.compiled_lidar is None:
-        pytest.skip("the compiled kernels need numba (the fast extra) and no ABC_ENV_NO_NUMBA")
+def test_neighbour_goals_give_the_numpy_oracle_s_values():
+    """Against :func:`observation_oracle.oracle_observations`, 1e-6 absolute (float32)."""
     scenario = abc_env.load_scenario("paper_o8")
     for k in (1, 4, 12):
-        plain, compiled = (
-            ObservationModel(scenario, k_nearest=k, compiled=c, observation="neighbour_goals")
-            for c in (False, True)
-        )
+        model = ObservationModel(scenario, k_nearest=k, observation="neighbour_goals")
         rng = np.random.default_rng(k)
         for _ in range(5):
             positions = scenario.starts + rng.normal(0, 60, scenario.starts.shape)
             positions[3], positions[4] = positions[1] + [5, 0], positions[1] - [5, 0]  # ties
             velocities = rng.normal(0.0, 5.0, positions.shape)
-            np.testing.assert_array_equal(
-                compiled(positions, velocities), plain(positions, velocities)
+            np.testing.assert_allclose(
+                model(positions, velocities),
+                oracle_observations(model, positions, velocities),
+                rtol=0,
+                atol=1e-6,
             )
 
 
