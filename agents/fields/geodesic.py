@@ -13,13 +13,12 @@ the straight line; 16 neighbours, 2.7%) with Euclidean weights; links that enter
 inside blocked nodes cost ``blocked_factor`` times more and no link leaves a blocked node
 for a free one, so free nodes get the free-space path length and blocked nodes a steep
 continuation of it that keeps the interpolation near obstacle rims well behaved. One
-``scipy.sparse.csgraph.dijkstra`` call from a super-source per goal (linked to the free
-nodes within two spacings of the goal by their exact distance) gives every field.
-What is stored and interpolated is the *residual* ``F(x) - ||x - g||``, so the planner's
-goal term is ``||p' - g|| + residual(p')``: exact near the goal (a goal-aligned last
-step still lands on it) and the grid's error only in the detour. Measured on paper_o8
-against the exact tangent-graph lengths of :mod:`abc_env.scenarios.shortest_path`: at most 1.4%
-longer; built in under a second for 10 goals.
+shortest-path run per goal (the compiled bucket-queue Dijkstra of
+:mod:`agents.fields.dijkstra`) from a super-source linked to the free nodes within two
+spacings of the goal by their exact distance gives every field. What is stored and
+interpolated is the *residual* ``F(x) - ||x - g||``, so the planner's goal term is
+``||p' - g|| + residual(p')``: exact near the goal (a goal-aligned last step still
+lands on it) and the grid's error only in the detour.
 
 The fields know the obstacles only: robots that park on their goals during an episode
 are not in them (the objective's feasibility and obstacle terms see those).
@@ -31,42 +30,19 @@ from functools import lru_cache
 from typing import Any, Protocol
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from abc_env.agents.fields.dijkstra import compiled_bilinear, compiled_blocked, compiled_fields
 from abc_env.agents.validation import check_real
 from abc_env.scenarios.scenario import Scenario
-from abc_env.world import geometry
 
 __all__ = [
     "DISC_SIDES",
     "NEIGHBOURHOODS",
-    "SOLVERS",
     "GeodesicField",
     "GeodesicSource",
     "disc_polygon",
     "geodesic_field",
 ]
-
-SOLVERS: tuple[str, ...] = ("auto", "compiled", "scipy")
-"""Shortest-path solvers of :class:`GeodesicField` (same fields to rounding)."""
-
-
-def _solver(solver: str) -> str:
-    """The solver ``solver`` names, ``"auto"`` resolved.
-
-    Raises:
-        ValueError: for a name not in :data:`SOLVERS`, or ``"compiled"`` without numba.
-    """
-    if solver not in SOLVERS:
-        raise ValueError(f"solver: expected one of {SOLVERS}, got {solver!r}")
-    if solver == "compiled" and compiled_fields is None:
-        raise ValueError("solver: 'compiled' needs numba (pip install -e '.[fast]')")
-    if solver == "auto":
-        return "scipy" if compiled_fields is None else "compiled"
-    return solver
-
 
 DISC_SIDES = 16
 """A disc of :class:`GeodesicField`'s ``discs`` is the regular 16-gon inscribed in it."""
@@ -121,8 +97,6 @@ class GeodesicField:
         spacing: grid step, world units, > 0 (default 2).
         neighbours: links per node, a key of :data:`NEIGHBOURHOODS` (default 32).
         blocked_factor: cost multiplier of links into or inside blocked nodes, >= 1.
-        solver: one of :data:`SOLVERS`: ``"compiled"`` (numba, :mod:`agents.field_kernel`),
-            ``"scipy"``, or ``"auto"`` (default: compiled when numba is available).
         goals: (m, 2) the goals to build fields for, world units (default: the
             scenario's); field k belongs to ``goals[k]``.
         discs: (K, 2) centres of robot-sized discs that block like obstacles (each the
@@ -132,8 +106,11 @@ class GeodesicField:
     Attributes:
         residual_grids: (n, ny, nx) float64, ``F_i(node) - ||node - g_i||`` per goal.
         xs: (nx,) node x coordinates; ys: (ny,) node y coordinates, world units.
-        solver: the solver that built the fields, ``"compiled"`` or ``"scipy"``.
+        solver: the solver that built the fields, always ``"compiled"``
+            (:data:`agents.fields.dijkstra.compiled_fields`).
     """
+
+    solver = "compiled"
 
     def __init__(
         self,
@@ -141,7 +118,6 @@ class GeodesicField:
         spacing: float = 2.0,
         neighbours: int = 32,
         blocked_factor: float = 4.0,
-        solver: str = "auto",
         *,
         goals: np.ndarray | None = None,
         discs: np.ndarray | None = None,
@@ -168,7 +144,6 @@ class GeodesicField:
         nodes = np.stack([gx.ravel(), gy.ravel()], axis=1)
         obstacles = (*scenario.obstacles, *(centre + disc_polygon(scenario) for centre in discs))
         self.blocked = self._blocked(scenario, obstacles, self.xs, self.ys)
-        self.solver = _solver(solver)
         sources, source_distances, source_starts = self._sources(nodes)
         xmin, ymin = self.xs[0], self.ys[0]
         far = 10.0 * (self.xs[-1] - xmin + self.ys[-1] - ymin)  # walled-off nodes: finite
@@ -184,18 +159,10 @@ class GeodesicField:
     def _solve(self, nodes: np.ndarray, sources: np.ndarray, source_distances: np.ndarray,
                source_starts: np.ndarray, far: float) -> None:  # fmt: skip
         """Every goal's field: ``residual_grids`` (see :meth:`_sources` for the sources)."""
-        if self.solver == "compiled":
-            assert compiled_fields is not None  # _solver picks "compiled" only with numba
-            self.residual_grids = compiled_fields(
-                self.blocked, *self._links(), self.blocked_factor, self.spacing, sources,
-                source_distances, source_starts, self.goals, self.xs, self.ys, far,
-            )  # fmt: skip
-        else:
-            distances = self._distances(sources, source_distances, source_starts)
-            distances[~np.isfinite(distances)] = far
-            self.residual_grids = (
-                distances - np.linalg.norm(nodes[None] - self.goals[:, None], axis=-1)
-            ).reshape(-1, *self.shape)
+        self.residual_grids = compiled_fields(
+            self.blocked, *self._links(), self.blocked_factor, self.spacing, sources,
+            source_distances, source_starts, self.goals, self.xs, self.ys, far,
+        )  # fmt: skip
         self._flat = np.ascontiguousarray(self.residual_grids.ravel())
 
     @staticmethod
@@ -204,31 +171,19 @@ class GeodesicField:
     ) -> np.ndarray:
         """(ny, nx) bool: the nodes closer than the robot radius to an obstacle or a wall.
 
-        Each polygon is tested on the nodes of its grown bounding box only, found by
-        ``searchsorted`` on the sorted node coordinates (the same ``>=`` / ``<=`` tests
-        as a scan of every node, without the scan: an escape field of
-        :mod:`agents.deadlock` has a polygon per parked robot). With numba the polygons
-        are tested by :data:`agents.field_kernel.compiled_blocked`, the same test node by
-        node (the same mask: a test compares the two).
+        Each polygon is tested (:data:`agents.fields.dijkstra.compiled_blocked`) on the
+        nodes of its bounding box grown by the radius only: an escape field of
+        :mod:`agents.planning.deadlock` has a polygon per parked robot.
         """
         a = scenario.robot_radius
         xmin, ymin, xmax, ymax = scenario.bounds
         x, y = np.meshgrid(xs, ys)  # (ny, nx)
         blocked = (x < xmin + a) | (x > xmax - a) | (y < ymin + a) | (y > ymax - a)
-        if compiled_blocked is not None and obstacles:
-            vertices = np.concatenate(obstacles).astype(np.float64)
-            starts = np.cumsum([0, *(len(polygon) for polygon in obstacles)]).astype(np.int64)
-            return compiled_blocked(blocked, xs, ys, vertices, starts, float(a))
-        for polygon in obstacles:
-            lo, hi = polygon.min(axis=0) - a, polygon.max(axis=0) + a
-            j0, j1 = np.searchsorted(xs, lo[0], "left"), np.searchsorted(xs, hi[0], "right")
-            i0, i1 = np.searchsorted(ys, lo[1], "left"), np.searchsorted(ys, hi[1], "right")
-            if j0 >= j1 or i0 >= i1:
-                continue
-            window = np.stack([x[i0:i1, j0:j1].ravel(), y[i0:i1, j0:j1].ravel()], axis=1)
-            near = geometry.point_polygon_distance(window, polygon) < a
-            blocked[i0:i1, j0:j1] |= near.reshape(i1 - i0, j1 - j0)
-        return blocked
+        if not obstacles:
+            return blocked
+        vertices = np.concatenate(obstacles).astype(np.float64)
+        starts = np.cumsum([0, *(len(polygon) for polygon in obstacles)]).astype(np.int64)
+        return compiled_blocked(blocked, xs, ys, vertices, starts, float(a))
 
     def _sources(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each goal's first nodes and their exact distances, concatenated goal by goal.
@@ -265,38 +220,6 @@ class GeodesicField:
             starts.append(starts[-1] + near.size)
         return (np.concatenate(chosen).astype(np.int64), np.concatenate(lengths),
                 np.array(starts, dtype=np.int64))  # fmt: skip
-
-    def _distances(
-        self, sources: np.ndarray, source_distances: np.ndarray, source_starts: np.ndarray
-    ) -> np.ndarray:
-        """(n, N) path length from every node to every goal by scipy (inf: unreachable)."""
-        ny, nx = self.shape
-        count = ny * nx
-        blocked = self.blocked.ravel()
-        ii, jj = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
-        tails, heads, weights = [], [], []
-        half = NEIGHBOURHOODS[self.neighbours]
-        for di, dj in np.concatenate([half, -half]):
-            ok = (ii + di >= 0) & (ii + di < ny) & (jj + dj >= 0) & (jj + dj < nx)
-            u = (ii * nx + jj)[ok]
-            v = ((ii + di) * nx + jj + dj)[ok]
-            allowed = ~(blocked[u] & ~blocked[v])  # never from blocked back to free
-            u, v = u[allowed], v[allowed]
-            length = self.spacing * float(np.hypot(di, dj))
-            factor = np.where(blocked[v], self.blocked_factor, 1.0)
-            tails.append(u)
-            heads.append(v)
-            weights.append(length * factor)
-        n = len(self.goals)
-        goal_of = np.repeat(np.arange(n), np.diff(source_starts))
-        tails.append(count + goal_of)
-        heads.append(sources)
-        weights.append(source_distances)
-        graph = csr_matrix(
-            (np.concatenate(weights), (np.concatenate(tails), np.concatenate(heads))),
-            shape=(count + n, count + n),
-        )
-        return dijkstra(graph, directed=True, indices=np.arange(count, count + n))[:, :count]
 
     def distance(self, points: np.ndarray, robot: int) -> np.ndarray:
         """(m,) interpolated path length from (m, 2) ``points`` to robot ``robot``'s goal."""
@@ -345,53 +268,20 @@ class _Lookup:
         self._nx = nx
         self._scale, self._base_x, self._base_y, self._top_x, self._top_y = field.frame(origins)
         self._offset = robots * (ny * nx)
-        self._compiled = field.solver == "compiled" and compiled_bilinear is not None
 
-    def compiled_read(self) -> tuple[Any, ...] | None:
-        """``compiled_bilinear``'s arguments before ``dx, dy, out``, or None (numpy reads)."""
-        if not self._compiled:
-            return None
+    def compiled_read(self) -> tuple[Any, ...]:
+        """``compiled_bilinear``'s arguments before ``dx, dy, out``."""
         return (self._flat, self._nx, self._scale, self._base_x, self._base_y, self._offset,
                 self._top_x, self._top_y)  # fmt: skip
 
     def residual(self, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
         """(P, D) residual at ``origins + (dx, dy)`` ((P, D) each, world units).
 
-        One compiled loop when the field was built by the compiled solver (numba), else
-        numpy; the two give the same values (a test compares them).
+        The bilinear read of :data:`agents.fields.dijkstra.compiled_bilinear`.
         """
-        if self._compiled:
-            assert compiled_bilinear is not None  # _compiled is set only with it
-            out = np.empty(np.shape(dx))
-            return compiled_bilinear(self._flat, self._nx, self._scale, self._base_x,
-                                     self._base_y, self._offset, self._top_x, self._top_y,
-                                     dx, dy, out)  # fmt: skip
-        gx = dx * self._scale + self._base_x
-        gy = dy * self._scale + self._base_y
-        np.clip(gx, 0.0, self._top_x, out=gx)
-        np.clip(gy, 0.0, self._top_y, out=gy)
-        ix = gx.astype(np.intp)
-        iy = gy.astype(np.intp)
-        gx -= ix
-        gy -= iy
-        index = iy * self._nx + ix + self._offset
-        flat = self._flat
-        r00 = flat[index]
-        r10 = flat[index + 1]
-        index += self._nx
-        r01 = flat[index]
-        r11 = flat[index + 1]
-        r10 -= r00
-        r11 -= r01
-        r01 -= r00
-        r11 -= r10  # value = r00 + fx*r10 + fy*(r01 + fx*r11), in place
-        r11 *= gx
-        r01 += r11
-        r01 *= gy
-        r10 *= gx
-        r00 += r10
-        r00 += r01
-        return r00
+        out = np.empty(np.shape(dx))
+        return compiled_bilinear(self._flat, self._nx, self._scale, self._base_x, self._base_y,
+                                 self._offset, self._top_x, self._top_y, dx, dy, out)  # fmt: skip
 
 
 @lru_cache(maxsize=8)

@@ -1,51 +1,21 @@
-"""Geometry helpers of the heading objective: static edges and vertices, ragged selections.
+"""Geometry tables of the heading objective: static edges, vertices and parked discs.
 
 :func:`static_geometry` builds (and caches per scenario) the obstacle edges, walls and
 vertices a :class:`abc_env.agents.objective.heading.HeadingObjective` culls against;
-:func:`ragged` flattens per-robot selections for ``ufunc.reduceat``; :func:`as_complex`
+:func:`static_tables` adds the parked robots and the per-item constants the compiled
+constructor (:mod:`agents.objective.setup_kernels`) gathers from; :func:`as_complex`
 turns (..., 2) points into complex numbers, the objective's 2-D vectors.
 """
 
 from __future__ import annotations
 
-import functools
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from abc_env.world import geometry
 
-__all__ = [
-    "Culled",
-    "StaticTables",
-    "as_complex",
-    "cull",
-    "pairs",
-    "ragged",
-    "static_geometry",
-    "static_tables",
-]
-
-
-def ragged(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Flatten per-robot selections, each closed by a dummy slot (index -1).
-
-    Args:
-        keep: (n, M) bool, which of the M items each robot keeps.
-
-    Returns:
-        ``(robot, item, starts)``: (S,) robot of each slot, (S,) item index (-1 for the
-        dummy), and (n,) the first slot of each robot, for ``ufunc.reduceat``; slots
-        run robot by robot, items ascending, the dummy last.
-    """
-    n, m = keep.shape
-    closed = np.ones((n, m + 1), dtype=bool)
-    closed[:, :m] = keep
-    robot, item = np.nonzero(closed)
-    item[item == m] = -1
-    starts = np.zeros(n, dtype=np.int64)
-    np.cumsum(closed.sum(axis=1)[:-1], out=starts[1:])
-    return robot, item, starts
+__all__ = ["StaticTables", "as_complex", "static_geometry", "static_tables"]
 
 
 _GEOMETRY_CACHE: dict[int, tuple[Any, tuple, np.ndarray, np.ndarray]] = {}
@@ -158,78 +128,3 @@ def static_tables(
         _TABLES_CACHE.pop(next(iter(_TABLES_CACHE)))  # the oldest entry
     _TABLES_CACHE[key] = (edges, tables)
     return tables
-
-
-@functools.lru_cache(maxsize=64)
-def pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """``np.triu_indices(n, k=1)``, read-only, built once per n."""
-    first, second = np.triu_indices(n, k=1)
-    first.setflags(write=False)
-    second.setflags(write=False)
-    return first, second
-
-
-class Culled(NamedTuple):
-    """What one step keeps per robot (see :func:`cull`), each an int64 array.
-
-    Attributes:
-        edge_robot, edge_item, edge_starts: the clearance block, as :func:`ragged` of
-            the items (edges, then parked discs) within reach of each robot.
-        point_robot, point_item, point_starts: the segment test's points (vertices,
-            then parked centres) within reach, as :func:`ragged`.
-        cross_robot, cross_edge: the (robot, edge) pairs of the crossing test.
-    """
-
-    edge_robot: np.ndarray
-    edge_item: np.ndarray
-    edge_starts: np.ndarray
-    point_robot: np.ndarray
-    point_item: np.ndarray
-    point_starts: np.ndarray
-    cross_robot: np.ndarray
-    cross_edge: np.ndarray
-
-
-def cull(
-    edge_distance: np.ndarray,
-    disc_distance: np.ndarray,
-    vertex_distance: np.ndarray,
-    s: np.ndarray,
-    tables: StaticTables,
-    a: float,
-    r: float,
-    reach: float,
-    slack: float,
-) -> Culled:
-    """Per robot, the items, points and crossing edges a step can reach.
-
-    An item (edge at distance d, or parked disc at centre distance d, offset a) is kept
-    when ``d - offset - s <= reach + slack``; a point (vertex or parked centre) when
-    ``d <= s + threshold + slack``; a robot needs the crossing test when ``s >= 2r`` or
-    its start is within r of an edge or disc rim, and then gets every edge with
-    ``d <= s + r + slack``. The numpy path of the objective's constructor; with numba,
-    :mod:`agents.objective_kernels` makes the same comparisons in one compiled pass.
-
-    Args:
-        edge_distance: (D, E) start-to-edge distances.
-        disc_distance: (D, K) start-to-parked-centre distances.
-        vertex_distance: (D, V) start-to-vertex distances.
-        s: (D,) step lengths.
-        tables: the step's :class:`StaticTables` (offsets and thresholds).
-        a: robot radius, world units.
-        r: clearance a + margin, world units.
-        reach: obstacle range + a, world units.
-        slack: the culling's tolerance, world units.
-    """
-    keep = np.concatenate([edge_distance, disc_distance], axis=1) - tables.offset[:-1]
-    keep -= s[:, None]
-    edges = ragged(keep <= reach + slack)
-    point_distance = np.concatenate([vertex_distance, disc_distance], axis=1)
-    points = ragged(point_distance <= s[:, None] + tables.threshold[:-1] + slack)
-    start_clearance = np.minimum(
-        edge_distance.min(axis=1, initial=np.inf),
-        (disc_distance - a).min(axis=1, initial=np.inf),
-    )
-    needs = (s >= 2.0 * r) | (start_clearance < r)
-    cross = np.nonzero(needs[:, None] & (edge_distance <= s[:, None] + r + slack))
-    return Culled(*edges, *points, *cross)

@@ -2,15 +2,14 @@
 
 Bhattacharjee, Rakshit, Goswami, Konar, Nagar, "Multi-robot path-planning using
 artificial bee colony optimization algorithm", NaBIC 2011, eq. 1-7 as reconstructed in
-docs/model.md, section "Objective". A candidate is one heading per moving robot; :meth:`evaluate`
-scores a whole population ``(P, D)`` in one numpy pass, with no Python loop over
-candidates or robots, or, with numba, in the compiled loops of
-:mod:`agents.evaluate_kernels` that give the same costs bit for bit.
+docs/model.md, section "Objective". A candidate is one heading per moving robot;
+:meth:`HeadingObjective.evaluate` scores a whole population ``(P, D)`` in one call of the
+compiled loops of :mod:`agents.objective.evaluate_kernels`, on the per-step arrays that
+:mod:`agents.objective.setup_kernels` builds.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -20,17 +19,16 @@ import numpy as np
 from abc_env.agents.fields.geodesic import GeodesicSource, geodesic_field
 from abc_env.agents.objective.config import GOAL_METRICS, ObjectiveConfig
 from abc_env.agents.objective.evaluate_kernels import ARRAYS, EVALUATE
-from abc_env.agents.objective.geometry import as_complex, cull, pairs, static_tables
+from abc_env.agents.objective.geometry import static_tables
 from abc_env.agents.objective.setup_kernels import KERNELS, compiled_view_arrays
 from abc_env.agents.optimizers.base import configured
-from abc_env.world import geometry
 from abc_env.world.view import WorldView
 
 __all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveConfig", "ObjectiveTerms"]
 
 _FAR = 1e6  # a dummy segment this far away: every robot's reduction has one entry
 _SLACK = 1e-9  # culling keeps anything within reach plus this, world units
-_NO_RESIDUAL = np.zeros((0, 0))  # the compiled costs' residual without a field
+_NO_RESIDUAL = np.zeros((0, 0))  # the kernels' residual argument without a field
 _NO_FIELD = (False, np.zeros(1), 1, 1.0, np.zeros(1), np.zeros(1), np.zeros(1, np.int64), 0.0, 0.0)
 """The fused loop's field argument without a field (the types of a ``_Lookup``'s)."""
 
@@ -139,16 +137,7 @@ class HeadingObjective:
         self.view = view
         self.radius = a = float(view.radius)
         self.clearance = r = a + self.margin
-        compiled = compiled_view_arrays(view)
-        if compiled is not None:
-            self.moving, p, goals, s, self._to_goal, parked = compiled
-        else:
-            self.moving = view.moving
-            p = np.ascontiguousarray(view.positions[self.moving], dtype=np.float64)
-            goals = np.ascontiguousarray(view.goals[self.moving], dtype=np.float64)
-            s = np.ascontiguousarray(view.step_lengths[self.moving], dtype=np.float64)
-            self._to_goal = as_complex(goals - p)  # (D,) complex
-            parked = np.asarray(view.positions[view.arrived], dtype=np.float64).reshape(-1, 2)
+        self.moving, p, goals, s, self._to_goal, parked = compiled_view_arrays(view)
         self.starts, self.goals, self.step_lengths = p, goals, s
         for array in (p, goals, s):
             array.setflags(write=False)
@@ -164,79 +153,29 @@ class HeadingObjective:
         self._kernel_arrays: tuple[Any, ...] | None = None
 
     # -- per-step precomputation ---------------------------------------------------
-    # Points and moves are complex numbers x + iy: one numpy call per vector operation.
+    # Points and moves are complex numbers x + iy.
 
     def _build_static(
         self, view: WorldView, p: np.ndarray, s: np.ndarray, parked: np.ndarray, a: float, r: float
     ) -> None:
         """Keep, per robot, the edges, vertices and parked discs it can reach this step."""
-        d = self.dim
         tables = static_tables(view.obstacles, view.bounds, parked, a, r)
-        edges, vertices = tables.edges, tables.vertices
         reach = self.obstacle_range + a  # an edge farther than s + reach leaves d_obs capped
-        if KERNELS is not None:  # the same arrays, in one compiled pass
-            (self._edge_robot, self._edge_w, self._edge_e, self._edge_ce, self._edge_offset,
-             self._edge_starts, self._point_robot, self._point_w, self._point_cw,
-             self._point_threshold, self._point_starts, self._cross_robot, self._cross_wx,
-             self._cross_wy, self._cross_ex, self._cross_ey, self._cross_we, discs,
-             points) = KERNELS.static_blocks(
-                p, s, edges, vertices, parked, tables.tail, tables.along, tables.along_inverse,
-                tables.offset, tables.point, tables.threshold, tables.edge_x, tables.edge_y, a,
-                r, reach + _SLACK, _SLACK, _FAR)  # fmt: skip
-            self._has_discs, self._has_points = discs > 0, points > 0
-            return
-        if d:
-            edge_distance = geometry.point_segment_distance(
-                p[:, None, :], edges[None, :, 0], edges[None, :, 1]
-            )  # (D, E)
-        else:
-            edge_distance = np.zeros((0, len(edges)))
-        disc_distance = geometry.norms(p[:, None, :] - parked[None, :, :])  # (D, K)
-        vertex_distance = geometry.norms(p[:, None, :] - vertices[None, :, :])
-        origin = as_complex(p)
-        culled = cull(edge_distance, disc_distance, vertex_distance, s, tables, a, r, reach,
-                      _SLACK)  # fmt: skip
-        # Clearance block: per robot, the edges and parked discs within reach and a far
-        # dummy. A disc is a zero-length edge whose distance is offset by its radius.
-        robot, item, self._edge_starts = culled[:3]
-        real = item >= 0
-        self._edge_robot = robot
-        self._edge_w = np.where(real, tables.tail[item], origin[robot] + _FAR) - origin[robot]
-        self._edge_e = tables.along[item]
-        self._edge_ce = tables.along_inverse[item]
-        self._edge_offset = tables.offset[item]
-        self._has_discs = bool(len(parked)) and bool(np.any(self._edge_offset > 0))
-        # Point block for the segment test: vertices (threshold r) and parked discs
-        # (threshold a + r) the segment can come within threshold of, plus dummies.
-        robot, item, self._point_starts = culled[3:6]
-        real = item >= 0
-        w = np.where(real, tables.point[item] - origin[robot], _FAR)
-        s2 = s[robot] ** 2
-        self._point_robot = robot
-        self._point_w = w
-        self._point_cw = np.conj(w) / np.where(s2 > 0, s2, np.inf)  # Re(z cw) = t along
-        self._point_threshold = tables.threshold[item]
-        self._has_points = bool(real.any())
-        # Crossing block: robots whose step can jump an edge unseen by the two tests.
-        cross_robot, cross_edge = culled[6:]
-        self._cross_robot = cross_robot
-        self._cross_wx = edges[cross_edge, 0, 0] - p[cross_robot, 0]
-        self._cross_wy = edges[cross_edge, 0, 1] - p[cross_robot, 1]
-        self._cross_ex, self._cross_ey = tables.edge_x[cross_edge], tables.edge_y[cross_edge]
-        self._cross_we = self._cross_wx * self._cross_ey - self._cross_wy * self._cross_ex
+        (self._edge_robot, self._edge_w, self._edge_e, self._edge_ce, self._edge_offset,
+         self._edge_starts, self._point_robot, self._point_w, self._point_cw,
+         self._point_threshold, self._point_starts, self._cross_robot, self._cross_wx,
+         self._cross_wy, self._cross_ex, self._cross_ey, self._cross_we, discs,
+         points) = KERNELS.static_blocks(
+            p, s, tables.edges, tables.vertices, parked, tables.tail, tables.along,
+            tables.along_inverse, tables.offset, tables.point, tables.threshold, tables.edge_x,
+            tables.edge_y, a, r, reach + _SLACK, _SLACK, _FAR)  # fmt: skip
+        self._has_discs, self._has_points = discs > 0, points > 0
 
     def _build_team(self, p: np.ndarray, s: np.ndarray, a: float) -> None:
         """Keep the pairs of moving robots that can come within 2a + margin this step."""
-        if KERNELS is not None:  # a superset of the pairs, then numpy's exact test
-            first, second, gap, bound = KERNELS.team_candidates(p, s, 2.0 * a, self.margin,
-                                                                _SLACK)  # fmt: skip
-            near = np.abs(gap) <= bound
-        else:
-            first, second = pairs(self.dim)
-            gap = as_complex(p[first] - p[second])
-            near = np.abs(gap) <= s[first] + s[second] + 2.0 * a + self.margin + _SLACK
-        self._team_i, self._team_j = first[near], second[near]
-        self._team_g = gap[near]
+        self._team_i, self._team_j, self._team_g = KERNELS.team_candidates(
+            p, s, 2.0 * a, self.margin, _SLACK
+        )
 
     # -- evaluation -----------------------------------------------------------------
 
@@ -246,19 +185,9 @@ class HeadingObjective:
             raise ValueError(f"thetas: expected shape (P, {self.dim}), got {thetas.shape}")
         return thetas
 
-    def _moves(self, thetas: np.ndarray) -> np.ndarray:
-        """(P, D) complex moves ``s_i exp(i theta_i)``, world units (thetas unchecked)."""
-        moves = np.empty(thetas.shape, dtype=np.complex128)
-        np.multiply(np.cos(thetas), self.step_lengths, out=moves.real)
-        np.multiply(np.sin(thetas), self.step_lengths, out=moves.imag)
-        return moves
-
     def displacements(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(P, D) x and y moves ``s_i (cos theta_i, sin theta_i)``, world units."""
-        thetas = self._checked(thetas)
-        if EVALUATE is not None:  # the same values, compiled
-            return EVALUATE.displacements(thetas, self.step_lengths)
-        return self.step_lengths * np.cos(thetas), self.step_lengths * np.sin(thetas)
+        return EVALUATE.displacements(self._checked(thetas), self.step_lengths)
 
     def next_positions(self, thetas: np.ndarray) -> np.ndarray:
         """(P, D, 2) positions after the move in free space (eq. 1-4), world units."""
@@ -268,100 +197,14 @@ class HeadingObjective:
         np.add(self.starts[:, 1], dy, out=positions[..., 1])
         return positions
 
-    def _goal(self, moves: np.ndarray) -> np.ndarray:
-        """(P, D) goal distance G(p') of each robot."""
-        distance = np.abs(self._to_goal - moves)
-        if self._field is not None:
-            distance += self._field.residual(moves.real, moves.imag)
-        return distance
-
-    def _clearance(self, moves: np.ndarray) -> np.ndarray:
-        """(P, D) distance from p' to the nearest kept edge, wall or parked disc rim."""
-        q = moves[:, self._edge_robot]
-        q -= self._edge_w
-        t = (q * self._edge_ce).real  # position along the edge, clipped to [0, 1]
-        np.minimum(t, 1.0, out=t)
-        np.maximum(t, 0.0, out=t)
-        q -= t * self._edge_e
-        distance = np.abs(q)
-        if self._has_discs:
-            distance -= self._edge_offset
-        return np.minimum.reduceat(distance, self._edge_starts, axis=1)
-
-    def _point_depth(self, moves: np.ndarray, per_robot: bool) -> np.ndarray:
-        """How far kept vertices and parked discs intrude on the segments.
-
-        Returns (P, D) per robot if ``per_robot``, else (P,) summed.
-        """
-        z = moves[:, self._point_robot]
-        t = (z * self._point_cw).real  # closest point along the segment, in [0, 1]
-        np.minimum(t, 1.0, out=t)
-        np.maximum(t, 0.0, out=t)
-        z *= t
-        np.subtract(self._point_w, z, out=z)
-        depth = self._point_threshold - np.abs(z)
-        np.maximum(depth, 0.0, out=depth)
-        if per_robot:
-            return np.add.reduceat(depth, self._point_starts, axis=1)
-        return _row_sum(depth)
-
-    def _cross_depth(self, moves: np.ndarray) -> np.ndarray:
-        """(P, D) r for every kept edge the segment crosses (robots that need the test)."""
-        px, py = moves.real[:, self._cross_robot], moves.imag[:, self._cross_robot]
-        denominator = px * self._cross_ey - py * self._cross_ex  # cross(d, e)
-        along_d = self._cross_we  # cross(w, e) = tau * denominator
-        along_e = self._cross_wx * py - self._cross_wy * px  # cross(w, d) = sigma * denom
-        sign = np.sign(denominator)
-        tau, sigma, size = along_d * sign, along_e * sign, np.abs(denominator)
-        crossed = (size > 0) & (tau >= 0) & (tau <= size) & (sigma >= 0) & (sigma <= size)
-        depth = np.zeros(moves.shape)
-        np.add.at(depth.T, self._cross_robot, (crossed * self.clearance).T)
-        return depth
-
-    def _static_depth(self, moves: np.ndarray, clearance: np.ndarray) -> np.ndarray:
-        """(P, D) violation depth of each robot against obstacles, walls, parked robots."""
-        depth = np.maximum(self.clearance - clearance, 0.0)
-        if self._has_points:
-            depth += self._point_depth(moves, per_robot=True)
-        if len(self._cross_robot):
-            depth += self._cross_depth(moves)
-        return depth
-
-    def _team(self, moves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(P,) teammate term and (P,) swept-separation violation depth."""
-        v = moves[:, self._team_i] - moves[:, self._team_j]  # relative move of each pair
-        overlap = np.abs(v + self._team_g)
-        overlap -= 2.0 * self.radius
-        np.minimum(overlap, 0.0, out=overlap)
-        np.square(overlap, out=overlap)
-        team = _row_sum(overlap)
-        team *= self.c_team
-        # Closest approach over the step, both robots moving linearly.
-        gap = self._team_g
-        depth = geometry.swept_violation(
-            gap.real, gap.imag, v.real, v.imag, 2.0 * self.radius + self.margin
-        )
-        return team, _row_sum(depth)
-
-    def _obstacle(self, clearance: np.ndarray) -> np.ndarray:
-        """(P, D) per-robot obstacle term C_obs / max(d_obs, eps)."""
-        d_obs = clearance - self.radius
-        np.minimum(d_obs, self.obstacle_range, out=d_obs)
-        np.maximum(d_obs, self.eps, out=d_obs)
-        return np.divide(self.c_obs, d_obs, out=d_obs)
-
     def terms(self, thetas: np.ndarray) -> ObjectiveTerms:
-        """Score ``thetas`` ((P, D) radians) term by term; see the class docstring."""
-        thetas = self._checked(thetas)
-        moves = self._moves(thetas)
-        goal = self._goal(moves).sum(axis=1)
-        clearance = self._clearance(moves)
-        obstacle = self._obstacle(clearance).sum(axis=1)
-        if len(self._team_i):
-            team, swept = self._team(moves)
-        else:
-            team, swept = np.zeros(len(thetas)), np.zeros(len(thetas))
-        violation = self._static_depth(moves, clearance).sum(axis=1) + swept
+        """Score ``thetas`` ((P, D) radians) term by term; see the class docstring.
+
+        Raises:
+            ValueError: for a wrong shape or non-finite headings.
+        """
+        terms = EVALUATE.terms(*self._moves(self._checked(thetas)), self._kernel_arguments())
+        goal, obstacle, team, violation = (terms[:, k].copy() for k in range(4))
         infeasible = np.where(violation > 0.0, self.penalty + violation, 0.0)
         if not np.isfinite(goal).all():
             raise ValueError("thetas: headings must be finite")
@@ -370,78 +213,53 @@ class HeadingObjective:
     def evaluate(self, thetas: np.ndarray) -> np.ndarray:
         """(P,) float64 costs of ``thetas`` ((P, D) headings, radians), finite always.
 
-        The same value as ``terms(thetas).total``, on a path with fewer numpy calls.
+        The value of ``terms(thetas).total`` (the terms added in another order: equal to
+        rounding), in one compiled call.
 
         Raises:
             ValueError: for a wrong shape or non-finite headings.
         """
         thetas = self._checked(thetas)
-        cost = self._compiled_costs(thetas) if EVALUATE is not None else self._numpy_costs(thetas)
+        cost = EVALUATE.costs(*self._moves(thetas), self._kernel_arguments())
         if not math.isfinite(cost.sum()):
             raise ValueError("thetas: headings must be finite")
         return cost
 
-    def _compiled_costs(self, thetas: np.ndarray) -> np.ndarray:
-        """(P,) :meth:`evaluate`'s costs by :mod:`agents.evaluate_kernels` (the same values)."""
-        assert EVALUATE is not None  # evaluate calls this only then
-        return EVALUATE.costs(*self._compiled_moves(thetas), self._kernel_arguments())
+    __call__ = evaluate
 
-    def _compiled_moves(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(P, D) complex moves (compiled) and the field's (P, D) residual at them, or (0, 0)."""
-        assert EVALUATE is not None  # the compiled paths call this only then
+    def _moves(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P, D) complex moves of checked ``thetas``, and the field's residual there.
+
+        The residual is (P, D), or (0, 0) without a field.
+        """
         moves = EVALUATE.moves(thetas, self.step_lengths)
         if self._field is None:
             return moves, _NO_RESIDUAL
         return moves, self._field.residual(moves.real, moves.imag)
 
     def fused_arguments(self) -> tuple[np.ndarray, tuple[Any, ...], tuple[Any, ...]] | None:
-        """What :mod:`agents.fused_loop` scores this objective with, or None.
+        """What :mod:`agents.optimizers.fused_loop` scores this objective with, or None.
 
         ``(step_lengths, field, arguments)`` for ``evaluate_kernels.score``: the
         compiled evaluate in one call, with the field read by ``compiled_bilinear``.
         None where :meth:`evaluate` is not exactly that: a subclass (it may score
-        otherwise), no compiled evaluate, or a field read another way (numpy's reader,
-        an escaping robot's own field).
+        otherwise), or a field read another way (an escaping robot's own field).
         """
-        if type(self) is not HeadingObjective or EVALUATE is None:
+        if type(self) is not HeadingObjective:
             return None
         field: tuple[Any, ...] = _NO_FIELD
         if self._field is not None:
             read = getattr(self._field, "compiled_read", None)
-            arrays = None if read is None else read()
-            if arrays is None:
+            if read is None:
                 return None
-            field = (True, *arrays)
+            field = (True, *read())
         return self.step_lengths, field, self._kernel_arguments()
 
     def _kernel_arguments(self) -> tuple[Any, ...]:
-        """The kernels' ``arrays`` argument (:data:`agents.evaluate_kernels.ARRAYS`)."""
+        """The kernels' ``arrays`` argument (:data:`agents.objective.evaluate_kernels.ARRAYS`)."""
         if self._kernel_arrays is None:  # made once: the arrays do not change
             self._kernel_arrays = tuple(getattr(self, name) for name in ARRAYS)
         return self._kernel_arrays
-
-    def _numpy_costs(self, thetas: np.ndarray) -> np.ndarray:
-        """(P,) :meth:`evaluate`'s costs in numpy (headings checked, not yet for finiteness)."""
-        moves = self._moves(thetas)
-        cost = _row_sum(self._goal(moves))
-        clearance = self._clearance(moves)
-        violation = np.subtract(self.clearance, clearance)
-        np.maximum(violation, 0.0, out=violation)
-        violation = _row_sum(violation)
-        cost += _row_sum(self._obstacle(clearance))
-        if self._has_points:
-            violation += self._point_depth(moves, per_robot=False)
-        if len(self._cross_robot):
-            violation += _row_sum(self._cross_depth(moves))
-        if len(self._team_i):
-            team, swept = self._team(moves)
-            cost += team
-            violation += swept
-        cost += violation
-        cost += (violation > 0.0) * self.penalty
-        return cost
-
-    __call__ = evaluate
 
     def robot_costs(self, thetas: np.ndarray) -> np.ndarray:
         """(P, D) the part of the cost each robot pays alone (teammates ignored).
@@ -459,19 +277,8 @@ class HeadingObjective:
             ``(costs, violation)``, both (P, D).
         """
         thetas = self._checked(thetas)
-        if EVALUATE is not None:  # the same values, compiled
-            return EVALUATE.robot_costs(*self._compiled_moves(thetas), self._kernel_arguments())
-        moves = self._moves(thetas)
-        clearance = self._clearance(moves)
-        depth = self._static_depth(moves, clearance)
-        own = self._goal(moves) + self._obstacle(clearance)
-        return own + np.where(depth > 0.0, self.penalty + depth, 0.0), depth
+        return EVALUATE.robot_costs(*self._moves(thetas), self._kernel_arguments())
 
     def static_violation(self, thetas: np.ndarray) -> np.ndarray:
         """(P, D) each robot's violation depth against obstacles, walls, parked robots."""
-        moves = self._moves(self._checked(thetas))
-        return self._static_depth(moves, self._clearance(moves))
-
-
-_row_sum = functools.partial(np.add.reduce, axis=1)
-"""(P, M) -> (P,) row sums, without ndarray.sum's Python-level wrapper."""
+        return self.robot_costs_and_violation(thetas)[1]

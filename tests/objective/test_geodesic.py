@@ -1,7 +1,14 @@
-"""The geodesic field's two solvers (compiled bucket-queue Dijkstra and scipy) agree."""
+"""The geodesic fields: the compiled solver, mask and reader against numpy/scipy oracles.
+
+Tolerance of the oracle comparisons: 1e-9 world units on the residuals (the fields are
+sums of at most a few thousand link weights of a few units each; the compiled solver
+and scipy add the same float64 weights along the same shortest paths, and agree
+exactly here), none on the boolean masks.
+"""
 
 import numpy as np
 import pytest
+from field_oracles import numpy_blocked, numpy_residual, scipy_residual_grids
 from numba_cache import second_process_cache_counts
 
 import abc_env
@@ -9,20 +16,17 @@ from abc_env.agents.fields.dijkstra import compiled_fields
 from abc_env.agents.fields.geodesic import GeodesicField
 from abc_env.scenarios.random_maps import random_scenario
 
-needs_numba = pytest.mark.skipif(compiled_fields is None, reason="numba not installed")
 
-
-@needs_numba
 @pytest.mark.parametrize("neighbours", [16, 32])
-def test_compiled_and_scipy_fields_are_identical(neighbours):
+def test_the_fields_are_scipy_s(neighbours):
     scenario = random_scenario(12, 6, 3, width=400, height=300)
-    compiled = GeodesicField(scenario, spacing=3.0, neighbours=neighbours, solver="compiled")
-    reference = GeodesicField(scenario, spacing=3.0, neighbours=neighbours, solver="scipy")
-    assert compiled.solver == "compiled" and reference.solver == "scipy"
-    np.testing.assert_array_equal(compiled.residual_grids, reference.residual_grids)
+    compiled = GeodesicField(scenario, spacing=3.0, neighbours=neighbours)
+    assert compiled.solver == "compiled"
+    np.testing.assert_allclose(
+        compiled.residual_grids, scipy_residual_grids(compiled), rtol=0, atol=1e-9
+    )
 
 
-@needs_numba
 def test_compiled_fields_settled_again_with_more_bucket_room_are_identical(monkeypatch):
     # Two entries per bucket overflow at once: every goal is settled again with twice
     # the room, several times over, and must give the scipy fields all the same.
@@ -31,16 +35,18 @@ def test_compiled_fields_settled_again_with_more_bucket_room_are_identical(monke
     from abc_env.agents.fields import geodesic
 
     scenario = random_scenario(6, 4, 4, width=400, height=300)
-    reference = GeodesicField(scenario, spacing=3.0, solver="scipy")
+    reference = GeodesicField(scenario, spacing=3.0)
     monkeypatch.setattr(geodesic, "compiled_fields", partial(compiled_fields, capacity=2))
-    retried = GeodesicField(scenario, spacing=3.0, solver="compiled")
+    retried = GeodesicField(scenario, spacing=3.0)
     np.testing.assert_array_equal(retried.residual_grids, reference.residual_grids)
+    np.testing.assert_allclose(
+        retried.residual_grids, scipy_residual_grids(retried), rtol=0, atol=1e-9
+    )
     monkeypatch.setattr(geodesic, "compiled_fields", partial(compiled_fields, capacity=0))
     with pytest.raises(ValueError, match="capacity"):
-        GeodesicField(scenario, spacing=3.0, solver="compiled")
+        GeodesicField(scenario, spacing=3.0)
 
 
-@needs_numba
 def test_compiled_field_handles_a_walled_off_goal():
     # Four walls close a box around robot 0's goal: the outside cannot reach it and
     # gets the finite "far" length in both solvers.
@@ -54,30 +60,24 @@ def test_compiled_field_handles_a_walled_off_goal():
         width=320.0, height=320.0, starts=[[160.0, 160.0], [40.0, 40.0]],
         goals=[[160.0, 170.0], [280.0, 300.0]], obstacles=walls, name="walled",
     )  # fmt: skip
-    compiled = GeodesicField(scenario, spacing=4.0, solver="compiled")
-    reference = GeodesicField(scenario, spacing=4.0, solver="scipy")
-    np.testing.assert_array_equal(compiled.residual_grids, reference.residual_grids)
+    compiled = GeodesicField(scenario, spacing=4.0)
+    np.testing.assert_allclose(
+        compiled.residual_grids, scipy_residual_grids(compiled), rtol=0, atol=1e-9
+    )
     assert np.isfinite(compiled.residual_grids).all()
     assert compiled.distance(np.array([[20.0, 20.0]]), 0)[0] > 1000.0  # walled off: far
-
-
-def test_solver_is_validated():
-    scenario = abc_env.load_scenario("paper_o2")
-    with pytest.raises(ValueError, match="solver"):
-        GeodesicField(scenario, solver="fast")
 
 
 _CACHE_PROBE = """
 import abc_env
 from abc_env.agents.fields.dijkstra import _fields
 from abc_env.agents.fields.geodesic import GeodesicField
-GeodesicField(abc_env.load_scenario("paper_o2"), spacing=8.0, solver="compiled")
+GeodesicField(abc_env.load_scenario("paper_o2"), spacing=8.0)
 print(sum(_fields.stats.cache_hits.values()),
       sum(_fields.stats.cache_misses.values()))
 """
 
 
-@needs_numba
 def test_compiled_solver_is_loaded_from_numba_s_disk_cache_in_a_new_process():
     # The first release's kernel was a closure over another dispatcher, which numba
     # cannot key in its disk cache: every process recompiled it (~2 s). The second of
@@ -123,9 +123,8 @@ def test_windowed_blocked_mask_equals_a_scan_of_every_node(seed, spacing):
     np.testing.assert_array_equal(escape.blocked, _blocked_by_scan(one, escape.xs, escape.ys))
 
 
-@needs_numba
 @pytest.mark.parametrize("spacing", [1.0, 2.0, 3.0])
-def test_compiled_and_numpy_blocked_masks_are_identical(monkeypatch, spacing):
+def test_the_blocked_mask_is_the_numpy_oracle_s(spacing):
     from abc_env.agents.fields import geodesic
 
     scenario = abc_env.load_scenario("paper_o8")  # concave obstacles
@@ -140,29 +139,25 @@ def test_compiled_and_numpy_blocked_masks_are_identical(monkeypatch, spacing):
     polygons = (*scenario.obstacles, *squares, *triangles, *discs, *outside)
     field = GeodesicField(scenario, spacing=spacing)
     compiled = GeodesicField._blocked(scenario, polygons, field.xs, field.ys)
-    monkeypatch.setattr(geodesic, "compiled_blocked", None)
-    reference = GeodesicField._blocked(scenario, polygons, field.xs, field.ys)
+    reference = numpy_blocked(scenario, polygons, field.xs, field.ys)
     assert reference.any() and not reference.all()
     np.testing.assert_array_equal(compiled, reference)
 
 
-@needs_numba
-def test_compiled_and_numpy_residual_reads_are_identical():
+def test_the_residual_reads_are_the_numpy_oracle_s():
     scenario = random_scenario(12, 6, 3, width=400, height=300)
-    compiled = GeodesicField(scenario, spacing=3.0, solver="compiled")
-    reference = GeodesicField(scenario, spacing=3.0, solver="scipy")
+    compiled = GeodesicField(scenario, spacing=3.0)
     rng = np.random.default_rng(0)
     robots = np.array([3, 0, 7, 7, 11])
     origins = rng.uniform([-20.0, -20.0], [420.0, 320.0], size=(5, 2))  # some off the grid
     # strided (P, D) displacements, as the objective passes them (complex .real/.imag)
     moves = rng.normal(scale=15.0, size=(40, 5)) + 1j * rng.normal(scale=15.0, size=(40, 5))
+    lookup = compiled.for_robots(robots, scenario.goals[robots], origins)
     reads = [
-        field.for_robots(robots, scenario.goals[robots], origins).residual(moves.real, moves.imag)
-        for field in (compiled, reference)
+        lookup.residual(moves.real, moves.imag),
+        numpy_residual(lookup, moves.real, moves.imag),
     ]
-    assert compiled.for_robots(robots, scenario.goals[robots], origins)._compiled
-    assert not reference.for_robots(robots, scenario.goals[robots], origins)._compiled
-    np.testing.assert_array_equal(reads[0], reads[1])
+    np.testing.assert_allclose(reads[0], reads[1], rtol=0, atol=1e-9)
     assert reads[0].shape == (40, 5) and np.isfinite(reads[0]).all()
 
 
@@ -179,7 +174,6 @@ def test_goals_and_discs_are_validated():
     np.testing.assert_array_equal(one.residual_grids[0], every.residual_grids[2])
 
 
-@needs_numba
 @pytest.mark.parametrize("capacity", [None, 3])
 def test_a_lazy_field_reads_what_the_eager_field_holds(capacity, monkeypatch):
     # Reads that reach ever farther from the goal, so the run pauses and goes on many
@@ -214,7 +208,6 @@ def test_a_lazy_field_reads_what_the_eager_field_holds(capacity, monkeypatch):
     )
 
 
-@needs_numba
 def test_a_lazy_field_reads_a_walled_off_node_as_the_eager_field():
     from abc_env.agents.planning.deadlock import LazyGoalField
 
