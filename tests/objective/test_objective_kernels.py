@@ -1,22 +1,26 @@
-"""The compiled constructor of HeadingObjective builds the numpy constructor's arrays, bit for bit."""
+"""The compiled objective (constructor and scores) against the numpy oracle of oracles.py.
+
+Tolerance: index arrays, counts and flags must be equal; float arrays and scores agree
+to ``rtol=1e-12`` (and ``atol=1e-9`` world units for values near 0): the oracle sums
+in other orders in places (a population's terms, a robot's kept points), so the two
+may differ by a few ulps; in the planners' range (costs up to ~1e9 with the penalty)
+that is far below any difference a comparison of candidates could see.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from numba_cache import second_process_cache_counts
+from oracles import NumpyObjective
 
 import abc_env
 from abc_env.agents.fields.geodesic import GeodesicField
-from abc_env.agents.objective import heading as objective
 from abc_env.agents.objective import setup_kernels as objective_kernels
 from abc_env.agents.objective.heading import HeadingObjective
 from abc_env.world.view import WorldView
 
-pytestmark = pytest.mark.skipif(
-    objective_kernels.KERNELS is None,
-    reason="the compiled constructor needs numba (the fast extra) and no ABC_ENV_NO_NUMBA",
-)
+RTOL, ATOL = 1e-12, 1e-9
 
 
 def random_view(seed: int, n_robots: int, parked: int, speed: float) -> WorldView:
@@ -44,38 +48,49 @@ def random_view(seed: int, n_robots: int, parked: int, speed: float) -> WorldVie
     )  # fmt: skip
 
 
-def numpy_objective(monkeypatch, view: WorldView, **options) -> HeadingObjective:
-    with monkeypatch.context() as patch:
-        patch.setattr(objective, "KERNELS", None)
-        patch.setattr(objective_kernels, "KERNELS", None)
-        return HeadingObjective(view, **options)
-
-
-def assert_same_bits(got, expected, name: str) -> None:
+def assert_close(got, expected, name: str) -> None:
     if isinstance(expected, np.ndarray):
         assert isinstance(got, np.ndarray), name
-        assert got.dtype == expected.dtype and got.shape == expected.shape, name
-        assert got.tobytes() == expected.tobytes(), name  # signed zeros included
-        assert got.flags.writeable == expected.flags.writeable, name
+        assert got.shape == expected.shape, name
+        if expected.dtype.kind in "biu":
+            assert got.dtype.kind == expected.dtype.kind, name
+            np.testing.assert_array_equal(got, expected, err_msg=name)
+        else:
+            np.testing.assert_allclose(got, expected, rtol=RTOL, atol=ATOL, err_msg=name)
     else:
-        assert type(got) is type(expected) and got == expected, name
+        assert bool(got) == bool(expected) if isinstance(expected, bool) else got == expected
 
 
-def assert_identical(compiled: HeadingObjective, numpy: HeadingObjective, rng) -> None:
-    names = [name for name in vars(numpy) if name not in ("view", "config", "_field")]
-    assert sorted(names) == sorted(
-        n for n in vars(compiled) if n not in ("view", "config", "_field")
-    )
-    for name in names:
-        assert_same_bits(getattr(compiled, name), getattr(numpy, name), name)
+ARRAY_NAMES = (
+    "moving", "starts", "goals", "step_lengths", "_to_goal", "_edge_robot", "_edge_w",
+    "_edge_e", "_edge_ce", "_edge_offset", "_edge_starts", "_has_discs", "_has_points",
+    "_point_robot", "_point_w", "_point_cw", "_point_threshold", "_point_starts",
+    "_cross_robot", "_cross_wx", "_cross_wy", "_cross_ex", "_cross_ey", "_cross_we",
+    "_team_i", "_team_j", "_team_g",
+)  # fmt: skip
+
+
+def assert_matches_the_oracle(compiled: HeadingObjective, oracle: NumpyObjective, rng) -> None:
+    for name in ARRAY_NAMES:
+        assert_close(getattr(compiled, name), getattr(oracle, name), name)
     thetas = rng.uniform(-np.pi, np.pi, (40, compiled.dim))
-    assert_same_bits(compiled.evaluate(thetas), numpy.evaluate(thetas), "evaluate")
-    for got, expected in zip(compiled.terms(thetas).__dict__.values(),
-                             numpy.terms(thetas).__dict__.values(), strict=True):  # fmt: skip
-        assert_same_bits(got, expected, "terms")
-    for got, expected in zip(compiled.robot_costs_and_violation(thetas),
-                             numpy.robot_costs_and_violation(thetas), strict=True):  # fmt: skip
-        assert_same_bits(got, expected, "robot_costs_and_violation")
+    assert_scores_match(compiled, oracle, thetas, "random")
+
+
+def assert_scores_match(compiled, oracle, thetas, name: str) -> None:
+    """evaluate, terms, robot_costs_and_violation, displacements, next_positions."""
+    assert_close(compiled.evaluate(thetas), oracle.evaluate(thetas), f"{name} evaluate")
+    for field, got, expected in zip(("goal", "team", "obstacle", "violation", "infeasible"),
+                                    compiled.terms(thetas).__dict__.values(),
+                                    oracle.terms(thetas).__dict__.values(), strict=True):  # fmt: skip
+        assert_close(got, expected, f"{name} terms.{field}")
+    got = (*compiled.robot_costs_and_violation(thetas), *compiled.displacements(thetas),
+           compiled.next_positions(thetas), compiled.static_violation(thetas))  # fmt: skip
+    expected = (*oracle.robot_costs_and_violation(thetas), *oracle.displacements(thetas),
+                oracle.next_positions(thetas), oracle.robot_costs_and_violation(thetas)[1])  # fmt: skip
+    parts = ("robot costs", "robot violation", "dx", "dy", "next positions", "static")
+    for part, (a, b) in zip(parts, zip(got, expected, strict=True), strict=True):
+        assert_close(a, b, f"{name} {part}")
 
 
 def case(seed: int) -> tuple[WorldView, dict]:
@@ -92,11 +107,11 @@ def case(seed: int) -> tuple[WorldView, dict]:
 
 
 @pytest.mark.parametrize("seed", range(24))
-def test_compiled_constructor_builds_the_numpy_arrays(seed, monkeypatch):
+def test_the_constructor_builds_the_oracle_s_arrays(seed):
     view, options = case(seed)
     compiled = HeadingObjective(view, **options)
-    numpy = numpy_objective(monkeypatch, view, **options)
-    assert_identical(compiled, numpy, np.random.default_rng(seed))
+    oracle = NumpyObjective(view, **options)
+    assert_matches_the_oracle(compiled, oracle, np.random.default_rng(seed))
 
 
 def test_the_cases_reach_every_block():
@@ -112,7 +127,7 @@ def test_the_cases_reach_every_block():
     assert min(seen.values()) >= 3, seen
 
 
-def test_geodesic_and_bench_views(monkeypatch):
+def test_geodesic_and_bench_views():
     rng = np.random.default_rng(7)
     scenario = abc_env.load_scenario("paper_o8")
     env = abc_env.parallel_env(scenario=scenario, n_robots=10)
@@ -120,40 +135,21 @@ def test_geodesic_and_bench_views(monkeypatch):
     view = env.unwrapped.world_view()
     for options in ({}, {"goal_metric": "geodesic", "field_spacing": 8.0}):
         compiled = HeadingObjective(view, **options)
-        assert_identical(compiled, numpy_objective(monkeypatch, view, **options), rng)
+        assert_matches_the_oracle(compiled, NumpyObjective(view, **options), rng)
 
 
-def test_views_of_other_dtypes_take_the_numpy_path(monkeypatch):
+def test_views_of_other_dtypes_are_read_as_float64():
     view = random_view(3, 6, 2, 12.0)
     as_float32 = WorldView(**{**view.__dict__, "positions": view.positions.astype(np.float32)})
     rng = np.random.default_rng(0)
-    assert_identical(HeadingObjective(as_float32), numpy_objective(monkeypatch, as_float32), rng)
+    assert_matches_the_oracle(HeadingObjective(as_float32), NumpyObjective(as_float32), rng)
 
 
-def test_no_moving_robots(monkeypatch):
+def test_no_moving_robots():
     view = random_view(1, 5, 5, 12.0)
     compiled = HeadingObjective(view)
     assert compiled.dim == 0
-    assert_identical(compiled, numpy_objective(monkeypatch, view), np.random.default_rng(0))
-
-
-def numpy_costs(monkeypatch, built: HeadingObjective, thetas: np.ndarray) -> np.ndarray:
-    with monkeypatch.context() as patch:
-        patch.setattr(objective, "EVALUATE", None)
-        return built.evaluate(thetas)
-
-
-def assert_robot_costs_same(monkeypatch, built: HeadingObjective, thetas, name: str) -> None:
-    """robot_costs_and_violation, displacements and next_positions on both paths."""
-    got = (*built.robot_costs_and_violation(thetas), *built.displacements(thetas),
-           built.next_positions(thetas))  # fmt: skip
-    with monkeypatch.context() as patch:
-        patch.setattr(objective, "EVALUATE", None)
-        expected = (*built.robot_costs_and_violation(thetas), *built.displacements(thetas),
-                    built.next_positions(thetas))  # fmt: skip
-    parts = ("robot costs", "robot violation", "dx", "dy", "next positions")
-    for part, (a, b) in zip(parts, zip(got, expected, strict=True), strict=True):
-        assert_same_bits(a, b, f"{name} {part}")
+    assert_matches_the_oracle(compiled, NumpyObjective(view), np.random.default_rng(0))
 
 
 def candidates(built: HeadingObjective, rng, rows: int) -> np.ndarray:
@@ -167,25 +163,21 @@ def candidates(built: HeadingObjective, rng, rows: int) -> np.ndarray:
     return thetas.astype(np.float32).astype(np.float64) if rows % 2 else thetas
 
 
-@pytest.mark.skipif(objective.EVALUATE is None, reason="the compiled evaluate is not in use")
 @pytest.mark.parametrize("seed", range(24))
-def test_compiled_evaluate_gives_the_numpy_costs(seed, monkeypatch):
+def test_the_scores_are_the_oracle_s(seed):
     view, options = case(seed)
     rng = np.random.default_rng(seed)
     field = GeodesicField(view.scenario, spacing=8.0, goals=view.goals)  # the view's goals
     for metric, source in (("euclidean", None), ("geodesic", field)):
         built = HeadingObjective(view, goal_metric=metric, geodesic=source, **options)
+        oracle = NumpyObjective(view, goal_metric=metric, geodesic=source, **options)
         for rows in (1, 7, 50, 257):
-            thetas = candidates(built, rng, rows)
-            assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas),
-                             f"evaluate {metric} {rows}")  # fmt: skip
-            assert_robot_costs_same(monkeypatch, built, thetas, f"{metric} {rows}")
+            assert_scores_match(built, oracle, candidates(built, rng, rows), f"{metric} {rows}")
 
 
-@pytest.mark.skipif(objective.EVALUATE is None, reason="the compiled evaluate is not in use")
-def test_compiled_evaluate_on_an_escape_field_and_long_rows(monkeypatch):
+def test_the_scores_on_an_escape_field_and_long_rows_are_the_oracle_s():
     # A robot reading its own field (agents.deadlock), and 150 robots close together:
-    # teammate pairs and kept points past 128 per row (numpy's pairwise recursion).
+    # teammate pairs and kept points past 128 per row (the pairwise sums' recursion).
     from abc_env.agents.planning.deadlock import EscapeField
 
     view = random_view(5, 12, 4, 12.0)
@@ -194,17 +186,15 @@ def test_compiled_evaluate_on_an_escape_field_and_long_rows(monkeypatch):
     own = {robot: GeodesicField(view.scenario, spacing=8.0, goals=view.goals[robot : robot + 1],
                                 discs=view.positions[view.arrived])}  # fmt: skip
     rng = np.random.default_rng(0)
-    built = HeadingObjective(view, goal_metric="geodesic", geodesic=EscapeField(base, own))
-    thetas = candidates(built, rng, 50)
-    assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas), "escape")
-    assert_robot_costs_same(monkeypatch, built, thetas, "escape")
+    escape = EscapeField(base, own)
+    built = HeadingObjective(view, goal_metric="geodesic", geodesic=escape)
+    oracle = NumpyObjective(view, goal_metric="geodesic", geodesic=escape)
+    assert_scores_match(built, oracle, candidates(built, rng, 50), "escape")
     crowd = random_view(11, 150, 20, 40.0)
     crowd = WorldView(**{**crowd.__dict__, "positions": crowd.positions * 0.2 + 30.0})
     built = HeadingObjective(crowd)
     assert len(built._team_i) > 128 and len(built._point_robot) > 128
-    thetas = candidates(built, rng, 20)
-    assert_same_bits(built.evaluate(thetas), numpy_costs(monkeypatch, built, thetas), "crowd")
-    assert_robot_costs_same(monkeypatch, built, thetas, "crowd")
+    assert_scores_match(built, NumpyObjective(crowd), candidates(built, rng, 20), "crowd")
     assert np.diff(built._point_starts).max() > 8  # a robot's points summed past a block
 
 
@@ -236,14 +226,15 @@ built = HeadingObjective(env.unwrapped.world_view())
 built.evaluate(np.zeros((4, 10)))
 built.robot_costs_and_violation(np.zeros((4, 10)))
 built.displacements(np.zeros((4, 10)))
+built.terms(np.zeros((4, 10)))
 kernels = (evaluate_kernels.EVALUATE.costs, evaluate_kernels.EVALUATE.moves,
-           evaluate_kernels.EVALUATE.robot_costs, evaluate_kernels.EVALUATE.displacements)
+           evaluate_kernels.EVALUATE.robot_costs, evaluate_kernels.EVALUATE.displacements,
+           evaluate_kernels.EVALUATE.terms)
 print(sum(sum(k.stats.cache_hits.values()) for k in kernels),
       sum(sum(k.stats.cache_misses.values()) for k in kernels))
 """
 
 
-@pytest.mark.skipif(objective.EVALUATE is None, reason="the compiled evaluate is not in use")
 def test_evaluate_kernels_are_loaded_from_numba_s_disk_cache_in_a_new_process():
     hits, misses, runs = second_process_cache_counts(_EVALUATE_CACHE_PROBE)
-    assert hits == 4 and misses == 0, runs
+    assert hits == 5 and misses == 0, runs

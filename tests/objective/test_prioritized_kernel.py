@@ -9,7 +9,7 @@ import pytest
 from numba_cache import second_process_cache_counts
 
 import abc_env
-from abc_env.agents.objective import exact_kernels
+from abc_env.agents.objective import arithmetic
 from abc_env.agents.objective.heading import HeadingObjective
 from abc_env.agents.planning import warm_start as prioritized
 from abc_env.agents.planning.warm_start import prioritized_headings
@@ -134,11 +134,11 @@ def test_the_summation_is_numpy_s_pairwise_sum():
         rows = rng.uniform(0.0, 1.0, (16, n)) * 10.0 ** rng.uniform(-8.0, 8.0, (16, n))
         expected = rows.sum(axis=1)
         for row, total in zip(rows, expected, strict=True):
-            got = 0.0 + exact_kernels.pairwise_sum(row, 0, n)
+            got = 0.0 + arithmetic.pairwise_sum(row, 0, n)
             assert got == total, (n, got, total)
             plain_differs += sum(row.tolist()) != total
         flat = rows.ravel()  # an offset start, as the recursion uses
-        assert 0.0 + exact_kernels.pairwise_sum(flat, n, n) == expected[1]
+        assert 0.0 + arithmetic.pairwise_sum(flat, n, n) == expected[1]
     assert plain_differs > 0
 
 
