@@ -150,17 +150,6 @@ def _total(row, n, gathered):
 
 
 @numba.njit(cache=True, fastmath=False)
-def _goal_and_near(moves, residual, p, d, to_goal, lo, hi, w, e, ce, offset, has_discs):
-    # Robot d of candidate p: its goal distance G(p') (straight, plus the field's residual
-    # if any) and its clearance (_clearance over its kept edges lo:hi).
-    mx, my = moves[p, d].real, moves[p, d].imag
-    goal = modulus(to_goal[d].real - mx, to_goal[d].imag - my)
-    if residual.shape[0]:
-        goal += residual[p, d]
-    return goal, _clearance(mx, my, lo, hi, w, e, ce, offset, has_discs)
-
-
-@numba.njit(cache=True, fastmath=False)
 def _team(moves, p, team_i, team_j, team_g, radius, reach, gathered, row_team, row_swept):
     # Candidate p's teammate sum SUM_k min(0, |p_i' - p_j'| - 2a)^2 (before C_team) and
     # its swept-separation depth, over the kept pairs k.
@@ -175,69 +164,58 @@ def _team(moves, p, team_i, team_j, team_g, radius, reach, gathered, row_team, r
 
 
 @numba.njit(cache=True, fastmath=False)
-def _terms_of(moves, residual, p, arrays, ends, gathered, scratch):
-    # Candidate p's (goal, obstacle, team, violation) sums (ObjectiveTerms' fields but
-    # ``infeasible``; team 0.0 without pairs): per robot summed pairwise, over the
-    # gathered points and pairs by _total. ``scratch``: the rows the sums read.
-    (to_goal, _, edge_w, edge_e, edge_ce, edge_offset, edge_starts, has_discs, has_points,
-     point_robot, point_w, point_cw, point_threshold, _, cross_robot, cross_wx, cross_wy,
-     cross_ex, cross_ey, cross_we, team_i, team_j, team_g, clearance, radius, obstacle_range,
-     eps, c_obs, c_team, margin, _) = arrays  # fmt: skip
-    row_goal, row_violation, row_obstacle, row_cross, row_point, row_team, row_swept = scratch
-    dim = moves.shape[1]
-    for d in range(dim):
-        goal, near = _goal_and_near(moves, residual, p, d, to_goal, edge_starts[d], ends[d],
-                                    edge_w, edge_e, edge_ce, edge_offset, has_discs)  # fmt: skip
-        row_goal[d] = goal
-        row_violation[d] = max(clearance - near, 0.0)
-        row_obstacle[d] = c_obs / max(min(near - radius, obstacle_range), eps)
-        row_cross[d] = 0.0
-    goal = pairwise_sum(row_goal, 0, dim)
-    violation = pairwise_sum(row_violation, 0, dim)
-    obstacle = pairwise_sum(row_obstacle, 0, dim)
-    if has_points and len(point_robot):
-        _point_depths(moves, p, point_robot, point_cw, point_w, point_threshold, row_point)
-        violation += _total(row_point, len(point_robot), gathered)
-    if len(cross_robot):
-        _crossed(moves, p, cross_robot, cross_wx, cross_wy, cross_ex, cross_ey, cross_we,
-                 clearance, row_cross)  # fmt: skip
-        violation += pairwise_sum(row_cross, 0, dim)
-    team = 0.0
-    if len(team_i):
-        team, swept = _team(moves, p, team_i, team_j, team_g, radius, 2.0 * radius + margin,
-                            gathered, row_team, row_swept)  # fmt: skip
-        team *= c_team
-        violation += swept
-    return goal, obstacle, team, violation
-
-
-@numba.njit(cache=True, fastmath=False)
-def _setup(moves, arrays):
-    # What _terms_of needs besides a candidate: robot d's edges end at ends[d], whether
-    # the moves are a population (gathered), and the scratch rows.
-    edge_robot, edge_starts, point_robot, team_i = arrays[1], arrays[6], arrays[9], arrays[20]
-    dim, pairs = moves.shape[1], len(team_i)
-    points = len(point_robot) if arrays[8] else 0
-    scratch = (np.empty(dim), np.empty(dim), np.empty(dim), np.empty(dim), np.empty(points),
-               np.empty(pairs), np.empty(pairs))  # fmt: skip
-    return _ends(edge_starts, len(edge_robot)), moves.shape[0] > 1, scratch
-
-
-@numba.njit(cache=True, fastmath=False)
-def _costs(moves, residual, arrays):
+def _population(moves, residual, arrays, terms):
     # (P,) the objective of the (P, D) moves, ``residual`` (P, D) the field's at them or
     # (0, 0) for none, ``arrays`` the objective's ARRAYS: goal + obstacle + team +
-    # violation, plus the penalty where the violation is positive.
-    ends, gathered, scratch = _setup(moves, arrays)
-    penalty, pairs = arrays[30], len(arrays[20])
-    out = np.empty(moves.shape[0])
-    for p in range(moves.shape[0]):
-        goal, obstacle, team, violation = _terms_of(moves, residual, p, arrays, ends, gathered,
-                                                    scratch)  # fmt: skip
+    # violation, plus the penalty where the violation is positive; each term summed
+    # pairwise over the robots, left to right over a population's points and pairs
+    # (_total). ``terms``: (P, 4) filled with each candidate's goal, obstacle, team and
+    # violation terms, or (0, 4) for none.
+    (to_goal, edge_robot, edge_w, edge_e, edge_ce, edge_offset, edge_starts, has_discs,
+     has_points, point_robot, point_w, point_cw, point_threshold, _, cross_robot, cross_wx,
+     cross_wy, cross_ex, cross_ey, cross_we, team_i, team_j, team_g, clearance, radius,
+     obstacle_range, eps, c_obs, c_team, margin, penalty) = arrays  # fmt: skip
+    rows, dim = moves.shape
+    gathered, keep = rows > 1, terms.shape[0] > 0
+    out = np.empty(rows)
+    crosses, pairs = len(cross_robot), len(team_i)
+    points = len(point_robot) if has_points else 0
+    row_goal, row_violation, row_obstacle = np.empty(dim), np.empty(dim), np.empty(dim)
+    row_cross, row_point = np.empty(dim), np.empty(points)
+    row_team, row_swept = np.empty(pairs), np.empty(pairs)
+    ends = _ends(edge_starts, len(edge_robot))  # robot d's edges: edge_starts[d]:ends[d]
+    for p in range(rows):
+        for d in range(dim):
+            mx, my = moves[p, d].real, moves[p, d].imag
+            row_goal[d] = modulus(to_goal[d].real - mx, to_goal[d].imag - my)
+            if residual.shape[0]:
+                row_goal[d] += residual[p, d]
+            near = _clearance(mx, my, edge_starts[d], ends[d], edge_w, edge_e, edge_ce,
+                              edge_offset, has_discs)  # fmt: skip
+            row_violation[d] = max(clearance - near, 0.0)
+            row_obstacle[d] = c_obs / max(min(near - radius, obstacle_range), eps)
+            row_cross[d] = 0.0
+        goal = pairwise_sum(row_goal, 0, dim)
+        violation = pairwise_sum(row_violation, 0, dim)
+        obstacle = pairwise_sum(row_obstacle, 0, dim)
         cost = goal
         cost += obstacle
+        if points:
+            _point_depths(moves, p, point_robot, point_cw, point_w, point_threshold, row_point)
+            violation += _total(row_point, points, gathered)
+        if crosses:
+            _crossed(moves, p, cross_robot, cross_wx, cross_wy, cross_ex, cross_ey, cross_we,
+                     clearance, row_cross)  # fmt: skip
+            violation += pairwise_sum(row_cross, 0, dim)
+        team = 0.0
         if pairs:
+            team, swept = _team(moves, p, team_i, team_j, team_g, radius, 2.0 * radius + margin,
+                                gathered, row_team, row_swept)  # fmt: skip
+            team *= c_team
             cost += team
+            violation += swept
+        if keep:
+            terms[p, 0], terms[p, 1], terms[p, 2], terms[p, 3] = goal, obstacle, team, violation
         cost += violation
         cost += (violation > 0.0) * penalty
         out[p] = cost
@@ -245,14 +223,17 @@ def _costs(moves, residual, arrays):
 
 
 @numba.njit(cache=True, fastmath=False)
+def _costs(moves, residual, arrays):
+    # (P,) the objective of the (P, D) moves (_population, no terms kept).
+    return _population(moves, residual, arrays, np.empty((0, 4)))
+
+
+@numba.njit(cache=True, fastmath=False)
 def _terms(moves, residual, arrays):
-    # (P, 4) each candidate's goal, obstacle, team and violation terms (_terms_of).
-    ends, gathered, scratch = _setup(moves, arrays)
-    out = np.empty((moves.shape[0], 4))
-    for p in range(moves.shape[0]):
-        out[p, 0], out[p, 1], out[p, 2], out[p, 3] = _terms_of(moves, residual, p, arrays, ends,
-                                                               gathered, scratch)  # fmt: skip
-    return out
+    # (P, 4) each candidate's goal, obstacle, team and violation terms (_population).
+    terms = np.empty((moves.shape[0], 4))
+    _population(moves, residual, arrays, terms)
+    return terms
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -274,9 +255,12 @@ def _robot_costs(moves, residual, arrays):
         if has_points:
             _point_depths(moves, p, point_robot, point_cw, point_w, point_threshold, row_point)
         for d in range(dim):
-            goal, near = _goal_and_near(moves, residual, p, d, to_goal, edge_starts[d],
-                                        ends[d], edge_w, edge_e, edge_ce, edge_offset,
-                                        has_discs)  # fmt: skip
+            mx, my = moves[p, d].real, moves[p, d].imag
+            goal = modulus(to_goal[d].real - mx, to_goal[d].imag - my)
+            if residual.shape[0]:
+                goal += residual[p, d]
+            near = _clearance(mx, my, edge_starts[d], ends[d], edge_w, edge_e, edge_ce,
+                              edge_offset, has_discs)  # fmt: skip
             violation = max(clearance - near, 0.0)
             if has_points:
                 first, count = point_starts[d], point_ends[d] - point_starts[d]
