@@ -424,4 +424,6 @@ class GoalRun:
                     np.zeros(0, np.int64)) == 0:  # fmt: skip
                 self._room *= 2
                 self._start()
-        return _grid(self.distance, *blocked.shape, *self._goal)
+        ny, nx = blocked.shape
+        xs, ys, goal_x, goal_y, far = self._goal
+        return _grid(self.distance, ny, nx, xs, ys, goal_x, goal_y, far)
