@@ -150,20 +150,6 @@ def _total(row, n, gathered):
 
 
 @numba.njit(cache=True, fastmath=False)
-def _team(moves, p, team_i, team_j, team_g, radius, reach, gathered, row_team, row_swept):
-    # Candidate p's teammate sum SUM_k min(0, |p_i' - p_j'| - 2a)^2 (before C_team) and
-    # its swept-separation depth, over the kept pairs k.
-    pairs = len(team_i)
-    for k in range(pairs):
-        vx = moves[p, team_i[k]].real - moves[p, team_j[k]].real
-        vy = moves[p, team_i[k]].imag - moves[p, team_j[k]].imag
-        overlap = min(modulus(vx + team_g[k].real, vy + team_g[k].imag) - 2.0 * radius, 0.0)
-        row_team[k] = overlap * overlap
-        row_swept[k] = swept_violation(team_g[k].real, team_g[k].imag, vx, vy, reach)
-    return _total(row_team, pairs, gathered), _total(row_swept, pairs, gathered)
-
-
-@numba.njit(cache=True, fastmath=False)
 def _population(moves, residual, arrays, terms):
     # (P,) the objective of the (P, D) moves, ``residual`` (P, D) the field's at them or
     # (0, 0) for none, ``arrays`` the objective's ARRAYS: goal + obstacle + team +
@@ -184,6 +170,7 @@ def _population(moves, residual, arrays, terms):
     row_cross, row_point = np.empty(dim), np.empty(points)
     row_team, row_swept = np.empty(pairs), np.empty(pairs)
     ends = _ends(edge_starts, len(edge_robot))  # robot d's edges: edge_starts[d]:ends[d]
+    reach = 2.0 * radius + margin
     for p in range(rows):
         for d in range(dim):
             mx, my = moves[p, d].real, moves[p, d].imag
@@ -209,8 +196,14 @@ def _population(moves, residual, arrays, terms):
             violation += pairwise_sum(row_cross, 0, dim)
         team = 0.0
         if pairs:
-            team, swept = _team(moves, p, team_i, team_j, team_g, radius, 2.0 * radius + margin,
-                                gathered, row_team, row_swept)  # fmt: skip
+            for k in range(pairs):
+                vx = moves[p, team_i[k]].real - moves[p, team_j[k]].real
+                vy = moves[p, team_i[k]].imag - moves[p, team_j[k]].imag
+                overlap = min(modulus(vx + team_g[k].real, vy + team_g[k].imag) - 2.0 * radius, 0.0)
+                row_team[k] = overlap * overlap
+                row_swept[k] = swept_violation(team_g[k].real, team_g[k].imag, vx, vy, reach)
+            team = _total(row_team, pairs, gathered)
+            swept = _total(row_swept, pairs, gathered)
             team *= c_team
             cost += team
             violation += swept
