@@ -39,7 +39,6 @@ MOVED: dict[str, str] = {
     "abc_env.agents.objective_geometry": "abc_env.agents.objective.geometry",
     "abc_env.agents.objective_kernels": "abc_env.agents.objective.setup_kernels",
     "abc_env.agents.evaluate_kernels": "abc_env.agents.objective.evaluate_kernels",
-    "abc_env.agents.exact_kernels": "abc_env.agents.objective.exact_kernels",
     "abc_env.agents.search": "abc_env.agents.optimizers.base",
     "abc_env.agents.abc": "abc_env.agents.optimizers.abc",
     "abc_env.agents.abc_colony": "abc_env.agents.optimizers.abc_colony",

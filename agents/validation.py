@@ -1,11 +1,20 @@
-"""Parameter validation shared by the planners: every failure names the field and value."""
+"""Parameter validation shared by the agents: every failure names the field and value.
+
+Also :func:`configured`, the one way a frozen config is built from a config and overrides.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
+from collections.abc import Mapping
 from numbers import Integral, Real
+from typing import Any, TypeVar
 
-__all__ = ["check_int", "check_real"]
+__all__ = ["check_int", "check_real", "configured"]
+
+_Config = TypeVar("_Config")
 
 
 def check_int(name: str, value: object, *, minimum: int | None = None) -> int:
@@ -57,3 +66,40 @@ def check_real(
         relation = "<" if high_open else "<="
         raise ValueError(f"{name}: must be {relation} {high}, got {value!r}")
     return number
+
+
+def configured(
+    kind: type[_Config], config: _Config | None, overrides: Mapping[str, Any]
+) -> _Config:
+    """``config`` (default ``kind()``) with ``overrides`` replacing some of its fields.
+
+    Args:
+        kind: a frozen dataclass type (e.g. :class:`abc_env.agents.optimizers.abc.ABCConfig`).
+        config: an instance of ``kind``, or None for its defaults.
+        overrides: field name -> value; the dataclass validates the result.
+
+    Without overrides this returns ``config`` itself, or one shared ``kind()`` (the
+    configs are frozen), so a per-step caller pays no validation.
+
+    Raises:
+        ValueError: for a ``config`` of another type or a name that is not a field.
+    """
+    if config is None:
+        config = _default(kind)  # type: ignore[arg-type]
+    elif not isinstance(config, kind):
+        raise ValueError(f"config: expected a {kind.__name__}, got {type(config).__name__}")
+    if not overrides:
+        return config
+    names = {f.name for f in dataclasses.fields(kind)}  # type: ignore[arg-type]
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise ValueError(
+            f"{unknown[0]}: not an option of {kind.__name__} (options: {', '.join(sorted(names))})"
+        )
+    return dataclasses.replace(config, **overrides)  # type: ignore[type-var]
+
+
+@functools.cache
+def _default(kind: type[_Config]) -> _Config:
+    """The one default instance of a frozen config type."""
+    return kind()

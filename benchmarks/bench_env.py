@@ -8,8 +8,7 @@ and their ratio, and the medians are printed beside them. The peer is mpe2's sim
 spread with N = 10 and continuous actions, when installed (``pip install mpe2``):
 ``simple_spread_v4`` (mpe2 1.2) or ``simple_spread_v3`` (mpe2 1.1); the output names the
 one that ran.
-The observations use the numba kernels of the ``fast`` extra when it is installed; set
-``ABC_ENV_NO_NUMBA=1`` to time the numpy path.
+The observations are the compiled (numba) kernels.
 """
 
 from __future__ import annotations

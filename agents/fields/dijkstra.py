@@ -33,7 +33,7 @@ from collections.abc import Callable
 import numba
 import numpy as np
 
-from abc_env.agents.objective.arithmetic import segment_distance
+from abc_env.agents.arithmetic import segment_distance
 
 __all__ = ["BUCKET_ROOM", "GoalRun", "compiled_bilinear", "compiled_blocked", "compiled_fields"]
 

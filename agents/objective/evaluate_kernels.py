@@ -3,7 +3,7 @@
 :meth:`abc_env.agents.objective.heading.HeadingObjective.evaluate` and its relatives call
 the kernels of :data:`EVALUATE`, which score a population candidate by candidate in
 float64 without fast-math, each term's operations in a fixed order and its sums by
-:func:`~abc_env.agents.objective.arithmetic.pairwise_sum` (over the robots) or left to
+:func:`~abc_env.agents.arithmetic.pairwise_sum` (over the robots) or left to
 right (over a population's gathered points and pairs), so the same inputs give the same
 bits on every run. The model is the class docstring of ``HeadingObjective``.
 """
@@ -16,13 +16,13 @@ from typing import Any, NamedTuple
 import numba
 import numpy as np
 
-from abc_env.agents.fields.dijkstra import compiled_bilinear
-from abc_env.agents.objective.arithmetic import (
+from abc_env.agents.arithmetic import (
     modulus,
     pairwise_sum,
     product_real,
     swept_violation,
 )
+from abc_env.agents.fields.dijkstra import compiled_bilinear
 
 __all__ = ["ARRAYS", "EVALUATE", "Evaluate"]
 

@@ -21,7 +21,7 @@ from abc_env.agents.objective.config import GOAL_METRICS, ObjectiveConfig
 from abc_env.agents.objective.evaluate_kernels import ARRAYS, EVALUATE
 from abc_env.agents.objective.geometry import static_tables
 from abc_env.agents.objective.setup_kernels import KERNELS, compiled_view_arrays
-from abc_env.agents.optimizers.base import configured
+from abc_env.agents.validation import configured
 from abc_env.world.view import WorldView
 
 __all__ = ["GOAL_METRICS", "HeadingObjective", "ObjectiveConfig", "ObjectiveTerms"]

@@ -25,7 +25,7 @@ from typing import Any, NamedTuple
 import numba
 import numpy as np
 
-from abc_env.agents.objective.arithmetic import modulus, segment_distance
+from abc_env.agents.arithmetic import modulus, segment_distance
 from abc_env.world.view import WorldView
 
 __all__ = ["KERNELS", "Kernels", "compiled_view_arrays"]

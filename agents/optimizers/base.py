@@ -10,17 +10,16 @@ budget counts rows scored, i.e. objective evaluations. The run itself is written
 from __future__ import annotations
 
 import dataclasses
-import functools
 import sys
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 
 from abc_env.agents.optimizers.box import SearchBox, headings_box
-from abc_env.agents.validation import check_int
+from abc_env.agents.validation import check_int, configured
 
 __all__ = [
     "BUDGET",
@@ -96,45 +95,6 @@ def protocol_iterations(budget: int, population: int) -> int:
 
 UNLIMITED = sys.maxsize
 """The evaluation limit of a run counted in iterations: no cap, only a count."""
-
-_Config = TypeVar("_Config")
-
-
-def configured(
-    kind: type[_Config], config: _Config | None, overrides: Mapping[str, Any]
-) -> _Config:
-    """``config`` (default ``kind()``) with ``overrides`` replacing some of its fields.
-
-    Args:
-        kind: a frozen dataclass type (e.g. :class:`abc_env.agents.optimizers.abc.ABCConfig`).
-        config: an instance of ``kind``, or None for its defaults.
-        overrides: field name -> value; the dataclass validates the result.
-
-    Without overrides this returns ``config`` itself, or one shared ``kind()`` (the
-    configs are frozen), so a per-step caller pays no validation.
-
-    Raises:
-        ValueError: for a ``config`` of another type or a name that is not a field.
-    """
-    if config is None:
-        config = _default(kind)  # type: ignore[arg-type]
-    elif not isinstance(config, kind):
-        raise ValueError(f"config: expected a {kind.__name__}, got {type(config).__name__}")
-    if not overrides:
-        return config
-    names = {f.name for f in dataclasses.fields(kind)}  # type: ignore[arg-type]
-    unknown = sorted(set(overrides) - names)
-    if unknown:
-        raise ValueError(
-            f"{unknown[0]}: not an option of {kind.__name__} (options: {', '.join(sorted(names))})"
-        )
-    return dataclasses.replace(config, **overrides)  # type: ignore[type-var]
-
-
-@functools.cache
-def _default(kind: type[_Config]) -> _Config:
-    """The one default instance of a frozen config type."""
-    return kind()
 
 
 class _Alias(int):

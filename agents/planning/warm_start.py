@@ -7,22 +7,20 @@ feasibility test is the objective's own: a robot's move must be statically feasi
 the robots that chose before it, over the whole step
 (:func:`abc_env.world.geometry.swept_violation`).
 
-With numba installed the choice runs as one compiled loop (:data:`_KERNEL`) doing the numpy
-code's arithmetic operation for operation, without fast-math: the same IEEE operations in
-the same order, numpy's pairwise summation of each candidate's violations and its argmin
-tie-breaking (first minimum), so the same headings bit for bit (tests compare the two
-paths). ``ABC_ENV_NO_NUMBA=1`` selects numpy.
+The choice runs as one compiled loop (:data:`_KERNEL`), without fast-math, summing each
+candidate's violations pairwise and breaking argmin ties at the first minimum
+(``tests/objective/prioritized_oracle.py`` is its numpy reference).
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
+from abc_env.agents.arithmetic import pairwise_sum, swept_violation
 from abc_env.agents.objective.heading import HeadingObjective
-from abc_env.envs.observation_kernels import import_numba
-from abc_env.world import geometry
 
 __all__ = ["prioritized_headings", "warm_rows"]
 
@@ -88,112 +86,65 @@ def prioritized_headings(
             f"static: expected the shape of candidates {candidates.shape}, got {static.shape}"
         )
     reach = 2.0 * objective.radius + objective.margin
-    if _KERNEL is not None:
-        return _KERNEL(candidates, scores, static, dx, dy, objective.starts,
-                       objective.step_lengths, reach)  # fmt: skip
-    return _numpy_choice(objective, candidates, scores, static, dx, dy, reach)
+    return _KERNEL(candidates, scores, static, dx, dy, objective.starts,
+                   objective.step_lengths, reach)  # fmt: skip
 
 
-def _numpy_choice(
-    objective: HeadingObjective,
-    candidates: np.ndarray,
-    scores: np.ndarray,
-    static: np.ndarray,
-    dx: np.ndarray,
-    dy: np.ndarray,
-    reach: float,
-) -> np.ndarray:
-    """:func:`prioritized_headings` in numpy (``dx, dy``: (K, D) the candidates' moves)."""
-    starts, lengths = objective.starts, objective.step_lengths
-    columns = np.arange(objective.dim)
-    # Robot j < i can meet robot i only if their starts are within both steps + reach.
-    gaps = starts[:, None, :] - starts[None, :, :]  # gaps[i, j] = p_i - p_j
-    near = np.hypot(gaps[..., 0], gaps[..., 1]) <= lengths[:, None] + lengths[None, :] + reach
-    near = np.tril(near, k=-1)
-    # A robot with no such predecessor chooses on its own: all of them at once.
-    feasible = static <= 0.0
-    picks = np.where(
-        feasible.any(axis=0),
-        np.argmin(np.where(feasible, scores, np.inf), axis=0),
-        np.argmin(static, axis=0),
-    )
-    chosen = candidates[picks, columns]
-    move_x, move_y = dx[picks, columns], dy[picks, columns]
-    for i in np.flatnonzero(near.any(axis=1)).tolist():
-        j = np.flatnonzero(near[i])
-        gx, gy = gaps[i, j, 0], gaps[i, j, 1]
-        vx = dx[:, i : i + 1] - move_x[j]  # (K, m) relative moves
-        vy = dy[:, i : i + 1] - move_y[j]
-        depth = static[:, i] + geometry.swept_violation(gx, gy, vx, vy, reach).sum(axis=1)
-        ok = depth <= 0.0
-        if ok.any():
-            pick = int(np.argmin(np.where(ok, scores[:, i], np.inf)))
+# -- The compiled choice. Module-level functions, not closures made by a factory, so that
+# numba's disk cache serves them to a new process.
+@numba.njit(cache=True, fastmath=False)
+def _argmin(values, masked_by):
+    # np.argmin(np.where(masked_by <= 0, values, inf)) when masked_by is given (its
+    # length), else np.argmin(values): the first minimum, the first NaN if any.
+    best, best_value = 0, np.inf
+    for k in range(len(values)):
+        value = values[k] if masked_by is None or masked_by[k] <= 0.0 else np.inf
+        if math.isnan(value):
+            return k
+        if k == 0 or value < best_value:
+            best, best_value = k, value
+    return best
+
+
+@numba.njit(cache=True, fastmath=False)
+def _choose(candidates, scores, static, dx, dy, starts, lengths, reach):
+    # The numpy choice in one pass over robots in order: robot i's near predecessors
+    # (hypot of the start gap <= s_i + s_j + reach), then its pick; a robot with none
+    # takes the numpy code's first, vectorized pick (the same argmin on its column).
+    count, dim = candidates.shape
+    chosen = np.empty(dim)
+    move_x, move_y = np.empty(dim), np.empty(dim)
+    near = np.empty(dim, dtype=np.int64)
+    depth = np.empty(count)
+    violations = np.empty(max(dim - 1, 1))
+    for i in range(dim):
+        m = 0
+        for j in range(i):
+            gx, gy = starts[i, 0] - starts[j, 0], starts[i, 1] - starts[j, 1]
+            if math.hypot(gx, gy) <= lengths[i] + lengths[j] + reach:
+                near[m] = j
+                m += 1
+        if m == 0:
+            depth[:] = static[:, i]
         else:
-            pick = int(np.argmin(depth))
+            for k in range(count):
+                for n in range(m):
+                    j = near[n]
+                    violations[n] = swept_violation(
+                        starts[i, 0] - starts[j, 0], starts[i, 1] - starts[j, 1],
+                        dx[k, i] - move_x[j], dy[k, i] - move_y[j], reach,
+                    )  # fmt: skip
+                total = 0.0
+                total += pairwise_sum(violations, 0, m)
+                depth[k] = static[k, i] + total
+        feasible = False
+        for k in range(count):
+            feasible = feasible or depth[k] <= 0.0
+        pick = _argmin(scores[:, i], depth) if feasible else _argmin(depth, None)
         chosen[i] = candidates[pick, i]
         move_x[i], move_y[i] = dx[pick, i], dy[pick, i]
     return chosen
 
 
-# -- The compiled twin. Module-level functions, not closures made by a factory, so that
-# numba's disk cache serves them to a new process. Each mirrors a numpy operation above.
-_numba = import_numba()
-_KERNEL = None
-"""The compiled :func:`prioritized_headings` loop, or None (numba missing or ABC_ENV_NO_NUMBA)."""
-
-if _numba is not None:
-    from abc_env.agents.objective.exact_kernels import pairwise_sum, swept_violation
-
-    @_numba.njit(cache=True, fastmath=False)
-    def _argmin(values, masked_by):
-        # np.argmin(np.where(masked_by <= 0, values, inf)) when masked_by is given (its
-        # length), else np.argmin(values): the first minimum, the first NaN if any.
-        best, best_value = 0, np.inf
-        for k in range(len(values)):
-            value = values[k] if masked_by is None or masked_by[k] <= 0.0 else np.inf
-            if math.isnan(value):
-                return k
-            if k == 0 or value < best_value:
-                best, best_value = k, value
-        return best
-
-    @_numba.njit(cache=True, fastmath=False)
-    def _choose(candidates, scores, static, dx, dy, starts, lengths, reach):
-        # The numpy choice in one pass over robots in order: robot i's near predecessors
-        # (hypot of the start gap <= s_i + s_j + reach), then its pick; a robot with none
-        # takes the numpy code's first, vectorized pick (the same argmin on its column).
-        count, dim = candidates.shape
-        chosen = np.empty(dim)
-        move_x, move_y = np.empty(dim), np.empty(dim)
-        near = np.empty(dim, dtype=np.int64)
-        depth = np.empty(count)
-        violations = np.empty(max(dim - 1, 1))
-        for i in range(dim):
-            m = 0
-            for j in range(i):
-                gx, gy = starts[i, 0] - starts[j, 0], starts[i, 1] - starts[j, 1]
-                if math.hypot(gx, gy) <= lengths[i] + lengths[j] + reach:
-                    near[m] = j
-                    m += 1
-            if m == 0:
-                depth[:] = static[:, i]
-            else:
-                for k in range(count):
-                    for n in range(m):
-                        j = near[n]
-                        violations[n] = swept_violation(
-                            starts[i, 0] - starts[j, 0], starts[i, 1] - starts[j, 1],
-                            dx[k, i] - move_x[j], dy[k, i] - move_y[j], reach,
-                        )  # fmt: skip
-                    total = 0.0
-                    total += pairwise_sum(violations, 0, m)
-                    depth[k] = static[k, i] + total
-            feasible = False
-            for k in range(count):
-                feasible = feasible or depth[k] <= 0.0
-            pick = _argmin(scores[:, i], depth) if feasible else _argmin(depth, None)
-            chosen[i] = candidates[pick, i]
-            move_x[i], move_y[i] = dx[pick, i], dy[pick, i]
-        return chosen
-
-    _KERNEL = _choose
+_KERNEL = _choose
+"""The compiled :func:`prioritized_headings` loop."""

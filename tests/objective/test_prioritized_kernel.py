@@ -1,4 +1,4 @@
-"""The compiled prioritized choice against its numpy twin: the same headings bit for bit."""
+"""The compiled prioritized choice against its numpy reference: the same headings bit for bit."""
 
 from __future__ import annotations
 
@@ -7,18 +7,13 @@ import math
 import numpy as np
 import pytest
 from numba_cache import second_process_cache_counts
+from prioritized_oracle import numpy_choice
 
 import abc_env
-from abc_env.agents.objective import arithmetic
+from abc_env.agents import arithmetic
 from abc_env.agents.objective.heading import HeadingObjective
-from abc_env.agents.planning import warm_start as prioritized
 from abc_env.agents.planning.warm_start import prioritized_headings
 from abc_env.world.view import WorldView
-
-pytestmark = pytest.mark.skipif(
-    prioritized._KERNEL is None,
-    reason="the compiled choice needs numba (the fast extra) and no ABC_ENV_NO_NUMBA",
-)
 
 SCAN = 64
 SCENARIO = abc_env.load_scenario("paper_o8", n_robots=10)  # its obstacles and bounds
@@ -64,11 +59,8 @@ def near_predecessors(objective: HeadingObjective) -> np.ndarray:
 
 
 def both_paths(monkeypatch, *args) -> tuple[np.ndarray, np.ndarray]:
-    compiled = prioritized_headings(*args)
-    with monkeypatch.context() as patch:
-        patch.setattr(prioritized, "_KERNEL", None)
-        numpy = prioritized_headings(*args)
-    return compiled, numpy
+    """The compiled choice and the numpy reference's (``monkeypatch`` unused)."""
+    return prioritized_headings(*args), numpy_choice(*args)
 
 
 def assert_same(compiled: np.ndarray, numpy: np.ndarray) -> None:
@@ -158,10 +150,7 @@ def test_the_kernel_s_hypot_is_numpy_s():
     assert np.array_equal(hypots(x, y), np.hypot(x, y))
 
 
-@pytest.mark.parametrize("compiled", [True, False])
-def test_bad_shapes_are_refused_on_both_paths(compiled, monkeypatch):
-    if not compiled:
-        monkeypatch.setattr(prioritized, "_KERNEL", None)
+def test_bad_shapes_are_refused():
     objective = HeadingObjective(random_view(np.random.default_rng(0), 5, crowded=False))
     headings, own, static = warm_start_scan(objective)
     with pytest.raises(ValueError, match="static: expected the shape"):

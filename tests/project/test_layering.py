@@ -114,3 +114,44 @@ def test_the_check_sees_a_banned_import(tmp_path):
         "abc_env.train",
         "abc_env.agents.rl.policy",
     } <= names
+
+
+AGENT_PACKAGES = {
+    "validation": set(),
+    "arithmetic": set(),
+    "fields": {"arithmetic", "validation"},
+    "objective": {"arithmetic", "fields", "validation"},
+    "optimizers": {"optimizers.engine", "validation"},
+    "optimizers.engine": {"objective", "optimizers"},
+    "planning": {"arithmetic", "fields", "objective", "optimizers", "validation"},
+    "baselines": {"fields", "objective", "planning", "validation"},
+    "rl": set(),
+    "cli": {"experiments", "objective", "optimizers", "rl"},
+    "experiments": {"cli", "objective", "optimizers", "planning", "rl"},
+}
+"""Which of ``abc_env.agents``' packages each may import (the README's layout table)."""
+
+
+def _agent_package(module: str) -> str | None:
+    """The ``AGENT_PACKAGES`` key of an ``abc_env.agents`` module name, or None."""
+    parts = module.split(".")
+    if parts[:2] != ["abc_env", "agents"] or len(parts) < 3:
+        return None
+    if parts[2] == "optimizers" and parts[3:4] == ["engine"]:
+        return "optimizers.engine"
+    return parts[2]
+
+
+def test_agent_packages_import_only_what_the_layout_table_allows():
+    found = []
+    for path in _modules("agents"):
+        parts = path.relative_to(ROOT / "agents").with_suffix("").parts
+        if parts == ("__init__",):
+            continue
+        own = _agent_package("abc_env.agents." + ".".join(parts))
+        assert own in AGENT_PACKAGES, f"{path}: a package the layout table does not name"
+        for name in _imports(path):
+            other = _agent_package(name)
+            if other is not None and other != own and other not in AGENT_PACKAGES[own]:
+                found.append(f"{path.relative_to(ROOT)}: {name}")
+    assert found == []
