@@ -59,6 +59,14 @@ def _env_kwargs(policy: Policy, env_kwargs: Mapping[str, Any] | None) -> dict[st
     return kwargs
 
 
+def _collect(stats: dict[str, list[float]], reported: Mapping[str, float | None]) -> None:
+    """Append a step's reported numbers to ``stats`` (a None opens the name, adds nothing)."""
+    for name, value in reported.items():
+        stats.setdefault(str(name), [])
+        if value is not None:
+            stats[str(name)].append(float(value))
+
+
 def play_episode(
     policy: Policy,
     scenario: Scenario,
@@ -70,16 +78,12 @@ def play_episode(
     """Play one episode of ``policy`` on ``scenario`` and record it.
 
     Args:
-        policy: the controller; ``reset(scenario, seed)`` is called first. Its optional
-            ``last_evaluations`` attribute (int) is read after every ``act`` call: the
-            objective evaluations it spent on that step. Its optional ``step_stats()``
-            method (-> ``Mapping[str, float | None]``) is called after every ``act``
-            too; each name's values are averaged over the steps that reported a number.
-            Its optional ``action_mode``
-            attribute (default ``"heading"``; ``"velocity"`` for policies that send
-            ``[heading, speed fraction]``) is passed to ``env_fn`` as ``action_mode``
-            (only when it is not ``"heading"``, so env builders without that argument
-            keep working for heading policies).
+        policy: the controller; ``reset(scenario, seed)`` is called first. After every
+            ``act`` its optional ``last_evaluations`` (int, the objective evaluations of
+            the step) is read and its optional ``step_stats()`` (name -> float or None)
+            called, each name averaged over the steps that reported a number. Its
+            optional ``action_mode`` (``"velocity"`` for ``[heading, speed fraction]``
+            actions) is passed to ``env_fn`` when it is not ``"heading"``.
         scenario: the scenario to play.
         seed: seeds both ``env.reset`` and ``policy.reset``.
         env_fn: ``env_fn(scenario, **env_kwargs)`` -> a PettingZoo ParallelEnv whose
@@ -120,10 +124,7 @@ def play_episode(
             reports_evaluations &= used is not None
             evaluations.append(int(used) if used is not None else 0)
             if step_stats is not None:
-                for name, value in step_stats().items():
-                    stats.setdefault(str(name), [])
-                    if value is not None:
-                        stats[str(name)].append(float(value))
+                _collect(stats, step_stats())
             try:
                 observations, _, _, _, _ = env.step(actions)
             except ValueError as error:

@@ -93,6 +93,23 @@ class _BatchBuffer(pymunk.batch.Buffer):
         super().set_float_buf(buffer)
 
 
+def _add_static_shapes(space: pymunk.Space, scenario: Scenario, wall_thickness: float) -> None:
+    """The obstacles (convex pieces) and four wall boxes around the world, frictionless."""
+    for polygon in scenario.obstacles:
+        for piece in geometry.convex_pieces(polygon):
+            shape = pymunk.Poly(space.static_body, [tuple(v) for v in piece])
+            shape.collision_type = _OBSTACLE
+            shape.friction = 0.0
+            space.add(shape)
+    w, h, t = scenario.width, scenario.height, wall_thickness
+    for x0, y0, x1, y1 in ((-t, -t, w + t, 0), (-t, h, w + t, h + t),
+                           (-t, 0, 0, h), (w, 0, w + t, h)):  # fmt: skip
+        wall = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+        wall.collision_type = _WALL
+        wall.friction = 0.0
+        space.add(wall)
+
+
 class PhysicsWorld:
     """A pymunk space holding one episode of a scenario.
 
@@ -148,19 +165,7 @@ class PhysicsWorld:
         # per 1/60 s), so a contact that begins in a substep is undone in the next.
         space.collision_bias = 1e-12
         self._space = space
-        for polygon in scenario.obstacles:
-            for piece in geometry.convex_pieces(polygon):
-                shape = pymunk.Poly(space.static_body, [tuple(v) for v in piece])
-                shape.collision_type = _OBSTACLE
-                shape.friction = 0.0
-                space.add(shape)
-        w, h, t = scenario.width, scenario.height, wall_thickness
-        for x0, y0, x1, y1 in ((-t, -t, w + t, 0), (-t, h, w + t, h + t),
-                               (-t, 0, 0, h), (w, 0, w + t, h)):  # fmt: skip
-            wall = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-            wall.collision_type = _WALL
-            wall.friction = 0.0
-            space.add(wall)
+        _add_static_shapes(space, scenario, wall_thickness)
         self._robot_of: dict[pymunk.Shape, int] = {}
         self._bodies: list[pymunk.Body] = []
         self._drivers: list[pymunk.Body] = []

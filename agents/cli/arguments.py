@@ -93,6 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"keep the first N robots of each scenario (default: {DEFAULT_ROBOTS} on the "
         "default scenario, all robots of a named one)",
     )
+    _add_run_arguments(parser)
+    return parser
+
+
+def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """The runs, the planners' short flags, where results go and how they are played."""
     parser.add_argument("--runs", type=int, default=10, help="runs k per agent and scenario")
     parser.add_argument("--seed", type=int, default=0, help="run r uses seed SEED + r")
     parser.add_argument(
@@ -137,4 +143,3 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--address", help="Ray cluster address (with --backend ray)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    return parser

@@ -26,8 +26,10 @@ from abc_env.train.sb3.masking import MaskedVecNormalize
 
 __all__ = [
     "EPISODE_COLUMNS",
+    "RUN_FILES",
     "initialize_from",
     "read_episodes",
+    "refuse_to_replace",
     "sidecar",
     "write_episodes",
     "write_json",
@@ -155,3 +157,23 @@ def write_learning_curve(
         title=title,
         window=window,
     )
+
+
+RUN_FILES = ("model.zip", "checkpoint.json", "episodes.csv", "vecnormalize.pkl")
+"""Files whose presence says an ``out_dir`` holds a run."""
+
+
+def refuse_to_replace(config: TrainConfig, out_dir: Path) -> None:
+    """Raise unless a fresh start in ``out_dir`` replaces nothing (or ``--overwrite``).
+
+    Raises:
+        ValueError: naming the directory and the run files it holds.
+    """
+    if config.resume or config.overwrite:
+        return
+    held = [name for name in RUN_FILES if (out_dir / name).exists()]
+    if held:
+        raise ValueError(
+            f"--out-dir {out_dir}: holds a run already ({', '.join(held)}); --resume to "
+            "continue it, --overwrite to replace it, or another --out-dir"
+        )

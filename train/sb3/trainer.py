@@ -44,17 +44,14 @@ fine-tuning run with half the episodes crossing scenarios (stopped after its che
 
 from __future__ import annotations
 
-import contextlib
 import importlib.util
 import io
 import json
 import os
-import signal
 import sys
-import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -72,10 +69,12 @@ from abc_env.files import atomic_open, atomic_write_bytes
 from abc_env.train.config import TrainConfig, jsonable, parse_args, parse_runs
 from abc_env.train.envs.vec_env import ProximityShaping, SlotVecEnv
 from abc_env.train.sb3.algorithms import ALGORITHMS
+from abc_env.train.sb3.interrupts import stop_on_signals
 from abc_env.train.sb3.masking import MaskedVecNormalize
 from abc_env.train.sb3.run_files import (
     initialize_from,
     read_episodes,
+    refuse_to_replace,
     sidecar,
     write_episodes,
     write_json,
@@ -299,30 +298,6 @@ def _write_outputs(
     return paths
 
 
-@contextlib.contextmanager
-def _stop_on_sigterm() -> Iterator[None]:
-    """While inside, SIGTERM (``kill``, batch schedulers) and SIGINT stop like Ctrl-C.
-
-    A run started in the background (``nohup train-rl ... &``) inherits an ignored SIGINT,
-    and schedulers end jobs with SIGTERM; inside this block both raise KeyboardInterrupt
-    in the main thread, so the run still writes its checkpoint and outputs. The previous
-    handlers are restored on the way out.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt(signal.Signals(signum).name)
-
-    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGINT)}
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-
-
 def train(config: TrainConfig) -> dict[str, Path]:
     """Train (or resume) one run and write every output; returns the paths written.
 
@@ -337,26 +312,6 @@ def train(config: TrainConfig) -> dict[str, Path]:
     return _train(config)[0]
 
 
-RUN_FILES = ("model.zip", "checkpoint.json", "episodes.csv", "vecnormalize.pkl")
-"""Files whose presence says an ``out_dir`` holds a run."""
-
-
-def _refuse_to_replace(config: TrainConfig, out_dir: Path) -> None:
-    """Raise unless a fresh start in ``out_dir`` replaces nothing (or ``--overwrite``).
-
-    Raises:
-        ValueError: naming the directory and the run files it holds.
-    """
-    if config.resume or config.overwrite:
-        return
-    held = [name for name in RUN_FILES if (out_dir / name).exists()]
-    if held:
-        raise ValueError(
-            f"--out-dir {out_dir}: holds a run already ({', '.join(held)}); --resume to "
-            "continue it, --overwrite to replace it, or another --out-dir"
-        )
-
-
 def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
     """:func:`train`, and whether it was interrupted."""
     out_dir = Path(config.out_dir)
@@ -365,7 +320,7 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
     manifest_path = out_dir / "checkpoint.json"
     if config.resume and not manifest_path.is_file():
         raise FileNotFoundError(f"--resume: no checkpoint at {manifest_path}")
-    _refuse_to_replace(config, out_dir)
+    refuse_to_replace(config, out_dir)
 
     vec_env = SlotVecEnv(
         config.curriculum,
@@ -392,7 +347,7 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
         interrupted = False
         started, first = time.perf_counter(), model.num_timesteps
         try:
-            with _stop_on_sigterm():
+            with stop_on_signals():
                 model.learn(
                     remaining,
                     callback=CallbackList(callbacks),
