@@ -78,7 +78,8 @@ class EvaluationResults:
         steps_ci = metrics.mean_confidence_interval(steps, confidence)
         totals = metrics.mean_confidence_interval(lengths.sum(axis=1), confidence)
         finished = lengths[[bool(r["success"]) for r in records]]
-        deviation, half = None, None
+        deviation: float | None = None
+        half = 0.0
         if len(finished) and np.isfinite(ideal).all():
             signed = (finished - ideal).sum(axis=1)
             low, high = metrics.mean_confidence_interval(signed, confidence)[1:]

@@ -315,16 +315,17 @@ class PhysicsWorld:
         others into their neighbours) and settling goes on while an overlap exceeds it.
         """
         self._velocity_rows.fill(0.0)
-        released = self.overlap_tolerance is not None and self._open_contacts.any()
+        tolerance = self.overlap_tolerance
+        released = tolerance is not None and bool(self._open_contacts.any())
         joints = [self._parts[i][3] for i in self._moving] if released else []
         for joint in joints:
             joint.max_force = 0.0
         for settle in range(self.settling_substeps):
             if settle and not self._open_contacts.any():
                 break
-            if settle > 1 and released:
+            if settle > 1 and tolerance is not None and released:
                 self._read_positions()
-                if self.deepest_overlap() <= self.overlap_tolerance:
+                if self.deepest_overlap() <= tolerance:
                     break
             self._set_velocities()
             self._space.step(substep)
