@@ -81,10 +81,13 @@ class Run:
     @property
     def key(self) -> tuple:
         """The configuration: the config without :data:`NOT_CONFIGURATION`."""
-        return tuple(sorted(
-            (name, json.dumps(value)) for name, value in self.config.items()
-            if name not in NOT_CONFIGURATION
-        ))  # fmt: skip
+        return tuple(
+            sorted(
+                (name, json.dumps(value))
+                for name, value in self.config.items()
+                if name not in NOT_CONFIGURATION
+            )
+        )
 
 
 def load_run(path: str | Path) -> Run:
@@ -132,9 +135,9 @@ def group_runs(runs: Sequence[Run]) -> dict[str, list[Run]]:
             )
         group.append(run)
     keys = list(groups)
-    varying = sorted({
-        name for key in keys for name, value in key if any((name, value) not in k for k in keys)
-    })  # fmt: skip
+    varying = sorted(
+        {name for key in keys for name, value in key if any((name, value) not in k for k in keys)}
+    )
     labelled: dict[str, list[Run]] = {}
     for key in keys:
         values = dict(key)
@@ -224,16 +227,24 @@ def heldout_table(groups: dict[str, list[Run]], options: argparse.Namespace) -> 
         per_run = []
         for run in runs:
             policy = RLPolicy(run.path / "model.zip")
-            (row,) = evaluate_heldout({"rl": policy}, scenarios, policy.env_kwargs,
-                                      workers=options.workers)  # fmt: skip
+            (row,) = evaluate_heldout(
+                {"rl": policy}, scenarios, policy.env_kwargs, workers=options.workers
+            )
             per_run.append(row)
-        row = {"configuration": label, "seeds": len(runs),
-               "samples": min(run.timesteps for run in runs)}  # fmt: skip
+        row = {
+            "configuration": label,
+            "seeds": len(runs),
+            "samples": min(run.timesteps for run in runs),
+        }
         for name in TABLE_METRICS:
             runs_values = [np.nan if r[name] is None else float(r[name]) for r in per_run]
             mean, low, high, _ = seed_interval(np.array(runs_values)[:, None])
-            row[name] = {"mean": float(mean[0]), "low": float(low[0]), "high": float(high[0]),
-                         "runs": runs_values}  # fmt: skip
+            row[name] = {
+                "mean": float(mean[0]),
+                "low": float(low[0]),
+                "high": float(high[0]),
+                "runs": runs_values,
+            }
         rows.append(row)
     return rows
 
@@ -281,12 +292,17 @@ def main(args: Sequence[str] | None = None) -> dict[str, Path]:
         ``{"figure", "table", "data"}`` paths.
     """
     parser = argparse.ArgumentParser(
-        prog="train-rl compare", description=__doc__,
+        prog="train-rl compare",
+        description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-    )  # fmt: skip
+    )
     parser.add_argument("runs", nargs="+", type=Path, help="train-rl run directories")
-    parser.add_argument("--out-dir", type=Path, default=Path("runs/compare"),
-                        help="where the figure, table and data go")  # fmt: skip
+    parser.add_argument(
+        "--out-dir",
+        type=Path,
+        default=Path("runs/compare"),
+        help="where the figure, table and data go",
+    )
     parser.add_argument("--bins", type=int, default=20, help="sample bins of the curves")
     parser.add_argument("--heldout-count", type=int, default=50, help="held-out maps")
     parser.add_argument("--robots", type=int, default=6, help="robots per held-out map")
@@ -297,21 +313,35 @@ def main(args: Sequence[str] | None = None) -> dict[str, Path]:
         parser.error("--bins and --heldout-count must be >= 1")
     groups = group_runs([load_run(path) for path in options.runs])
     data = curves(groups, options.bins)
-    print(f"train-rl compare: curves over 0-{common_samples(groups)} samples, the range every "
-          "run reached")  # fmt: skip
+    print(
+        f"train-rl compare: curves over 0-{common_samples(groups)} samples, the range every "
+        "run reached"
+    )
     rows = heldout_table(groups, options)
     options.out_dir.mkdir(parents=True, exist_ok=True)
-    paths = {name: options.out_dir / f"compare.{ext}"
-             for name, ext in (("figure", "png"), ("table", "md"), ("data", "json"))}  # fmt: skip
+    paths = {
+        name: options.out_dir / f"compare.{ext}"
+        for name, ext in (("figure", "png"), ("table", "md"), ("data", "json"))
+    }
     from abc_env.render.learning import write_band_figure
 
-    write_band_figure(paths["figure"], data, {"success": "robot success rate",
-                      "contacts": "contacts per robot episode",
-                      "return": "episode return"}, title="train-rl compare")  # fmt: skip
+    write_band_figure(
+        paths["figure"],
+        data,
+        {
+            "success": "robot success rate",
+            "contacts": "contacts per robot episode",
+            "return": "episode return",
+        },
+        title="train-rl compare",
+    )
     table = markdown(rows, options)
     atomic_write_text(paths["table"], table)
-    record = {"runs": {label: [str(r.path) for r in runs] for label, runs in groups.items()},
-              "curves": _jsonable(data), "heldout": rows}  # fmt: skip
+    record = {
+        "runs": {label: [str(r.path) for r in runs] for label, runs in groups.items()},
+        "curves": _jsonable(data),
+        "heldout": rows,
+    }
     atomic_write_text(paths["data"], json.dumps(record, indent=2) + "\n")
     print(table, end="")
     print(f"train-rl compare: wrote {paths['figure']}, {paths['table']}, {paths['data']}")

@@ -151,14 +151,20 @@ class TrainConfig:
     @property
     def env_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``abc_env.parallel_env`` that RLPolicy's env needs."""
-        return {"lidar_rays": self.lidar_rays, "k_nearest": self.k_nearest,
-                "observation": self.observation}  # fmt: skip
+        return {
+            "lidar_rays": self.lidar_rays,
+            "k_nearest": self.k_nearest,
+            "observation": self.observation,
+        }
 
     @property
     def features(self) -> dict[str, Any]:
         """Keyword arguments of :class:`agents.rl.EgocentricFeatures` for this layout."""
-        return {"lidar_rays": self.lidar_rays, "k_nearest": self.k_nearest,
-                "neighbour_goals": self.observation == "neighbour_goals"}  # fmt: skip
+        return {
+            "lidar_rays": self.lidar_rays,
+            "k_nearest": self.k_nearest,
+            "neighbour_goals": self.observation == "neighbour_goals",
+        }
 
     @property
     def train_env_kwargs(self) -> dict[str, Any]:
@@ -195,8 +201,9 @@ def add_dataclass_flags(
         flag = "--" + f.name.replace("_", "-")
         default = f.default
         if isinstance(default, bool):
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=default,
-                                help=docs.get(f.name))  # fmt: skip
+            parser.add_argument(
+                flag, action=argparse.BooleanOptionalAction, default=default, help=docs.get(f.name)
+            )
         elif isinstance(default, tuple):
             parser.add_argument(flag, type=int, nargs="+", default=default, help=docs.get(f.name))
         else:
@@ -211,9 +218,13 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     add_dataclass_flags(parser, TrainConfig, skip=("curriculum",))
-    parser.add_argument("--seeds", type=int, nargs="+", default=None,
-                        help="train one run per seed, each in <out-dir>/seed_<s> "
-                        "(overrides --seed)")  # fmt: skip
+    parser.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=None,
+        help="train one run per seed, each in <out-dir>/seed_<s> (overrides --seed)",
+    )
     add_dataclass_flags(parser.add_argument_group("curriculum"), Curriculum)  # type: ignore[arg-type]
     return parser
 

@@ -111,9 +111,12 @@ class CentralizedEnv(gymnasium.Env):
         terminated = bool(arrived.all())
         truncated = not terminated and not env.agents
         return (
-            env.observations.ravel(), float(per_robot.sum()), terminated, truncated,
+            env.observations.ravel(),
+            float(per_robot.sum()),
+            terminated,
+            truncated,
             self._info(per_robot),
-        )  # fmt: skip
+        )
 
     def _checked(self, action: np.ndarray) -> np.ndarray:
         """(n, width) float64 per-robot actions; ValueError naming a bad entry."""

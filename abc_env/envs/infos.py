@@ -85,10 +85,15 @@ def agent_infos(
         agent: dict(
             zip(
                 FLAT_INFO_KEYS,
-                [*position_list[k], path_list[k], arrived_list[k], *contact_list[k],
-                 *terms_by_robot[k]],
+                [
+                    *position_list[k],
+                    path_list[k],
+                    arrived_list[k],
+                    *contact_list[k],
+                    *terms_by_robot[k],
+                ],
                 strict=True,
             )
         )
         for k, agent in enumerate(agents)
-    }  # fmt: skip
+    }

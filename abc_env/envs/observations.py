@@ -60,9 +60,13 @@ class ObservationModel:
     """
 
     def __init__(
-        self, scenario: Scenario, lidar_rays: int = 16, lidar_range: float = 120.0,
-        k_nearest: int = 4, observation: str = "base",
-    ) -> None:  # fmt: skip
+        self,
+        scenario: Scenario,
+        lidar_rays: int = 16,
+        lidar_range: float = 120.0,
+        k_nearest: int = 4,
+        observation: str = "base",
+    ) -> None:
         if isinstance(lidar_rays, bool) or not isinstance(lidar_rays, int) or lidar_rays < 1:
             raise ValueError(f"lidar_rays: expected an integer >= 1, got {lidar_rays!r}")
         if not np.isfinite(lidar_range) or lidar_range <= 0:
@@ -138,11 +142,21 @@ class ObservationModel:
         is capped at ``lidar_range``.
         """
         return compiled_lidar(
-            positions, self.ray_directions, self._far_wall, self._inverse_direction,
-            self._edge_back, self._edge_inverse_cross, self._edge_vectors, self._a_cross_s,
-            self._a_cross_d, self._edge_middles, self._edge_reach_squared,
-            self._robot_reach_squared, self.scenario.robot_radius, self.lidar_range,
-        )  # fmt: skip
+            positions,
+            self.ray_directions,
+            self._far_wall,
+            self._inverse_direction,
+            self._edge_back,
+            self._edge_inverse_cross,
+            self._edge_vectors,
+            self._a_cross_s,
+            self._a_cross_d,
+            self._edge_middles,
+            self._edge_reach_squared,
+            self._robot_reach_squared,
+            self.scenario.robot_radius,
+            self.lidar_range,
+        )
 
     def __call__(self, positions: np.ndarray, velocities: np.ndarray) -> np.ndarray:
         """Observations of all robots.

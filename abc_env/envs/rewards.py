@@ -35,8 +35,9 @@ class RewardWeights:
         for f in fields(self):
             value = getattr(self, f.name)
             if not np.isfinite(value) or value < 0:
-                raise ValueError(f"reward_weights.{f.name}: expected a finite number >= 0, "
-                                 f"got {value!r}")  # fmt: skip
+                raise ValueError(
+                    f"reward_weights.{f.name}: expected a finite number >= 0, got {value!r}"
+                )
 
 
 def reward_terms(

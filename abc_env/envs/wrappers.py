@@ -32,14 +32,22 @@ class IgnoreArrivedActions(BaseParallelWrapper):
         super().__init__(env)
         self.metadata = env.metadata
 
-    def step(self, actions: Mapping[str, Any]) -> tuple[
-        dict[str, Any], dict[str, float], dict[str, bool], dict[str, bool],
+    def step(
+        self, actions: Mapping[str, Any]
+    ) -> tuple[
+        dict[str, Any],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
         dict[str, dict[str, Any]],
-    ]:  # fmt: skip
+    ]:
         """Step with the actions of the live (and of unknown) agents only."""
         live = set(self.env.agents)
         known = set(self.env.possible_agents)
         return self.env.step(
-            {agent: action for agent, action in actions.items()
-             if agent in live or agent not in known}
-        )  # fmt: skip
+            {
+                agent: action
+                for agent, action in actions.items()
+                if agent in live or agent not in known
+            }
+        )

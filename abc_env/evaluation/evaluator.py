@@ -104,8 +104,14 @@ def _progress_bar(total: int, initial: int, enabled: bool) -> Iterator[Any]:
     """A tqdm bar over the runs (hidden unless ``enabled``), closed on exit."""
     from tqdm.auto import tqdm
 
-    bar = tqdm(total=total, initial=initial, desc="episodes", unit="ep", disable=not enabled,
-               dynamic_ncols=True)  # fmt: skip
+    bar = tqdm(
+        total=total,
+        initial=initial,
+        desc="episodes",
+        unit="ep",
+        disable=not enabled,
+        dynamic_ncols=True,
+    )
     try:
         yield bar
     finally:

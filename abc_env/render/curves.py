@@ -55,8 +55,13 @@ def loglog_figure(
                 )
             keep = np.isfinite(curve) & (curve > 0)
             if keep.any():
-                ax.plot(sizes[keep], curve[keep], _STYLES[number % len(_STYLES)], markersize=3.5,
-                        label=label)  # fmt: skip
+                ax.plot(
+                    sizes[keep],
+                    curve[keep],
+                    _STYLES[number % len(_STYLES)],
+                    markersize=3.5,
+                    label=label,
+                )
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xticks(sizes, [f"{v:g}" for v in sizes])

@@ -19,10 +19,20 @@ __all__ = ["FrameRenderer", "robot_colours"]
 
 def robot_colours(n: int) -> np.ndarray:
     """(n, 3) uint8 distinct colours (the tab10 cycle, then its darker shades)."""
-    tab10 = np.array([
-        (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
-        (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
-    ])  # fmt: skip
+    tab10 = np.array(
+        [
+            (31, 119, 180),
+            (255, 127, 14),
+            (44, 160, 44),
+            (214, 39, 40),
+            (148, 103, 189),
+            (140, 86, 75),
+            (227, 119, 194),
+            (127, 127, 127),
+            (188, 189, 34),
+            (23, 190, 207),
+        ]
+    )
     shade = 1.0 - 0.35 * (np.arange(n) // len(tab10) % 2)
     return (tab10[np.arange(n) % len(tab10)] * shade[:, None]).astype(np.uint8)
 
@@ -40,8 +50,9 @@ class FrameRenderer:
         ImportError: when pygame (the ``viz`` extra) is not installed.
     """
 
-    def __init__(self, scenario: Scenario, scale: float = 1.0, human: bool = False,
-                 fps: int = 10) -> None:  # fmt: skip
+    def __init__(
+        self, scenario: Scenario, scale: float = 1.0, human: bool = False, fps: int = 10
+    ) -> None:
         try:
             import pygame
         except ImportError as error:  # pragma: no cover - depends on the install

@@ -54,8 +54,9 @@ def write_learning_curve(
         low, high = np.percentile(returns, [5, 95])
         top.set_ylim(min(low, smoothed.min()) - 1.0, max(high, smoothed.max()) + 1.0)
         for colour, (label, values) in zip(("C2", "C3", "C4", "C5"), rates.items(), strict=False):
-            bottom.plot(x, _rolling(np.asarray(values, dtype=np.float64), width), color=colour,
-                        label=label)  # fmt: skip
+            bottom.plot(
+                x, _rolling(np.asarray(values, dtype=np.float64), width), color=colour, label=label
+            )
         bottom.legend(loc="center right")
         top.set_title(f"{title}: rolling mean over {width} episodes")
     top.set_ylabel("episode return")
@@ -95,10 +96,12 @@ def write_band_figure(
         x = np.asarray(curve["samples"], dtype=np.float64)
         for axes, metric in zip(panels, metrics, strict=True):
             band = curve[metric]
-            axes.plot(x, band["mean"], color=f"C{colour}",
-                      label=f"{label} ({curve['seeds']} seeds)")  # fmt: skip
-            axes.fill_between(x, band["low"], band["high"], color=f"C{colour}", alpha=0.25,
-                              linewidth=0)  # fmt: skip
+            axes.plot(
+                x, band["mean"], color=f"C{colour}", label=f"{label} ({curve['seeds']} seeds)"
+            )
+            axes.fill_between(
+                x, band["low"], band["high"], color=f"C{colour}", alpha=0.25, linewidth=0
+            )
     for axes, ylabel in zip(panels, metrics.values(), strict=True):
         axes.set_ylabel(ylabel)
         axes.grid(alpha=0.3)

@@ -72,8 +72,9 @@ def place_obstacles(
     return polygons
 
 
-def is_clear(point: np.ndarray, taken: list[np.ndarray], polygons: list[np.ndarray],
-             a: float) -> bool:  # fmt: skip
+def is_clear(
+    point: np.ndarray, taken: list[np.ndarray], polygons: list[np.ndarray], a: float
+) -> bool:
     """Whether ``point`` (2,) keeps 3a from every taken point and 2a from every polygon."""
     if any(np.linalg.norm(point - q) < 3 * a for q in taken):
         return False
@@ -186,10 +187,10 @@ def random_scenario(
     if n_obstacles < 0:
         raise ValueError(f"n_obstacles: must be >= 0, got {n_obstacles}")
     rng = np.random.default_rng(seed)
-    polygons = place_obstacles(rng, n_obstacles, width, height, 6.0 * robot_radius,
-                                obstacle_size)  # fmt: skip
-    starts, goals = _place_robots(rng, n_robots, polygons, width, height, robot_radius,
-                                  min_start_goal_distance)  # fmt: skip
+    polygons = place_obstacles(rng, n_obstacles, width, height, 6.0 * robot_radius, obstacle_size)
+    starts, goals = _place_robots(
+        rng, n_robots, polygons, width, height, robot_radius, min_start_goal_distance
+    )
     return Scenario(
         width=width,
         height=height,

@@ -222,10 +222,21 @@ class Scenario:
 
     def __reduce__(self) -> tuple[type, tuple[object, ...]]:
         """Pickle by the constructor's arguments: unpickled, it is validated and read-only."""
-        return (Scenario, (
-            self.width, self.height, self.starts, self.goals, self.obstacles,
-            self.robot_radius, self.speed, self.goal_tolerance, self.max_steps, self.name,
-        ))  # fmt: skip
+        return (
+            Scenario,
+            (
+                self.width,
+                self.height,
+                self.starts,
+                self.goals,
+                self.obstacles,
+                self.robot_radius,
+                self.speed,
+                self.goal_tolerance,
+                self.max_steps,
+                self.name,
+            ),
+        )
 
     def __copy__(self) -> Scenario:
         return self  # immutable
@@ -279,8 +290,17 @@ def _in_file_layout(message: str) -> str:
 
 
 _DOCUMENT = "the document"
-_KEYS = ("name", "width", "height", "robot_radius", "speed", "goal_tolerance", "max_steps",
-         "robots", "obstacles")  # fmt: skip
+_KEYS = (
+    "name",
+    "width",
+    "height",
+    "robot_radius",
+    "speed",
+    "goal_tolerance",
+    "max_steps",
+    "robots",
+    "obstacles",
+)
 
 
 def _scenario_arguments(data: object) -> dict[str, Any]:
@@ -299,8 +319,10 @@ def _scenario_arguments(data: object) -> dict[str, Any]:
         if not isinstance(table["name"], str):
             raise ValueError(f"name: expected a string, got {table['name']!r}")
         arguments["name"] = table["name"]
-    robots = [_table(robot, f"robots[{k}]", required=("start", "goal"), known=("start", "goal"))
-              for k, robot in enumerate(_list(table["robots"], "robots", "tables"))]  # fmt: skip
+    robots = [
+        _table(robot, f"robots[{k}]", required=("start", "goal"), known=("start", "goal"))
+        for k, robot in enumerate(_list(table["robots"], "robots", "tables"))
+    ]
     if not robots:
         raise ValueError("robots: expected a non-empty list of tables, got []")
     arguments["starts"] = [_point(r["start"], f"robots[{k}].start") for k, r in enumerate(robots)]
@@ -314,10 +336,12 @@ def _scenario_arguments(data: object) -> dict[str, Any]:
         arguments["speed"] = _number(speed, "speed")
     obstacles = _list(table.get("obstacles", []), "obstacles", "tables")
     arguments["obstacles"] = tuple(
-        _polygon(_table(o, f"obstacles[{k}]", required=("vertices",), known=("vertices",))
-                 ["vertices"], f"obstacles[{k}].vertices")
+        _polygon(
+            _table(o, f"obstacles[{k}]", required=("vertices",), known=("vertices",))["vertices"],
+            f"obstacles[{k}].vertices",
+        )
         for k, o in enumerate(obstacles)
-    )  # fmt: skip
+    )
     return arguments
 
 
@@ -330,8 +354,9 @@ def _table(value: object, field: str, required: tuple[str, ...], known: tuple[st
     unknown = sorted((str(key), key) for key in value if key not in known)
     if unknown:
         key = unknown[0][1]
-        raise ValueError(f"{field}: unknown key {key!r} = {value[key]!r}{shown} "
-                         f"(known: {', '.join(known)})")  # fmt: skip
+        raise ValueError(
+            f"{field}: unknown key {key!r} = {value[key]!r}{shown} (known: {', '.join(known)})"
+        )
     missing = [key for key in required if key not in value]
     if missing:
         raise ValueError(f"{field}: missing key {missing[0]!r}{shown}")

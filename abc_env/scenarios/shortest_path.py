@@ -316,15 +316,25 @@ class ShortestPaths:
                 np.full(len(p_index), self.radius),
             )
             self._add_segments(
-                graph, nodes, ti, tj, np.full(len(pair), -1), c_index[pair],
+                graph,
+                nodes,
+                ti,
+                tj,
+                np.full(len(pair), -1),
+                c_index[pair],
                 point_ids=(p_index[pair], np.full(len(pair), -1)),
-            )  # fmt: skip
+            )
         if len(pairs):
             i, j = pairs[:, 0], pairs[:, 1]
             self._add_segments(
-                graph, nodes, points[i], points[j], np.full(len(i), -1), np.full(len(i), -1),
+                graph,
+                nodes,
+                points[i],
+                points[j],
+                np.full(len(i), -1),
+                np.full(len(i), -1),
                 point_ids=(i, j),
-            )  # fmt: skip
+            )
         self._add_arcs(graph, nodes)
         return graph
 

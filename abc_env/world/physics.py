@@ -102,8 +102,12 @@ def _add_static_shapes(space: pymunk.Space, scenario: Scenario, wall_thickness: 
             shape.friction = 0.0
             space.add(shape)
     w, h, t = scenario.width, scenario.height, wall_thickness
-    for x0, y0, x1, y1 in ((-t, -t, w + t, 0), (-t, h, w + t, h + t),
-                           (-t, 0, 0, h), (w, 0, w + t, h)):  # fmt: skip
+    for x0, y0, x1, y1 in (
+        (-t, -t, w + t, 0),
+        (-t, h, w + t, h + t),
+        (-t, 0, 0, h),
+        (w, 0, w + t, h),
+    ):
         wall = pymunk.Poly(space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
         wall.collision_type = _WALL
         wall.friction = 0.0
@@ -143,9 +147,13 @@ class PhysicsWorld:
         self.scenario = scenario
         self.dt = float(dt)
         self._settings = (
-            self.dt, float(wall_thickness), int(solver_iterations),
-            int(settling_substeps), overlap_tolerance, bool(park_at_goal),
-        )  # fmt: skip
+            self.dt,
+            float(wall_thickness),
+            int(solver_iterations),
+            int(settling_substeps),
+            overlap_tolerance,
+            bool(park_at_goal),
+        )
         self.overlap_tolerance = overlap_tolerance
         self.park_at_goal = bool(park_at_goal)
         # Every step's headings (with its fractions, if any) and every parked index since
@@ -215,8 +223,9 @@ class PhysicsWorld:
         """
         ids = _BatchBuffer()
         pymunk.batch.get_space_bodies(self._space, pymunk.batch.BodyFields.BODY_ID, ids)
-        row_of = {body_id: row for row, body_id in
-                  enumerate(memoryview(ids.int_buf()).cast("P").tolist())}  # fmt: skip
+        row_of = {
+            body_id: row for row, body_id in enumerate(memoryview(ids.int_buf()).cast("P").tolist())
+        }
         moving = np.flatnonzero(~self.arrived)
         self._moving = moving
         self._moving_goals = self.scenario.goals[moving]
@@ -224,8 +233,9 @@ class PhysicsWorld:
         # Rows of the moving robots' bodies, then of their drives, in the same order.
         self._moving_rows = np.array(
             [row_of[self._bodies[i].id] for i in moving]
-            + [row_of[self._drivers[i].id] for i in moving], dtype=np.intp,
-        )  # fmt: skip
+            + [row_of[self._drivers[i].id] for i in moving],
+            dtype=np.intp,
+        )
         self._velocity_rows = np.zeros((len(row_of), 2))
         self._velocity_buffer = _BatchBuffer()
         self._velocity_buffer.set_float_buf(self._velocity_rows)
@@ -362,8 +372,12 @@ class PhysicsWorld:
         p = self.positions[touching[:, 2]]
         if len(p):
             low, high = p.min(axis=0), p.max(axis=0)
-            depth = max(depth, a - float(low.min()), a - (self.scenario.width - float(high[0])),
-                        a - (self.scenario.height - float(high[1])))  # fmt: skip
+            depth = max(
+                depth,
+                a - float(low.min()),
+                a - (self.scenario.width - float(high[0])),
+                a - (self.scenario.height - float(high[1])),
+            )
         p = self.positions[touching[:, 1]]
         if len(p) and len(self._edges):
             # Distance to the nearest edge (a centre inside an obstacle, an overlap
@@ -381,8 +395,11 @@ class PhysicsWorld:
         self._history.append(int(index))
         self._space.remove(*self._parts[index])
         goal = self.scenario.goals[index] if self.park_at_goal else self.positions[index].copy()
-        parked = pymunk.Circle(self._space.static_body, self.scenario.robot_radius,
-                               offset=(float(goal[0]), float(goal[1])))  # fmt: skip
+        parked = pymunk.Circle(
+            self._space.static_body,
+            self.scenario.robot_radius,
+            offset=(float(goal[0]), float(goal[1])),
+        )
         parked.collision_type = _PARKED
         parked.friction = 0.0
         self._space.add(parked)

@@ -70,8 +70,9 @@ class GreedyPolicy:
         direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
         candidates = direct[None, :] + self._offsets[:, None]  # (turns, D), smallest first
         candidates = geometry.wrap_angle(candidates)
-        preference = np.broadcast_to(np.arange(self.turns, dtype=np.float64)[:, None],
-                                     candidates.shape)  # fmt: skip
+        preference = np.broadcast_to(
+            np.arange(self.turns, dtype=np.float64)[:, None], candidates.shape
+        )
         headings = prioritized_headings(objective, candidates, preference).astype(np.float32)
         self.last_headings = headings
         return {

@@ -136,10 +136,12 @@ class ORCAPolicy:
             self._field = geodesic_field(scenario, self.field_spacing)
         self._previous = None
         settings = AgentSettings(
-            neighbour_distance=self.neighbour_distance, max_neighbours=self.max_neighbours,
-            time_horizon=self.time_horizon, obstacle_time_horizon=self.obstacle_time_horizon,
+            neighbour_distance=self.neighbour_distance,
+            max_neighbours=self.max_neighbours,
+            time_horizon=self.time_horizon,
+            obstacle_time_horizon=self.obstacle_time_horizon,
             radius=scenario.robot_radius + self.radius_margin,
-        )  # fmt: skip
+        )
         self.simulator = EpisodeSimulator(scenario, settings)
 
     def act(self, observations: dict[str, np.ndarray], view: WorldView) -> dict[str, np.ndarray]:
@@ -185,9 +187,13 @@ class ORCAPolicy:
         preferred[moving] = self._preferred(view, moving)
         velocities = np.zeros((view.n_robots, 2))
         velocities[moving] = simulator.new_velocities(
-            moving, view.positions[moving], current[moving], preferred[moving],
-            self._max_speeds(view, moving), view.dt,
-        )  # fmt: skip
+            moving,
+            view.positions[moving],
+            current[moving],
+            preferred[moving],
+            self._max_speeds(view, moving),
+            view.dt,
+        )
         self.last_velocities = velocities
         self.last_evaluations = 0
         return velocities, preferred

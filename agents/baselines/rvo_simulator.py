@@ -68,10 +68,15 @@ class AgentSettings:
     def add_agent(self, simulator: Any, position: np.ndarray, max_speed: float) -> int:
         """Add one agent at rest at ``position`` ((2,) world units); return its id."""
         return simulator.add_agent(
-            (float(position[0]), float(position[1])), self.neighbour_distance,
-            self.max_neighbours, self.time_horizon, self.obstacle_time_horizon, self.radius,
-            float(max_speed), (0.0, 0.0),
-        )  # fmt: skip
+            (float(position[0]), float(position[1])),
+            self.neighbour_distance,
+            self.max_neighbours,
+            self.time_horizon,
+            self.obstacle_time_horizon,
+            self.radius,
+            float(max_speed),
+            (0.0, 0.0),
+        )
 
 
 class EpisodeSimulator:
@@ -150,8 +155,13 @@ class EpisodeSimulator:
             raise ValueError("moving: must be exactly the robots not parked, ascending")
         simulator = self._simulator
         simulator.set_time_step(float(dt))
-        rows = zip(positions.tolist(), velocities.tolist(), preferred.tolist(),
-                   max_speeds.tolist(), strict=True)  # fmt: skip
+        rows = zip(
+            positions.tolist(),
+            velocities.tolist(),
+            preferred.tolist(),
+            max_speeds.tolist(),
+            strict=True,
+        )
         for agent, (position, velocity, wish, limit) in enumerate(rows):
             simulator.set_agent_position(agent, tuple(position))
             simulator.set_agent_velocity(agent, tuple(velocity))
@@ -197,8 +207,12 @@ def obstacle_polygons(
         polygons.append(vertices if geometry.signed_area(vertices) > 0 else vertices[::-1])
     xmin, ymin, xmax, ymax = bounds
     t = WALL_THICKNESS
-    walls = ((xmin - t, ymin - t, xmax + t, ymin), (xmin - t, ymax, xmax + t, ymax + t),
-             (xmin - t, ymin, xmin, ymax), (xmax, ymin, xmax + t, ymax))  # fmt: skip
+    walls = (
+        (xmin - t, ymin - t, xmax + t, ymin),
+        (xmin - t, ymax, xmax + t, ymax + t),
+        (xmin - t, ymin, xmin, ymax),
+        (xmax, ymin, xmax + t, ymax),
+    )
     for x0, y0, x1, y1 in walls:
         polygons.append(np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)]))
     return polygons

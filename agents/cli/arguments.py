@@ -79,8 +79,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="set an agent option on every selected agent that has it, e.g. c_team=100; "
         "repeatable (options are listed below)",
     )
-    parser.add_argument("--model", type=Path, help="the model .zip of rl and rl-shield "
-                        "(written by train-rl; default: the shipped one)")  # fmt: skip
+    parser.add_argument(
+        "--model",
+        type=Path,
+        help="the model .zip of rl and rl-shield (written by train-rl; default: the shipped one)",
+    )
     parser.add_argument(
         "--scenario",
         action="append",

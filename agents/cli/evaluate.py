@@ -96,8 +96,9 @@ def _set_options(
         flag = "--model" if key == "model_path" else f"--set {key}"
         takers = [spec for spec in specs if key in offered[spec]]
         if not takers:
-            parser.error(f"{flag}: no selected agent has the option {key!r} "
-                         f"(agents: {', '.join(specs)})")  # fmt: skip
+            parser.error(
+                f"{flag}: no selected agent has the option {key!r} (agents: {', '.join(specs)})"
+            )
         for spec in takers:
             try:
                 chosen[spec][key] = parse_option(key, text, offered[spec][key][0])
@@ -133,8 +134,9 @@ def _agents(
     factories: dict[str, AgentFactory] = {}
     for spec in specs:
         offered = agent_options(_base_name(spec))
-        given = {k: v for k, v in {**_legacy_options(args), **set_options[spec]}.items()
-                 if k in offered}  # fmt: skip
+        given = {
+            k: v for k, v in {**_legacy_options(args), **set_options[spec]}.items() if k in offered
+        }
         try:
             factory = agent_from_spec(spec, {"warm_start": False, **given})
         except ValueError as error:
@@ -231,8 +233,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run(parser, args)
     except KeyboardInterrupt:
         log = args.out / "runs.jsonl"
-        print(f"\nevaluate-agents: interrupted; every finished run is kept in {log}: "
-              "rerun the same command to go on", file=sys.stderr)  # fmt: skip
+        print(
+            f"\nevaluate-agents: interrupted; every finished run is kept in {log}: "
+            "rerun the same command to go on",
+            file=sys.stderr,
+        )
         return 130
     except (ValueError, OSError, RuntimeError) as error:
         if args.debug:
@@ -290,8 +295,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
             figures = False
             notes.insert(0, f"no figures: {VIZ_HINT}; {error}")
     shown = ", figures" + ("" if args.no_gif else " and GIFs") if figures else ""
-    print(f"\nwrote {out / 'runs.jsonl'} (every command's runs) and {mine}/: runs.csv, "
-          f"aggregates.csv{shown}")  # fmt: skip
+    print(
+        f"\nwrote {out / 'runs.jsonl'} (every command's runs) and {mine}/: runs.csv, "
+        f"aggregates.csv{shown}"
+    )
     notes += _metric_hints(results, factories, scenarios)
     if notes:
         print("note: " + "; ".join(notes))
@@ -313,9 +320,15 @@ def _metric_hints(
         and dict(factory.options).get("goal_metric", "euclidean") == "euclidean"
     }
     reachable = {s.name for s in scenarios if np.isfinite(ideal_path_lengths(s)).all()}
-    stuck = sorted({row["scenario"] for row in results.aggregates()
-                    if row["policy"] in straight and row["scenario"] in reachable
-                    and row["success_rate"] < 1.0})  # fmt: skip
+    stuck = sorted(
+        {
+            row["scenario"]
+            for row in results.aggregates()
+            if row["policy"] in straight
+            and row["scenario"] in reachable
+            and row["success_rate"] < 1.0
+        }
+    )
     if not stuck:
         return []
     return [

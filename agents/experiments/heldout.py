@@ -125,8 +125,9 @@ def _model_env_kwargs(model: str | None) -> dict[str, Any]:
     return dict(json.loads(sidecar.read_text()).get("env_kwargs", {}))
 
 
-def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str],
-              by_scenario: bool = False) -> list[dict]:  # fmt: skip
+def summarize(
+    aggregates: list[dict[str, Any]], policies: Sequence[str], by_scenario: bool = False
+) -> list[dict]:
     """Average the evaluator's per-scenario aggregates over the scenarios, per policy.
 
     With ``by_scenario`` one row per policy and scenario (its ``scenario`` field set).
@@ -137,19 +138,24 @@ def summarize(aggregates: list[dict[str, Any]], policies: Sequence[str],
         groups = [(p, name) for name in names for p in policies]
     rows = []
     for policy, scenario in groups:
-        mine = [a for a in aggregates if a["policy"] == policy
-                and (scenario is None or a["scenario"] == scenario)]  # fmt: skip
+        mine = [
+            a
+            for a in aggregates
+            if a["policy"] == policy and (scenario is None or a["scenario"] == scenario)
+        ]
         contacts = [a["contacts_robot"] + a["contacts_obstacle"] + a["contacts_wall"] for a in mine]
-        rows.append({
-            "agent": policy,
-            "scenario": scenario,
-            "scenarios": len(mine),
-            "success": float(np.mean([a["success_rate"] for a in mine])),
-            "steps": float(np.mean([a["steps"] for a in mine])),
-            "atpd": _mean_or_none([a["atpd"] for a in mine]),
-            "contacts": float(np.mean(contacts)),
-            "ms_per_step": float(np.mean([a["plan_ms"] for a in mine])),
-        })  # fmt: skip
+        rows.append(
+            {
+                "agent": policy,
+                "scenario": scenario,
+                "scenarios": len(mine),
+                "success": float(np.mean([a["success_rate"] for a in mine])),
+                "steps": float(np.mean([a["steps"] for a in mine])),
+                "atpd": _mean_or_none([a["atpd"] for a in mine]),
+                "contacts": float(np.mean(contacts)),
+                "ms_per_step": float(np.mean([a["plan_ms"] for a in mine])),
+            }
+        )
     return rows
 
 
@@ -169,8 +175,15 @@ def evaluate_heldout(
     ``env_kwargs`` builds every env (an RL model's ``RLPolicy.env_kwargs``: they change
     only what the robots observe, so the planners play the same episodes).
     """
-    results = evaluate(policies, scenarios, runs=runs, seed=seed, workers=workers,
-                       progress=progress, env_kwargs=env_kwargs)  # fmt: skip
+    results = evaluate(
+        policies,
+        scenarios,
+        runs=runs,
+        seed=seed,
+        workers=workers,
+        progress=progress,
+        env_kwargs=env_kwargs,
+    )
     return summarize(results.aggregates(), list(policies), by_scenario)
 
 
@@ -216,15 +229,22 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--agents", nargs="+", default=["rl", "abc", "greedy"],
-                        help="agent names of agents.registry to compare (rl-shield is "
-                        "RLPolicy(shield=True))")  # fmt: skip
+    parser.add_argument(
+        "--agents",
+        nargs="+",
+        default=["rl", "abc", "greedy"],
+        help="agent names of agents.registry to compare (rl-shield is RLPolicy(shield=True))",
+    )
     parser.add_argument("--model", default=None, help="RL model .zip (default: shipped)")
-    parser.add_argument("--maps", choices=("heldout", "paper", "swarm", "swarm100"),
-                        default="heldout",
-                        help="scenario set (see above)")  # fmt: skip
-    parser.add_argument("--paper-robots", type=int, nargs="+", default=[6, 10],
-                        help="--maps paper: robot counts")  # fmt: skip
+    parser.add_argument(
+        "--maps",
+        choices=("heldout", "paper", "swarm", "swarm100"),
+        default="heldout",
+        help="scenario set (see above)",
+    )
+    parser.add_argument(
+        "--paper-robots", type=int, nargs="+", default=[6, 10], help="--maps paper: robot counts"
+    )
     parser.add_argument("--count", type=int, default=50, help="held-out scenarios")
     parser.add_argument("--robots", type=int, default=6, help="robots per scenario")
     parser.add_argument("--obstacles", type=int, default=4, help="obstacles per scenario")
@@ -240,14 +260,22 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
         n_swarm = 100 if options.maps == "swarm100" else 50
         scenarios = swarm_scenarios(options.count, options.first_seed, n_swarm)
     else:
-        scenarios = heldout_scenarios(options.count, options.robots, options.obstacles,
-                                      options.first_seed)  # fmt: skip
+        scenarios = heldout_scenarios(
+            options.count, options.robots, options.obstacles, options.first_seed
+        )
     policies = {spec: agent_from_spec(spec, options.model) for spec in options.agents}
     uses_rl = any(spec.partition("@")[0] in ("rl", "rl-shield") for spec in policies)
     env_kwargs = _model_env_kwargs(options.model) if uses_rl else None
-    rows = evaluate_heldout(policies, scenarios, env_kwargs, runs=options.runs,
-                            seed=options.seed, workers=options.workers, progress=True,
-                            by_scenario=options.maps == "paper")  # fmt: skip
+    rows = evaluate_heldout(
+        policies,
+        scenarios,
+        env_kwargs,
+        runs=options.runs,
+        seed=options.seed,
+        workers=options.workers,
+        progress=True,
+        by_scenario=options.maps == "paper",
+    )
     rows = with_atpd_ratios(rows)
     print(markdown(rows))
     if options.out is not None:

@@ -62,8 +62,10 @@ def _points(name: str, points: Any, minimum: int) -> np.ndarray:
     """
     array = np.asarray(points, dtype=np.float64)
     if array.ndim != 2 or array.shape[1] != 2 or len(array) < minimum:
-        raise ValueError(f"{name}: expected ({'m' if minimum else 'K'}, 2) points with at "
-                         f"least {minimum}, got shape {array.shape}")  # fmt: skip
+        raise ValueError(
+            f"{name}: expected ({'m' if minimum else 'K'}, 2) points with at "
+            f"least {minimum}, got shape {array.shape}"
+        )
     if not np.isfinite(array).all():
         raise ValueError(f"{name}: non-finite coordinates {array.tolist()}")
     return array
@@ -156,13 +158,28 @@ class GeodesicField:
         weights = np.array([self.spacing * float(np.hypot(di, dj)) for di, dj in offsets])
         return offsets[:, 0].copy(), offsets[:, 1].copy(), weights
 
-    def _solve(self, nodes: np.ndarray, sources: np.ndarray, source_distances: np.ndarray,
-               source_starts: np.ndarray, far: float) -> None:  # fmt: skip
+    def _solve(
+        self,
+        nodes: np.ndarray,
+        sources: np.ndarray,
+        source_distances: np.ndarray,
+        source_starts: np.ndarray,
+        far: float,
+    ) -> None:
         """Every goal's field: ``residual_grids`` (see :meth:`_sources` for the sources)."""
         self.residual_grids = compiled_fields(
-            self.blocked, *self._links(), self.blocked_factor, self.spacing, sources,
-            source_distances, source_starts, self.goals, self.xs, self.ys, far,
-        )  # fmt: skip
+            self.blocked,
+            *self._links(),
+            self.blocked_factor,
+            self.spacing,
+            sources,
+            source_distances,
+            source_starts,
+            self.goals,
+            self.xs,
+            self.ys,
+            far,
+        )
         self._flat = np.ascontiguousarray(self.residual_grids.ravel())
 
     @staticmethod
@@ -204,8 +221,9 @@ class GeodesicField:
             # the nodes within two spacings lie in a 7 x 7 window of the grid
             i0 = int(np.clip(np.floor((goal[1] - self.ys[0]) / h) - 2, 0, max(ny - 6, 0)))
             j0 = int(np.clip(np.floor((goal[0] - self.xs[0]) / h) - 2, 0, max(nx - 6, 0)))
-            rows, cols = np.meshgrid(np.arange(i0, min(i0 + 6, ny)), np.arange(j0, min(j0 + 6, nx)),
-                                     indexing="ij")  # fmt: skip
+            rows, cols = np.meshgrid(
+                np.arange(i0, min(i0 + 6, ny)), np.arange(j0, min(j0 + 6, nx)), indexing="ij"
+            )
             window = (rows * nx + cols).ravel()
             distance = np.linalg.norm(nodes[window] - goal, axis=1)
             inside = (distance <= 2.0 * h) & free[window]
@@ -218,8 +236,11 @@ class GeodesicField:
             chosen.append(near)
             lengths.append(np.maximum(near_distance, 1e-12))
             starts.append(starts[-1] + near.size)
-        return (np.concatenate(chosen).astype(np.int64), np.concatenate(lengths),
-                np.array(starts, dtype=np.int64))  # fmt: skip
+        return (
+            np.concatenate(chosen).astype(np.int64),
+            np.concatenate(lengths),
+            np.array(starts, dtype=np.int64),
+        )
 
     def distance(self, points: np.ndarray, robot: int) -> np.ndarray:
         """(m,) interpolated path length from (m, 2) ``points`` to robot ``robot``'s goal."""
@@ -271,8 +292,16 @@ class _Lookup:
 
     def compiled_read(self) -> tuple[Any, ...]:
         """``compiled_bilinear``'s arguments before ``dx, dy, out``."""
-        return (self._flat, self._nx, self._scale, self._base_x, self._base_y, self._offset,
-                self._top_x, self._top_y)  # fmt: skip
+        return (
+            self._flat,
+            self._nx,
+            self._scale,
+            self._base_x,
+            self._base_y,
+            self._offset,
+            self._top_x,
+            self._top_y,
+        )
 
     def residual(self, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
         """(P, D) residual at ``origins + (dx, dy)`` ((P, D) each, world units).
@@ -280,8 +309,19 @@ class _Lookup:
         The bilinear read of :data:`agents.fields.dijkstra.compiled_bilinear`.
         """
         out = np.empty(np.shape(dx))
-        return compiled_bilinear(self._flat, self._nx, self._scale, self._base_x, self._base_y,
-                                 self._offset, self._top_x, self._top_y, dx, dy, out)  # fmt: skip
+        return compiled_bilinear(
+            self._flat,
+            self._nx,
+            self._scale,
+            self._base_x,
+            self._base_y,
+            self._offset,
+            self._top_x,
+            self._top_y,
+            dx,
+            dy,
+            out,
+        )
 
 
 @lru_cache(maxsize=8)

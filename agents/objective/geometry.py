@@ -118,10 +118,17 @@ def static_tables(
     threshold = np.concatenate([np.full(len(vertices), r), np.full(len(parked), a + r), [0]])
     vectors = edges[:, 1] - edges[:, 0]
     tables = StaticTables(
-        edges, vertices, as_complex(segments[:, 0]), along,
-        np.conj(along) / np.where(length2 > 0, length2, np.inf), offset, as_complex(points),
-        threshold, vectors[:, 0].copy(), vectors[:, 1].copy(),
-    )  # fmt: skip
+        edges,
+        vertices,
+        as_complex(segments[:, 0]),
+        along,
+        np.conj(along) / np.where(length2 > 0, length2, np.inf),
+        offset,
+        as_complex(points),
+        threshold,
+        vectors[:, 0].copy(),
+        vectors[:, 1].copy(),
+    )
     for array in tables:
         array.setflags(write=False)
     if len(_TABLES_CACHE) >= _GEOMETRY_CACHE_SIZE:

@@ -161,14 +161,46 @@ class HeadingObjective:
         """Keep, per robot, the edges, vertices and parked discs it can reach this step."""
         tables = static_tables(view.obstacles, view.bounds, parked, a, r)
         reach = self.obstacle_range + a  # an edge farther than s + reach leaves d_obs capped
-        (self._edge_robot, self._edge_w, self._edge_e, self._edge_ce, self._edge_offset,
-         self._edge_starts, self._point_robot, self._point_w, self._point_cw,
-         self._point_threshold, self._point_starts, self._cross_robot, self._cross_wx,
-         self._cross_wy, self._cross_ex, self._cross_ey, self._cross_we, discs,
-         points) = KERNELS.static_blocks(
-            p, s, tables.edges, tables.vertices, parked, tables.tail, tables.along,
-            tables.along_inverse, tables.offset, tables.point, tables.threshold, tables.edge_x,
-            tables.edge_y, a, r, reach + _SLACK, _SLACK, _FAR)  # fmt: skip
+        (
+            self._edge_robot,
+            self._edge_w,
+            self._edge_e,
+            self._edge_ce,
+            self._edge_offset,
+            self._edge_starts,
+            self._point_robot,
+            self._point_w,
+            self._point_cw,
+            self._point_threshold,
+            self._point_starts,
+            self._cross_robot,
+            self._cross_wx,
+            self._cross_wy,
+            self._cross_ex,
+            self._cross_ey,
+            self._cross_we,
+            discs,
+            points,
+        ) = KERNELS.static_blocks(
+            p,
+            s,
+            tables.edges,
+            tables.vertices,
+            parked,
+            tables.tail,
+            tables.along,
+            tables.along_inverse,
+            tables.offset,
+            tables.point,
+            tables.threshold,
+            tables.edge_x,
+            tables.edge_y,
+            a,
+            r,
+            reach + _SLACK,
+            _SLACK,
+            _FAR,
+        )
         self._has_discs, self._has_points = discs > 0, points > 0
 
     def _build_team(self, p: np.ndarray, s: np.ndarray, a: float) -> None:

@@ -151,10 +151,25 @@ class ArtificialBeeColony(Optimizer):
         batch = np.empty((2 * n, dim))  # a call's rows: scouts, then candidates
         wheels = np.empty((iterations, n))  # the fitness of every onlooker phase
         kept_cost, kept_x = np.full(1, np.inf), np.zeros((1, dim))  # the best a scout threw away
-        bound = (members, costs, np.zeros(n, dtype=np.int64), wheels,
-                 self.config.fitness == "rank", spin, partner, column, u,
-                 np.empty(n, dtype=np.int64), batch, np.empty(n, dtype=np.int64), kept_cost,
-                 kept_x[0], limit, self.config.scouts == "all", *bounds)  # fmt: skip
+        bound = (
+            members,
+            costs,
+            np.zeros(n, dtype=np.int64),
+            wheels,
+            self.config.fitness == "rank",
+            spin,
+            partner,
+            column,
+            u,
+            np.empty(n, dtype=np.int64),
+            batch,
+            np.empty(n, dtype=np.int64),
+            kept_cost,
+            kept_x[0],
+            limit,
+            self.config.scouts == "all",
+            *bounds,
+        )
         best = ((members, costs), (kept_x, kept_cost))
         return Run(KERNELS.abc_scored, bound, batch, best, {"wheels": wheels})
 

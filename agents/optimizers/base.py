@@ -118,9 +118,10 @@ def renamed(config: Any, old: str, new: str, default: Any) -> str:
     if given is None or type(given) is _Alias:
         return new
     warnings.warn(
-        f"{old} is deprecated and goes in the next release: use {new}", DeprecationWarning,
+        f"{old} is deprecated and goes in the next release: use {new}",
+        DeprecationWarning,
         stacklevel=4,
-    )  # fmt: skip
+    )
     current = getattr(config, new)
     if current != default and current != given:
         raise ValueError(f"{old}: the old name of {new}, got {old}={given!r} and {new}={current!r}")

@@ -108,8 +108,17 @@ class DifferentialEvolution(Optimizer):
         uniform = rng.random((iterations, n, dim))  # crossover where < CR
         forced = rng.integers(dim, size=(iterations, n))  # one gene from the mutant
         trials = np.empty_like(members)
-        bound = (members, costs, trials, others, uniform, forced,
-                 STRATEGIES.index(self.config.strategy), self.config.crossover,
-                 self.config.factor, *bounds)  # fmt: skip
+        bound = (
+            members,
+            costs,
+            trials,
+            others,
+            uniform,
+            forced,
+            STRATEGIES.index(self.config.strategy),
+            self.config.crossover,
+            self.config.factor,
+            *bounds,
+        )
         # Members only ever improve, so the best member is the best row seen.
         return Run(KERNELS.de_generation, bound, trials, ((members, costs),))

@@ -89,7 +89,17 @@ class ParticleSwarm(Optimizer):
         velocities = rng.uniform(-clamp[0], clamp[0], size=(n, dim))  # shared bounds
         pulls = rng.random((iterations, 2, n, dim))
         best_positions, best_costs = members.copy(), costs.copy()
-        bound = (members, velocities, best_positions, best_costs, pulls, config.cognitive,
-                 config.social, config.inertia, clamp, *bounds)  # fmt: skip
+        bound = (
+            members,
+            velocities,
+            best_positions,
+            best_costs,
+            pulls,
+            config.cognitive,
+            config.social,
+            config.inertia,
+            clamp,
+            *bounds,
+        )
         # Personal bests only ever improve, so the best of them is the best row seen.
         return Run(KERNELS.pso_generation, bound, members, ((best_positions, best_costs),))

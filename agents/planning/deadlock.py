@@ -99,15 +99,20 @@ class EscapeField:
     def for_robots(self, robots: np.ndarray, goals: np.ndarray, origins: np.ndarray) -> Any:
         """As :meth:`GeodesicField.for_robots`, robots with their own field read it."""
         base = self.base.for_robots(robots, goals, origins)
-        columns = [(k, int(r)) for k, r in enumerate(np.asarray(robots).tolist())
-                   if int(r) in self._own]  # fmt: skip
+        columns = [
+            (k, int(r)) for k, r in enumerate(np.asarray(robots).tolist()) if int(r) in self._own
+        ]
         if not columns:
             return base
         own = [
-            (k, self._own[r].for_robots(np.zeros(1, np.int64), goals[k : k + 1],
-                                        origins[k : k + 1]))
+            (
+                k,
+                self._own[r].for_robots(
+                    np.zeros(1, np.int64), goals[k : k + 1], origins[k : k + 1]
+                ),
+            )
             for k, r in columns
-        ]  # fmt: skip
+        ]
         return _MixedLookup(base, own)
 
 
@@ -134,13 +139,28 @@ class LazyGoalField(GeodesicField):
     (tests compare them). ``residual_grids`` completes the run.
     """
 
-    def _solve(self, nodes: np.ndarray, sources: np.ndarray, source_distances: np.ndarray,
-               source_starts: np.ndarray, far: float) -> None:  # fmt: skip
+    def _solve(
+        self,
+        nodes: np.ndarray,
+        sources: np.ndarray,
+        source_distances: np.ndarray,
+        source_starts: np.ndarray,
+        far: float,
+    ) -> None:
         if self.solver != "compiled" or len(self.goals) != 1:
             raise ValueError("LazyGoalField: needs the compiled solver and exactly one goal")
-        self.run = GoalRun(self.blocked, *self._links(), self.blocked_factor, self.spacing,
-                           sources, source_distances, self.goals[0], self.xs, self.ys,
-                           far)  # fmt: skip
+        self.run = GoalRun(
+            self.blocked,
+            *self._links(),
+            self.blocked_factor,
+            self.spacing,
+            sources,
+            source_distances,
+            self.goals[0],
+            self.xs,
+            self.ys,
+            far,
+        )
 
     def __getattr__(self, name: str) -> Any:
         # The eager field's grids, on first use: the run completed.
@@ -224,8 +244,7 @@ class DeadlockMonitor:
                     self.stuck_events += 1
                     if self.config.deadlock_replan and field is not None:
                         parked = view.positions[view.arrived]
-                        self._own[robot] = parked_field(view.scenario, robot, parked,
-                                                        self.spacing)  # fmt: skip
+                        self._own[robot] = parked_field(view.scenario, robot, parked, self.spacing)
                         self._best[robot] = np.inf  # progress is read on the new field
                 self._until[robot] = self.step + self.config.deadlock_hold
                 self._since[robot] = self.step  # patience again before the next escape

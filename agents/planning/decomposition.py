@@ -114,12 +114,18 @@ def _sub_objective(
     parked = np.flatnonzero(view.arrived)
     keep = np.concatenate([robots, parked])
     sub = WorldView(
-        positions=view.positions[keep], goals=view.goals[keep],
+        positions=view.positions[keep],
+        goals=view.goals[keep],
         arrived=np.concatenate([np.zeros(len(robots), bool), np.ones(len(parked), bool)]),
-        radius=view.radius, speeds=view.speeds[keep], obstacles=view.obstacles,
-        bounds=view.bounds, step=view.step, agents=tuple(view.agents[i] for i in keep),
-        scenario=view.scenario, dt=view.dt,
-    )  # fmt: skip
+        radius=view.radius,
+        speeds=view.speeds[keep],
+        obstacles=view.obstacles,
+        bounds=view.bounds,
+        step=view.step,
+        agents=tuple(view.agents[i] for i in keep),
+        scenario=view.scenario,
+        dt=view.dt,
+    )
     subset = None if field is None else _FieldSubset(field, keep)
     config = objective.config
     if obstacle_scale != 1.0:
@@ -228,11 +234,11 @@ def _optimize_group(
     best_cost, used = np.inf, 0
     for round_ in range(REPAIR_ROUNDS + 1):
         if search.iterations is None:
-            result = optimizer.minimize(sub.evaluate, box, rng, initial,
-                                        budget=budget * 2**round_)  # fmt: skip
+            result = optimizer.minimize(sub.evaluate, box, rng, initial, budget=budget * 2**round_)
         else:
-            result = optimizer.minimize(sub.evaluate, box, rng, initial,
-                                        iterations=search.iterations * 2**round_)  # fmt: skip
+            result = optimizer.minimize(
+                sub.evaluate, box, rng, initial, iterations=search.iterations * 2**round_
+            )
         used += result.evaluations
         if best_x is None or result.cost < best_cost:
             best_x, best_cost = result.x, result.cost
@@ -276,8 +282,10 @@ def decomposed_headings(
     singles = np.concatenate([g for g in groups if len(g) == 1] or [np.zeros(0, np.int64)])
     evaluations = 0
     scan = search.scan
-    for batch, scale in ((singles[~escaping[singles]], 1.0),
-                         (singles[escaping[singles]], obstacle_scale)):  # fmt: skip
+    for batch, scale in (
+        (singles[~escaping[singles]], 1.0),
+        (singles[escaping[singles]], obstacle_scale),
+    ):
         if batch.size:
             sub = _sub_objective(objective, batch, field, scale)
             alone, used = _alone(sub, scan, previous[batch])

@@ -243,9 +243,11 @@ class SwarmPlanner:
             direct = goal_directions(objective)
         previous = self._previous
         return np.array(
-            [previous.get(i, d) for i, d in zip(objective.moving.tolist(), direct.tolist(),
-                                                strict=True)]
-        )  # fmt: skip
+            [
+                previous.get(i, d)
+                for i, d in zip(objective.moving.tolist(), direct.tolist(), strict=True)
+            ]
+        )
 
     def _optimized(self, objective: HeadingObjective) -> np.ndarray:
         """(D,) float32 headings: one optimizer run over every moving robot."""
@@ -294,12 +296,21 @@ class SwarmPlanner:
                 field = geodesic_field(view.scenario, self.objective_config.field_spacing)
             assert self._deadlock is not None  # made by reset, which act requires
             escaping, field = self._deadlock.update(objective, field)
-            search = GroupSearch(self.optimizer, self.scan, self.budget, self.iterations,
-                                 int(self._rng.integers(2**63)))  # fmt: skip
+            search = GroupSearch(
+                self.optimizer,
+                self.scan,
+                self.budget,
+                self.iterations,
+                int(self._rng.integers(2**63)),
+            )
             step = decomposed_headings(
-                search, objective, field, self._previous_headings(objective), escaping=escaping,
+                search,
+                objective,
+                field,
+                self._previous_headings(objective),
+                escaping=escaping,
                 obstacle_scale=self.deadlock_config.deadlock_obstacle_scale,
-            )  # fmt: skip
+            )
             headings = step.headings.astype(np.float32)
             self.last_evaluations, self.last_cost = step.evaluations, step.cost
             self.last_stats = dict.fromkeys(STEP_STATS)

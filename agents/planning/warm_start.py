@@ -86,8 +86,9 @@ def prioritized_headings(
             f"static: expected the shape of candidates {candidates.shape}, got {static.shape}"
         )
     reach = 2.0 * objective.radius + objective.margin
-    return _KERNEL(candidates, scores, static, dx, dy, objective.starts,
-                   objective.step_lengths, reach)  # fmt: skip
+    return _KERNEL(
+        candidates, scores, static, dx, dy, objective.starts, objective.step_lengths, reach
+    )
 
 
 # -- The compiled choice. Module-level functions, not closures made by a factory, so that
@@ -131,9 +132,12 @@ def _choose(candidates, scores, static, dx, dy, starts, lengths, reach):
                 for n in range(m):
                     j = near[n]
                     violations[n] = swept_violation(
-                        starts[i, 0] - starts[j, 0], starts[i, 1] - starts[j, 1],
-                        dx[k, i] - move_x[j], dy[k, i] - move_y[j], reach,
-                    )  # fmt: skip
+                        starts[i, 0] - starts[j, 0],
+                        starts[i, 1] - starts[j, 1],
+                        dx[k, i] - move_x[j],
+                        dy[k, i] - move_y[j],
+                        reach,
+                    )
                 total = 0.0
                 total += pairwise_sum(violations, 0, m)
                 depth[k] = static[k, i] + total

@@ -124,8 +124,9 @@ class Curriculum:
             try:
                 if layout is None:
                     return random_scenario(n_robots, n_obstacles, seed, max_steps=self.max_steps)
-                return crossing_scenario(layout, n_robots, n_obstacles, seed,
-                                         max_steps=self.max_steps)  # fmt: skip
+                return crossing_scenario(
+                    layout, n_robots, n_obstacles, seed, max_steps=self.max_steps
+                )
             except ValueError:
                 continue
         raise RuntimeError("Curriculum: 100 random scenarios in a row could not be placed")

@@ -158,8 +158,9 @@ class SlotVecEnv(VecEnv):
         super().__init__(n_copies * max_robots, observation_space, action_space)
 
     # -- helpers ----------------------------------------------------------------------
-    def _broadcast(self, command: str, per_copy: Sequence[Any] | None = None,
-                   common: Any = None) -> list[Any]:  # fmt: skip
+    def _broadcast(
+        self, command: str, per_copy: Sequence[Any] | None = None, common: Any = None
+    ) -> list[Any]:
         """Send a command to every worker; returns the per-copy results in copy order."""
         for worker, chunk in zip(self._workers, self._chunks, strict=True):
             worker.send(command, [per_copy[k] for k in chunk] if per_copy is not None else common)
@@ -180,8 +181,9 @@ class SlotVecEnv(VecEnv):
             return [indices]
         return list(indices)
 
-    def _per_copy_call(self, command: str, make_data: Callable[[list[int]], Any],
-                       indices: VecEnvIndices) -> list[Any]:  # fmt: skip
+    def _per_copy_call(
+        self, command: str, make_data: Callable[[list[int]], Any], indices: VecEnvIndices
+    ) -> list[Any]:
         """Run a copy-indexed command and return one result per requested slot."""
         copies = self._copies_of(indices)
         wanted = sorted(set(copies))
@@ -249,8 +251,13 @@ class SlotVecEnv(VecEnv):
         """Set an attribute on each selected slot's current env."""
         self._per_copy_call("set_attr", lambda local: (attr_name, value, local), indices)
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
-                   **method_kwargs: Any) -> list[Any]:  # fmt: skip
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
         """Call a method of each selected slot's current env."""
         return self._per_copy_call(
             "env_method", lambda local: (method_name, method_args, method_kwargs, local), indices

@@ -59,27 +59,49 @@ def _learning_rate(config: Any) -> LinearSchedule:
 def _build_ppo(config: Any, env: VecEnv, tensorboard_log: str | None) -> PPO:
     arch = list(config.net_arch)
     return PPO(
-        "MlpPolicy", env, learning_rate=_learning_rate(config), n_steps=config.n_steps,
-        batch_size=config.batch_size, n_epochs=config.n_epochs, gamma=config.gamma,
-        gae_lambda=config.gae_lambda, clip_range=config.clip_range, ent_coef=config.ent_coef,
-        vf_coef=config.vf_coef, max_grad_norm=config.max_grad_norm,
+        "MlpPolicy",
+        env,
+        learning_rate=_learning_rate(config),
+        n_steps=config.n_steps,
+        batch_size=config.batch_size,
+        n_epochs=config.n_epochs,
+        gamma=config.gamma,
+        gae_lambda=config.gae_lambda,
+        clip_range=config.clip_range,
+        ent_coef=config.ent_coef,
+        vf_coef=config.vf_coef,
+        max_grad_norm=config.max_grad_norm,
         target_kl=config.target_kl or None,
         policy_kwargs={"net_arch": {"pi": arch, "vf": arch}, "log_std_init": config.log_std_init},
-        tensorboard_log=tensorboard_log, seed=config.seed, device="cpu", verbose=0,
-    )  # fmt: skip
+        tensorboard_log=tensorboard_log,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+    )
 
 
 def _build_sac(config: Any, env: VecEnv, tensorboard_log: str | None) -> SAC:
     """SAC with its entropy weight tuned automatically (target entropy -1 per action)."""
     arch = list(config.net_arch)
     return SAC(
-        "MlpPolicy", env, learning_rate=_learning_rate(config), buffer_size=config.buffer_size,
-        learning_starts=config.learning_starts, batch_size=config.batch_size, tau=config.tau,
-        gamma=config.gamma, train_freq=(config.train_freq, "step"),
-        gradient_steps=config.gradient_steps, replay_buffer_class=MaskedReplayBuffer,
-        ent_coef="auto", policy_kwargs={"net_arch": {"pi": arch, "qf": arch}},
-        tensorboard_log=tensorboard_log, seed=config.seed, device="cpu", verbose=0,
-    )  # fmt: skip
+        "MlpPolicy",
+        env,
+        learning_rate=_learning_rate(config),
+        buffer_size=config.buffer_size,
+        learning_starts=config.learning_starts,
+        batch_size=config.batch_size,
+        tau=config.tau,
+        gamma=config.gamma,
+        train_freq=(config.train_freq, "step"),
+        gradient_steps=config.gradient_steps,
+        replay_buffer_class=MaskedReplayBuffer,
+        ent_coef="auto",
+        policy_kwargs={"net_arch": {"pi": arch, "qf": arch}},
+        tensorboard_log=tensorboard_log,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+    )
 
 
 def _no_callback(model: BaseAlgorithm, seed: int | None) -> None:

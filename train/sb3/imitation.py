@@ -88,9 +88,15 @@ class DaggerConfig:
             raise ValueError(f"learning_rate: must be > 0, got {self.learning_rate}")
 
 
-def collect(expert: Policy, student: RLPolicy | None, curriculum: Curriculum,
-            episodes: int, rng: np.random.Generator, env_kwargs: dict[str, Any],
-            features: Any) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def collect(
+    expert: Policy,
+    student: RLPolicy | None,
+    curriculum: Curriculum,
+    episodes: int,
+    rng: np.random.Generator,
+    env_kwargs: dict[str, Any],
+    features: Any,
+) -> tuple[np.ndarray, np.ndarray]:
     """Play ``episodes`` training scenarios; label every moving robot with the expert.
 
     Args:
@@ -132,8 +138,13 @@ def collect(expert: Policy, student: RLPolicy | None, curriculum: Curriculum,
     return np.concatenate(inputs), np.concatenate(labels)
 
 
-def fit(policy: Any, inputs: np.ndarray, labels: np.ndarray, config: DaggerConfig,
-        generator: torch.Generator) -> float:  # fmt: skip
+def fit(
+    policy: Any,
+    inputs: np.ndarray,
+    labels: np.ndarray,
+    config: DaggerConfig,
+    generator: torch.Generator,
+) -> float:
     """Regress ``policy``'s mean action on ``labels``; returns the last epoch's mean loss.
 
     Args:
@@ -193,8 +204,9 @@ def run(config: DaggerConfig) -> Path:
     lines = ["round,driver,samples,total_samples,loss,seconds"]
     for round_index in range(config.rounds + 1):
         started = time.perf_counter()
-        x, y = collect(expert, student, curriculum, config.episodes, rng, base.env_kwargs,
-                       base.features)  # fmt: skip
+        x, y = collect(
+            expert, student, curriculum, config.episodes, rng, base.env_kwargs, base.features
+        )
         inputs, labels = np.concatenate([inputs, x]), np.concatenate([labels, y])
         loss = fit(model.policy, base.normalizer(inputs), labels, config, generator)
         driver = "expert" if student is None else "student"
@@ -202,8 +214,11 @@ def run(config: DaggerConfig) -> Path:
         path = _save(model, sidecar, out_dir)  # each round's model, its record included
         seconds = time.perf_counter() - started
         lines.append(f"{round_index},{driver},{len(x)},{len(inputs)},{loss:.5f},{seconds:.1f}")
-        print(f"imitation: round {round_index} ({driver}-driven): {len(x)} samples, "
-              f"{len(inputs)} in all, loss {loss:.4f}, {seconds:.0f} s", flush=True)  # fmt: skip
+        print(
+            f"imitation: round {round_index} ({driver}-driven): {len(x)} samples, "
+            f"{len(inputs)} in all, loss {loss:.4f}, {seconds:.0f} s",
+            flush=True,
+        )
         atomic_write_text(out_dir / "rounds.csv", "\n".join(lines) + "\n")
         student = RLPolicy(path)
     return path

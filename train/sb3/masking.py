@@ -98,25 +98,49 @@ class MaskedReplayBuffer(ReplayBuffer):
     """
 
     def __init__(
-        self, buffer_size: int, observation_space: Any, action_space: Any,
-        device: Any = "auto", n_envs: int = 1, optimize_memory_usage: bool = False,
+        self,
+        buffer_size: int,
+        observation_space: Any,
+        action_space: Any,
+        device: Any = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
         handle_timeout_termination: bool = True,
-    ) -> None:  # fmt: skip
+    ) -> None:
         if optimize_memory_usage:
             raise ValueError("MaskedReplayBuffer: optimize_memory_usage is not supported")
-        super().__init__(buffer_size, observation_space, action_space, device, n_envs=1,
-                         handle_timeout_termination=handle_timeout_termination)  # fmt: skip
+        super().__init__(
+            buffer_size,
+            observation_space,
+            action_space,
+            device,
+            n_envs=1,
+            handle_timeout_termination=handle_timeout_termination,
+        )
         self.slots = n_envs
         self.dropped = 0
 
-    def add(self, obs: np.ndarray, next_obs: np.ndarray, action: np.ndarray,
-            reward: np.ndarray, done: np.ndarray, infos: list[dict[str, Any]]) -> None:  # fmt: skip
+    def add(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
         """Store the acted slots' transitions of one VecEnv step ((slots, ...) arrays)."""
         acted = np.flatnonzero(_flags(infos, "slot_acted"))
         self.dropped += len(infos) - len(acted)
         for i in acted.tolist():
-            super().add(obs[i : i + 1], next_obs[i : i + 1], action[i : i + 1],
-                        reward[i : i + 1], done[i : i + 1], [infos[i]])  # fmt: skip
+            super().add(
+                obs[i : i + 1],
+                next_obs[i : i + 1],
+                action[i : i + 1],
+                reward[i : i + 1],
+                done[i : i + 1],
+                [infos[i]],
+            )
 
 
 class SlotMaskCallback(BaseCallback):

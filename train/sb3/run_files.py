@@ -39,8 +39,9 @@ __all__ = [
 EPISODE_COLUMNS = ("timesteps", "return", "length", "success", "contacts", "n_robots")
 
 
-def initialize_from(model_path: str, config: TrainConfig, model: Any,
-                    env: MaskedVecNormalize) -> dict[str, Any]:  # fmt: skip
+def initialize_from(
+    model_path: str, config: TrainConfig, model: Any, env: MaskedVecNormalize
+) -> dict[str, Any]:
     """Start ``model`` and ``env`` from a trained model's weights and observation statistics.
 
     Fine-tuning (``--init-from``): the policy, value network and optimizer state come from
@@ -61,11 +62,15 @@ def initialize_from(model_path: str, config: TrainConfig, model: Any,
     meta_path = sidecar_path(model_path)
     meta = json.loads(meta_path.read_text())
     if meta.get("algorithm") != ALGORITHMS[config.algo].name:
-        raise ValueError(f"{meta_path}: algorithm: {meta.get('algorithm')!r} is not "
-                         f"{ALGORITHMS[config.algo].name!r} (--algo {config.algo})")  # fmt: skip
+        raise ValueError(
+            f"{meta_path}: algorithm: {meta.get('algorithm')!r} is not "
+            f"{ALGORITHMS[config.algo].name!r} (--algo {config.algo})"
+        )
     if {"neighbour_goals": False, **meta.get("features", {})} != config.features:
-        raise ValueError(f"{meta_path}: features: {meta.get('features')} differ from this "
-                         f"run's {config.features}")  # fmt: skip
+        raise ValueError(
+            f"{meta_path}: features: {meta.get('features')} differ from this "
+            f"run's {config.features}"
+        )
     normalizer = ObservationNormalizer.from_dict(meta["normalization"])
     model.set_parameters(model_path, exact_match=True, device="cpu")
     rms = env.obs_rms
@@ -101,8 +106,12 @@ def read_episodes(path: Path) -> list[tuple]:
     return [(int(t), float(r), int(n), int(s), int(c), int(k)) for t, r, n, s, c, k in rows]
 
 
-def sidecar(config: TrainConfig, vec_normalize: MaskedVecNormalize, timesteps: int,
-             history: list[dict] | None = None) -> dict:  # fmt: skip
+def sidecar(
+    config: TrainConfig,
+    vec_normalize: MaskedVecNormalize,
+    timesteps: int,
+    history: list[dict] | None = None,
+) -> dict:
     """The model's JSON sidecar, read by ``RLPolicy`` and ``train-rl --resume``.
 
     It holds the format, algorithm, features, env settings, observation normalization,
@@ -112,9 +121,11 @@ def sidecar(config: TrainConfig, vec_normalize: MaskedVecNormalize, timesteps: i
     if not isinstance(rms, RunningMeanStd):  # SB3 keeps one per key for dict observations
         raise ValueError(f"vec_normalize: expected one array observation, got {type(rms)}")
     normalizer = ObservationNormalizer(
-        np.asarray(rms.mean, dtype=np.float64), np.asarray(rms.var, dtype=np.float64),
-        float(vec_normalize.clip_obs), float(vec_normalize.epsilon),
-    )  # fmt: skip
+        np.asarray(rms.mean, dtype=np.float64),
+        np.asarray(rms.var, dtype=np.float64),
+        float(vec_normalize.clip_obs),
+        float(vec_normalize.epsilon),
+    )
     import stable_baselines3
 
     return {

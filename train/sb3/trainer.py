@@ -89,8 +89,13 @@ __all__ = ["TrainConfig", "cli", "main", "parse_args", "train", "write_learning_
 class _TrainingMonitor(BaseCallback):
     """Curriculum progress, the episode log, checkpoints and the progress bar."""
 
-    def __init__(self, config: TrainConfig, vec_env: SlotVecEnv, episodes: list[tuple],
-                 save_checkpoint: Callable[[], None]) -> None:  # fmt: skip
+    def __init__(
+        self,
+        config: TrainConfig,
+        vec_env: SlotVecEnv,
+        episodes: list[tuple],
+        save_checkpoint: Callable[[], None],
+    ) -> None:
         super().__init__()
         self.config = config
         self.vec_env = vec_env
@@ -107,8 +112,13 @@ class _TrainingMonitor(BaseCallback):
         done = self.model.num_timesteps
         self.next_checkpoint = done + self.config.checkpoint_every
         if self.config.progress_bar:
-            self.bar = tqdm(total=self.config.total_timesteps, initial=done, unit="step",
-                            dynamic_ncols=True, smoothing=0.05)  # fmt: skip
+            self.bar = tqdm(
+                total=self.config.total_timesteps,
+                initial=done,
+                unit="step",
+                dynamic_ncols=True,
+                smoothing=0.05,
+            )
         self._shown = done
 
     def _on_rollout_start(self) -> None:
@@ -124,8 +134,14 @@ class _TrainingMonitor(BaseCallback):
             episode = info.get("episode")
             if episode is None:
                 continue
-            row = (t, round(episode["r"], 4), episode["l"], int(info["is_success"]),
-                   int(info.get("contacts", 0)), int(info.get("n_robots", 0)))  # fmt: skip
+            row = (
+                t,
+                round(episode["r"], 4),
+                episode["l"],
+                int(info["is_success"]),
+                int(info.get("contacts", 0)),
+                int(info.get("n_robots", 0)),
+            )
             self.episodes.append(row)
             self.recent.append(row)
         if self.bar is not None and t - self._shown >= 2000:
@@ -134,9 +150,10 @@ class _TrainingMonitor(BaseCallback):
             if self.recent:
                 recent = np.asarray(self.recent, dtype=np.float64)
                 self.bar.set_postfix(
-                    ret=f"{recent[:, 1].mean():.1f}", succ=f"{recent[:, 3].mean():.2f}",
+                    ret=f"{recent[:, 1].mean():.1f}",
+                    succ=f"{recent[:, 3].mean():.2f}",
                     contacts=f"{recent[:, 4].mean():.2f}",
-                )  # fmt: skip
+                )
         return True
 
     def _on_rollout_end(self) -> None:
@@ -192,11 +209,13 @@ def _resume(
     )
     episodes = read_episodes(out_dir / manifest["episodes"])
     history = [*manifest.get("history", [])]
-    history.append({
-        "from": next((stage["to"] for stage in reversed(history) if "to" in stage), 0),
-        "to": model.num_timesteps,
-        "config": manifest["config"],
-    })  # fmt: skip
+    history.append(
+        {
+            "from": next((stage["to"] for stage in reversed(history) if "to" in stage), 0),
+            "to": model.num_timesteps,
+            "config": manifest["config"],
+        }
+    )
     # New scenario seeds for the rest of the run: replaying the first episodes
     # after a resume would repeat data the model has already learned from.
     env.seed(config.seed + 7919 * (model.num_timesteps // 1000 + 1))
@@ -362,9 +381,11 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
         paths = _write_outputs(config, out_dir, model, env, episodes, history)
         status = "interrupted" if interrupted else "done"
         rate = (model.num_timesteps - first) / seconds
-        print(f"train-rl: {status} at {model.num_timesteps} steps in {seconds / 60:.1f} min "
-              f"({rate:.0f} slot steps/s, {monitor.acted / seconds:.0f} acted samples/s); "
-              f"wrote {paths['model']}")  # fmt: skip
+        print(
+            f"train-rl: {status} at {model.num_timesteps} steps in {seconds / 60:.1f} min "
+            f"({rate:.0f} slot steps/s, {monitor.acted / seconds:.0f} acted samples/s); "
+            f"wrote {paths['model']}"
+        )
         return paths, interrupted
     finally:
         vec_env.close()

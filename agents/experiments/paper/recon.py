@@ -81,7 +81,9 @@ def reconstructed(plan: SuitePlan, descriptions: Mapping[str, str] | None = None
         "below say how this run was built.",
     ]
     if descriptions:
-        lines.append("- policies as built: " + "; ".join(
-            f"{name} = `{text}`" for name, text in descriptions.items()
-        ) + ".")  # fmt: skip
+        lines.append(
+            "- policies as built: "
+            + "; ".join(f"{name} = `{text}`" for name, text in descriptions.items())
+            + "."
+        )
     return [*lines, ""]

@@ -57,8 +57,12 @@ def _fused(kernel, bound, rng, clock, batch, rows, lengths, field, arguments):  
             return rows
 
 
-_abc, _de, _pso, _random = (KERNELS.abc_scored, KERNELS.de_generation, KERNELS.pso_generation,
-                            KERNELS.random_generation)  # fmt: skip
+_abc, _de, _pso, _random = (
+    KERNELS.abc_scored,
+    KERNELS.de_generation,
+    KERNELS.pso_generation,
+    KERNELS.random_generation,
+)
 
 
 @numba.njit(cache=True, fastmath=False)

@@ -66,8 +66,24 @@ class Kernels(NamedTuple):
 
 
 @numba.njit(cache=True, fastmath=False)
-def de_generation(members, costs, trials, picks, uniforms, genes, strategy, crossover, factor,
-                  periodic, lower, upper, width, inverse, clock, trial_costs):  # fmt: skip
+def de_generation(
+    members,
+    costs,
+    trials,
+    picks,
+    uniforms,
+    genes,
+    strategy,
+    crossover,
+    factor,
+    periodic,
+    lower,
+    upper,
+    width,
+    inverse,
+    clock,
+    trial_costs,
+):
     # Greedy one-to-one selection of the trials just scored (a trial as good as its target
     # replaces it); then, before the run's last selection, the next trials: the mutant of
     # STRATEGIES[strategy] where uniform < crossover or at the forced gene, the target's
@@ -91,8 +107,11 @@ def de_generation(members, costs, trials, picks, uniforms, genes, strategy, cros
         for d in range(dim):
             if uniform[i, d] < crossover or d == forced[i]:
                 if strategy == 0:
-                    value = arc(members[r2, d], members[others[i, 2], d], periodic, width,
-                                inverse) * factor + members[r1, d]  # fmt: skip
+                    value = (
+                        arc(members[r2, d], members[others[i, 2], d], periodic, width, inverse)
+                        * factor
+                        + members[r1, d]
+                    )
                 elif strategy == 1:
                     value = arc(members[r1, d], members[r2, d], periodic, width, inverse)
                     value = value * factor + members[best, d]
@@ -134,9 +153,24 @@ def de_distinct(draws, picks):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, fastmath=False)
-def pso_generation(positions, velocities, best_positions, best_costs, draws, cognitive,
-                   social, inertia, clamp, periodic, lower, upper, width, inverse, clock,
-                   costs):  # fmt: skip  # pragma: no cover - compiled
+def pso_generation(
+    positions,
+    velocities,
+    best_positions,
+    best_costs,
+    draws,
+    cognitive,
+    social,
+    inertia,
+    clamp,
+    periodic,
+    lower,
+    upper,
+    width,
+    inverse,
+    clock,
+    costs,
+):  # pragma: no cover - compiled
     # A particle's personal best moves to its position where that is strictly better
     # (costs: the rows of positions the clock asked for); then, before the run's last
     # selection, v = w v + (r1 c1) arc(pbest, x) + (r2 c2) arc(gbest, x), clamped to
@@ -171,8 +205,9 @@ def pso_generation(positions, velocities, best_positions, best_costs, draws, cog
 
 
 @numba.njit(cache=True, fastmath=False)
-def random_generation(batch, best_x, best_cost, periodic, lower, upper, width, inverse, clock,
-                      costs):  # fmt: skip  # pragma: no cover - compiled
+def random_generation(
+    batch, best_x, best_cost, periodic, lower, upper, width, inverse, clock, costs
+):  # pragma: no cover - compiled
     # After DRAWS_DUE (clock[RANDOM_DRAWN]): each draw u of batch[:rows] becomes
     # lower + width * u (rng.uniform(lower, upper)'s value of the same draw) and the rows
     # are asked to be scored. Otherwise the first row of least cost among those scored

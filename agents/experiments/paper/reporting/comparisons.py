@@ -87,8 +87,16 @@ def _test_cells(test: dict[str, Any]) -> list[str]:
     ]
 
 
-_TEST_HEADER = ("n", "wins / ties / losses", "mean (median) difference", "W",
-                "p (one-sided, smaller)", "p (two-sided)", "direction", "verdict")  # fmt: skip
+_TEST_HEADER = (
+    "n",
+    "wins / ties / losses",
+    "mean (median) difference",
+    "W",
+    "p (one-sided, smaller)",
+    "p (two-sided)",
+    "direction",
+    "verdict",
+)
 
 
 def verdicts(summary: Summary, plan: SuitePlan) -> list[str]:
@@ -174,8 +182,10 @@ def e_rms_sections(summary: Summary, plan: SuitePlan) -> list[str]:
 
 def _paper_reference_rms() -> tuple[float, float]:
     """The bounds on the paper's RMS(ATPT_ABC) that both of its quoted pairs imply."""
-    bounds = [measures.reference_rms_bounds(PAPER_ATPT_E_RMS[r], PAPER_AVERAGED_ATPT_RMS[r])
-              for r in RIVALS]  # fmt: skip
+    bounds = [
+        measures.reference_rms_bounds(PAPER_ATPT_E_RMS[r], PAPER_AVERAGED_ATPT_RMS[r])
+        for r in RIVALS
+    ]
     return max(b[0] for b in bounds), min(b[1] for b in bounds)
 
 
@@ -279,18 +289,26 @@ def ablation(summary: Summary, plan: SuitePlan) -> list[str]:
         "[recon]; ours are c_team = 5000, c_obs = 100, and the ablation exchanges them "
         "(planner options c_team / c_obs). Mean [95 % t-interval] over the runs; robots "
         "arrived: mean over the runs at their end.\n",
-        md_row("map", "algorithm", "weights", "success", "robots arrived", "steps", "ATPT",
-               "ATPD"),
+        md_row("map", "algorithm", "weights", "success", "robots arrived", "steps", "ATPT", "ATPD"),
         "|---|---|---|---|---|---|---|---|",
-    ]  # fmt: skip
+    ]
     for map_name, label in plan.swap_labels.items():
         for algorithm in ALGORITHMS:
             for weights, name in (("default", default[algorithm]), ("swapped", swapped[algorithm])):
                 row = summary.row(name, label)
                 arrived = np.mean([r["n_arrived"] for r in summary.results.select(name, label)])
-                lines.append(md_row(map_name, algorithm, weights, f"{row['success_rate']:.0%}",
-                                    f"{arrived:.1f} / {row['n_robots']}", ci_text(row, "steps"),
-                                    ci_text(row, "atpt"), ci_text(row, "atpd")))  # fmt: skip
+                lines.append(
+                    md_row(
+                        map_name,
+                        algorithm,
+                        weights,
+                        f"{row['success_rate']:.0%}",
+                        f"{arrived:.1f} / {row['n_robots']}",
+                        ci_text(row, "steps"),
+                        ci_text(row, "atpt"),
+                        ci_text(row, "atpd"),
+                    )
+                )
     lines += [
         "",
         f"Paired tests over (setting, seed) on {', '.join(labels)}: swapped against default "
@@ -300,8 +318,9 @@ def ablation(summary: Summary, plan: SuitePlan) -> list[str]:
         "|---" * (2 + len(_TEST_HEADER)) + "|",
     ]
     pairs = [(f"{a}: swapped vs default", swapped[a], default[a], "swapped") for a in ALGORITHMS]
-    pairs += [(f"{REFERENCE} vs {r}, swapped", swapped[REFERENCE], swapped[r], REFERENCE)
-              for r in RIVALS]  # fmt: skip
+    pairs += [
+        (f"{REFERENCE} vs {r}, swapped", swapped[REFERENCE], swapped[r], REFERENCE) for r in RIVALS
+    ]
     for metric, (metric_name, _, _) in enumerate(PAIRED_METRICS[:2]):
         for comparison, first, second, name in pairs:
             test = _test(summary, labels, first, second, metric, name)

@@ -105,8 +105,9 @@ def fig7b(summary: Summary, plan: SuitePlan, protocol: str) -> list[Drawn]:
     atpt = {a: summary.values(names[a], labels, "atpt") for a in ALGORITHMS}
     series = {rival: fig7b_series(atpt[rival], atpt[REFERENCE]) for rival in RIVALS}
     drawn = []
-    for index, (stem, name) in enumerate((("average", "(ATPT_X + ATPT_ABC) / 2"),
-                                          ("difference", "ATPT_X - ATPT_ABC"))):  # fmt: skip
+    for index, (stem, name) in enumerate(
+        (("average", "(ATPT_X + ATPT_ABC) / 2"), ("difference", "ATPT_X - ATPT_ABC"))
+    ):
         nan = np.full(len(labels), np.nan)
         figure = plots.metric_figure(
             plan.config.robots,

@@ -85,16 +85,21 @@ def trends(summary: Summary, plan: SuitePlan) -> list[str]:
         "| figure | what | paper's trend | ours |",
         "|---|---|---|---|",
         f"| 4 | {ref} steps to goal vs speed | {p['4']} | steps "
-        + trend_text(results, speeds, steps_of) + " |",
+        + trend_text(results, speeds, steps_of)
+        + " |",
         f"| 5 | {ref} Σ_t UTD(t) / UTD(0) vs robots | {p['5']} | "
-        + trend_text(results, robots, area) + " |",
+        + trend_text(results, robots, area)
+        + " |",
         f"| 5 | {ref} steps to cover {percent} of UTD(0) vs robots | {p['5']} | "
-        + trend_text(results, robots, cover) + " |",
+        + trend_text(results, robots, cover)
+        + " |",
         f"| 6a | {ref} path deviation vs robots | {p['6a']} | "
-        + trend_text(results, [(a, lab, n) for a, lab, n, _ in grid], deviation) + " |",
+        + trend_text(results, [(a, lab, n) for a, lab, n, _ in grid], deviation)
+        + " |",
         f"| 6b | {ref} path deviation vs obstacles | {p['6b']} | "
-        + trend_text(results, [(a, lab, k) for a, lab, _, k in grid], deviation) + " |",
-    ]  # fmt: skip
+        + trend_text(results, [(a, lab, k) for a, lab, _, k in grid], deviation)
+        + " |",
+    ]
     for algorithm in ALGORITHMS:
         points = [(algorithm, lab, n) for n, lab in zip(c.robots, plan.compare_labels, strict=True)]
         lines.append(
@@ -189,10 +194,17 @@ def planning_cost(summary: Summary, plan: SuitePlan) -> list[str]:
         "ABC's onlooker fitness 1/(1+f) of the best source over the worst and over the "
         "median one, the median over a step's onlooker phases (near 1: a nearly uniform "
         "roulette; huge while an infeasible source, f ~ 1e9, remains).\n",
-        md_row("policy", "protocol", "weights", "episodes", "ms per step", *columns,
-               *(f"{c}, {label}" for c in columns)),
+        md_row(
+            "policy",
+            "protocol",
+            "weights",
+            "episodes",
+            "ms per step",
+            *columns,
+            *(f"{c}, {label}" for c in columns),
+        ),
         "|---" * (5 + 2 * len(columns)) + "|",
-    ]  # fmt: skip
+    ]
     for variant in plan.variants:
         records = summary.results.select(variant.name)
         if not records:
