@@ -20,7 +20,8 @@ from typing import Any
 
 from abc_env.envs.observations import OBSERVATION_LAYOUTS
 from abc_env.envs.rewards import RewardWeights
-from abc_env.train.envs.curriculum import Curriculum
+from abc_env.scenarios.files import load_scenario
+from abc_env.train.envs.curriculum import Curriculum, FixedScenario, ScenarioSampler
 
 __all__ = [
     "NOT_CONFIGURATION",
@@ -73,6 +74,9 @@ class TrainConfig:
 
     curriculum: Curriculum = field(default_factory=Curriculum)
     """The random training scenarios: each field of train.curriculum.Curriculum is a flag."""
+    scenario: str = ""
+    """Train every episode on this map (a built-in name or a TOML/JSON file) instead of the
+    curriculum's random maps ('': the curriculum)."""
     lidar_rays: int = 16
     """``lidar_rays`` of the env (fixes the observation layout)."""
     k_nearest: int = 4
@@ -147,6 +151,22 @@ class TrainConfig:
             raise ValueError(
                 f"observation: expected one of {OBSERVATION_LAYOUTS}, got {self.observation!r}"
             )
+        if self.scenario:
+            load_scenario(self.scenario)  # a bad map fails here, naming its file and field
+
+    @property
+    def sampler(self) -> ScenarioSampler:
+        """Where episodes' scenarios come from: the fixed map, or the curriculum."""
+        if self.scenario:
+            return FixedScenario(load_scenario(self.scenario))
+        return self.curriculum
+
+    @property
+    def max_robots(self) -> int:
+        """Robots of the largest training scenario (the VecEnv's slots per world copy)."""
+        if self.scenario:
+            return load_scenario(self.scenario).n_robots
+        return self.curriculum.robots_max
 
     @property
     def env_kwargs(self) -> dict[str, Any]:

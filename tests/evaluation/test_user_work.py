@@ -142,12 +142,17 @@ def test_ctrl_c_keeps_every_finished_run_and_exits_130(tmp_path):
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     log = out / "runs.jsonl"
     deadline = time.monotonic() + 300
-    while (not log.exists() or len(log.read_text().splitlines()) < 3) and (
-        time.monotonic() < deadline
-    ):
-        time.sleep(0.2)
-    process.send_signal(signal.SIGINT)
-    _, error = process.communicate(timeout=120)
+    try:
+        while (not log.exists() or len(log.read_text().splitlines()) < 3) and (
+            time.monotonic() < deadline
+        ):
+            time.sleep(0.2)
+        process.send_signal(signal.SIGINT)
+        _, error = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:  # never leave a run behind
+            process.kill()
+            process.communicate()
     assert process.returncode == 130
     assert "interrupted; every finished run is kept" in error
     assert "Traceback" not in error

@@ -242,3 +242,19 @@ def test_train_rl_refuses_to_replace_a_run_and_says_why_in_one_line(tmp_path, ca
         assert raised.value.code == 1
         error = capsys.readouterr().err.strip()
         assert len(error.splitlines()) == 1 and message in error
+
+
+def test_train_rl_trains_on_a_users_map(tmp_path):
+    """--scenario: every episode on one map (here a file of the user's), in the sidecar."""
+    import json
+
+    from abc_env.scenarios.files import load_scenario
+
+    own = tmp_path / "own.json"
+    own.write_text(json.dumps(load_scenario("paper_o2", n_robots=3).to_dict()))
+    (paths,) = main([*TINY_RUN, "--total-timesteps", "200", "--scenario", str(own),
+                     "--out-dir", str(tmp_path / "run")])  # fmt: skip
+    sidecar = json.loads(paths["sidecar"].read_text())
+    assert sidecar["train_config"]["scenario"] == str(own)
+    with pytest.raises(ValueError, match=r"missing\.toml"):
+        main([*TINY_RUN, "--scenario", str(tmp_path / "missing.toml")])

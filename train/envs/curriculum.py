@@ -33,7 +33,7 @@ class ScenarioSampler(Protocol):
 
 @dataclass(frozen=True)
 class FixedScenario:
-    """Always the same scenario (tests, fine-tuning on one map).
+    """Always the same scenario (``train-rl --scenario``: training on one map).
 
     Attributes:
         scenario: the scenario played in every episode.

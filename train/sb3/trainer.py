@@ -342,9 +342,9 @@ def _train(config: TrainConfig) -> tuple[dict[str, Path], bool]:
     refuse_to_replace(config, out_dir)
 
     vec_env = SlotVecEnv(
-        config.curriculum,
+        config.sampler,
         n_copies=config.n_copies,
-        max_robots=config.curriculum.robots_max,
+        max_robots=config.max_robots,
         n_workers=config.n_workers,
         env_kwargs=config.train_env_kwargs,
         features=EgocentricFeatures(**config.features),
