@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import re
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -176,13 +175,6 @@ class Scenario:
     def bounds(self) -> tuple[float, float, float, float]:
         """(xmin, ymin, xmax, ymax) of the world, world units."""
         return (0.0, 0.0, self.width, self.height)
-
-    @cached_property
-    def obstacle_edges(self) -> np.ndarray:
-        """(E, 2, 2) float64, every obstacle edge as (start, end) points (read-only)."""
-        edges = geometry.polygon_edges(self.obstacles)
-        edges.setflags(write=False)
-        return edges
 
     def with_robots(self, n_robots: int) -> Scenario:
         """Return this scenario keeping only its first ``n_robots`` robots."""

@@ -5,6 +5,7 @@ from observation_oracle import oracle_lidar, oracle_observations
 import abc_env
 from abc_env.envs.observations import ObservationModel
 from abc_env.world import geometry
+from abc_env.world.geometry import polygon_edges
 
 
 def reference_lidar(scenario, directions, positions, lidar_range):
@@ -16,7 +17,7 @@ def reference_lidar(scenario, directions, positions, lidar_range):
         np.array([[w, h], [0, h]]),
         np.array([[0, h], [0, 0]]),
     ]
-    segments = list(scenario.obstacle_edges) + box
+    segments = list(polygon_edges(list(scenario.obstacles))) + box
     out = np.zeros((len(positions), len(directions)))
     for i, p in enumerate(positions):
         for k, d in enumerate(directions):

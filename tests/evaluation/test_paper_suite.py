@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from abc_env import metrics
 from abc_env.agents.experiments.paper import (
     SuiteConfig,
     SuitePlan,
@@ -10,7 +11,7 @@ from abc_env.agents.experiments.paper import (
     wilcoxon_comparison,
 )
 from abc_env.agents.experiments.paper.plan import ALGORITHMS, REFERENCE, RIVALS
-from abc_env.agents.experiments.paper.reporting.stats import e_rms_against, spearman
+from abc_env.agents.experiments.paper.reporting.stats import spearman
 
 SMALL = SuiteConfig(runs=2, speeds=(12.0, 18.0), robots=(2, 3), obstacles=(2, 4),
                     robots_map="paper_o4", final_robots=2, swap_robots=2)  # fmt: skip
@@ -167,3 +168,16 @@ def test_wilcoxon_direction_follows_the_signed_ranks_not_the_mean():
     swapped = wilcoxon_comparison(np.arange(10.0) + 1.0, np.arange(10.0), first="swapped")
     assert swapped["direction"] == "swapped larger"
     assert swapped["verdict"] == "swapped is worse (p < 0.05)"
+
+
+def e_rms_against(
+    series: dict[str, np.ndarray], reference: str, rivals: list[str]
+) -> list[float]:
+    """E_rms of each rival's series against the reference's (:func:`abc_env.metrics.e_rms`).
+
+    Args:
+        series: algorithm -> (m,) float64 values over the swept settings (e.g. ATPT).
+        reference: the algorithm compared against (the paper's ABC).
+        rivals: the algorithms compared, in order.
+    """
+    return [metrics.e_rms(series[rival], series[reference]) for rival in rivals]

@@ -9,12 +9,10 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from abc_env import metrics
 from abc_env.evaluation import EvaluationResults
 
 __all__ = [
     "PATH_RESOLUTION",
-    "e_rms_against",
     "paired_values",
     "spearman",
     "trend_text",
@@ -142,16 +140,3 @@ def wilcoxon_comparison(
     else:
         out["verdict"] = "no significant difference at p < 0.05"
     return out
-
-
-def e_rms_against(
-    series: dict[str, np.ndarray], reference: str, rivals: Sequence[str]
-) -> list[float]:
-    """E_rms of each rival's series against the reference's (:func:`abc_env.metrics.e_rms`).
-
-    Args:
-        series: algorithm -> (m,) float64 values over the swept settings (e.g. ATPT).
-        reference: the algorithm compared against (the paper's ABC).
-        rivals: the algorithms compared, in order.
-    """
-    return [metrics.e_rms(series[rival], series[reference]) for rival in rivals]
