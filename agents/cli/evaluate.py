@@ -40,7 +40,12 @@ from abc_env.agents.cli.arguments import (
     VIZ_HINT,
     build_parser,
 )
-from abc_env.agents.cli.outputs import command_name, model_digests, unreachable_goals
+from abc_env.agents.cli.outputs import (
+    command_name,
+    compile_notice,
+    model_digests,
+    unreachable_goals,
+)
 from abc_env.agents.cli.registry import (
     AgentFactory,
     agent_factory,
@@ -268,6 +273,9 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     print(_headline(factories, scenarios, args), flush=True)
     for warning in unreachable_goals(scenarios):
         print(f"warning: {warning}", flush=True)
+    notice = compile_notice()
+    if notice is not None:
+        print(notice, flush=True)
     with RecordLog(out / "runs.jsonl") as log:
         results = evaluate(
             factories,

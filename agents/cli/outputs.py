@@ -20,7 +20,13 @@ from abc_env.agents.cli.registry import AGENTS, AgentFactory
 from abc_env.metrics import ideal_path_lengths
 from abc_env.scenarios.scenario import Scenario
 
-__all__ = ["command_name", "file_digest", "model_digests", "unreachable_goals"]
+__all__ = [
+    "command_name",
+    "compile_notice",
+    "file_digest",
+    "model_digests",
+    "unreachable_goals",
+]
 
 _NAME_LIMIT = 60
 """Characters of a command's readable name before its hash."""
@@ -100,3 +106,16 @@ def unreachable_goals(scenarios: Sequence[Scenario]) -> list[str]:
                 "its runs are recorded as failed, with null ATPD"
             )
     return lines
+
+
+def compile_notice() -> str | None:
+    """A line to print before the runs when numba has not compiled the planners yet.
+
+    numba caches each compiled kernel beside its module (``__pycache__/*.nbi``); with no
+    cache for the optimizers' steps this is the first run after an install, whose first
+    steps compile (untimed: see :func:`abc_env.evaluation.tasks.warm_up`).
+    """
+    engine = Path(importlib.import_module("abc_env.agents.optimizers.engine").__file__ or "")
+    if any(engine.parent.glob("__pycache__/*.nbi")):
+        return None
+    return "compiling the planners' kernels (once per install, up to a minute)..."

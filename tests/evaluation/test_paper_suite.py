@@ -170,9 +170,7 @@ def test_wilcoxon_direction_follows_the_signed_ranks_not_the_mean():
     assert swapped["verdict"] == "swapped is worse (p < 0.05)"
 
 
-def e_rms_against(
-    series: dict[str, np.ndarray], reference: str, rivals: list[str]
-) -> list[float]:
+def e_rms_against(series: dict[str, np.ndarray], reference: str, rivals: list[str]) -> list[float]:
     """E_rms of each rival's series against the reference's (:func:`abc_env.metrics.e_rms`).
 
     Args:

@@ -209,3 +209,14 @@ def test_a_doorway_names_the_geodesic_metric(tmp_path, capsys):
     assert success == {"abc@budget=300": False, "abc@goal_metric=geodesic,budget=300": True}
     assert "straight-line planners left robots on doorway" in printed
     assert "--goal-metric geodesic" in printed
+
+
+def test_a_first_run_after_an_install_says_it_compiles(tmp_path, monkeypatch):
+    from abc_env.agents.cli.outputs import compile_notice
+    from abc_env.agents.optimizers import engine
+
+    monkeypatch.setattr(engine, "__file__", str(tmp_path / "__init__.py"))
+    assert "compiling the planners' kernels (once per install" in compile_notice()
+    (tmp_path / "__pycache__").mkdir()
+    (tmp_path / "__pycache__" / "kernels.de_generation-68.py311.nbi").write_bytes(b"")
+    assert compile_notice() is None
