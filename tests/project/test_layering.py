@@ -126,7 +126,7 @@ AGENT_PACKAGES = {
     "planning": {"arithmetic", "fields", "objective", "optimizers", "validation"},
     "baselines": {"fields", "objective", "planning", "validation"},
     "rl": set(),
-    "cli": {"experiments", "objective", "optimizers", "rl"},
+    "cli": {"experiments", "objective", "optimizers", "optimizers.engine", "rl"},
     "experiments": {"cli", "objective", "optimizers", "planning", "rl"},
 }
 """Which of ``abc_env.agents``' packages each may import (the README's layout table)."""
