@@ -9,6 +9,10 @@ wheel="${1:-$(.ci/build_wheel.sh | tail -1)}"
 python .ci/wheel_contents.py "$wheel"
 
 work="$(mktemp -d)"
+# numba (a core dependency) caches compiled kernels beside the installed modules, and pip
+# uninstall leaves those files: keep them out of site-packages, so that "abc_env is gone
+# after uninstalling it" checks the distribution, not numba's cache.
+export NUMBA_CACHE_DIR="$work/numba-cache"
 trap 'rm -rf "$work"' EXIT
 # The other distribution: top-level agents/ and train/ (as openai-agents ships `agents`).
 mkdir -p "$work/other/agents" "$work/other/train"
