@@ -271,7 +271,7 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     scenarios = _scenarios(parser, args)
     tags = _tags(args, factories)
     print(_headline(factories, scenarios, args), flush=True)
-    for warning in unreachable_goals(scenarios):
+    for warning in unreachable_goals(scenarios, progress=not args.quiet):
         print(f"warning: {warning}", flush=True)
     notice = compile_notice()
     if notice is not None:

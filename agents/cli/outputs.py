@@ -11,6 +11,7 @@ import hashlib
 import importlib
 import json
 import re
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -93,10 +94,16 @@ def command_name(
     return f"{readable}-{digest}"
 
 
-def unreachable_goals(scenarios: Sequence[Scenario]) -> list[str]:
-    """One line per robot whose goal no collision-free path reaches (its runs will fail)."""
+def unreachable_goals(scenarios: Sequence[Scenario], progress: bool = False) -> list[str]:
+    """One line per robot whose goal no collision-free path reaches (its runs will fail).
+
+    Computes (and caches, for the records) every scenario's ideal path lengths; with
+    ``progress``, a line per scenario on stderr first.
+    """
     lines = []
-    for scenario in scenarios:
+    for index, scenario in enumerate(scenarios):
+        if progress:
+            print(f"ideal paths: {scenario.name} ({index + 1}/{len(scenarios)})", file=sys.stderr)
         ideal = ideal_path_lengths(scenario)
         for robot in np.flatnonzero(~np.isfinite(ideal)):
             goal = ", ".join(f"{v:g}" for v in scenario.goals[robot])
