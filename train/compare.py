@@ -15,7 +15,8 @@ seed in a configuration are refused) each bin shows the mean and a 95% percentil
 bootstrap interval of the mean over the seeds, within the metric's range (no band for a
 single seed or a bin fewer than two seeds reach).
 
-Held-out table. Each run's model plays the held-out protocol of :mod:`train.heldout`
+Held-out table. Each run's model plays the held-out protocol of
+:mod:`abc_env.agents.experiments.heldout`
 (the same maps for every run: ``random_scenario(robots, obstacles, seed)`` for seeds
 ``0 .. count - 1``, which training never sees); the table gives each configuration's
 mean and 95% bootstrap interval across its seeds of the per-run success, contacts per
@@ -59,7 +60,8 @@ CURVE_METRICS = {"success": 3, "contacts": 4, "return": 1}
 """Curve name -> column of ``episodes.csv`` (timesteps, return, length, success, contacts)."""
 
 TABLE_METRICS = ("success", "contacts", "steps", "atpd")
-"""Held-out numbers of the table (keys of :func:`train.heldout.summarize`'s rows)."""
+"""Held-out numbers of the table (keys of :func:`abc_env.agents.experiments.heldout.summarize`'s
+rows)."""
 
 
 @dataclass(frozen=True)

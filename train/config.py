@@ -47,11 +47,11 @@ class TrainConfig:
     """Everything ``train-rl`` needs; each field is a ``--flag`` (underscores as dashes).
 
     The curriculum's fields are flags too (``--robots-max``...), declared once in
-    :class:`train.curriculum.Curriculum`.
+    :class:`abc_env.train.envs.curriculum.Curriculum`.
     """
 
     algo: str = "ppo"
-    """Learning algorithm, a key of ``train.algorithms.ALGORITHMS`` (ppo, sac)."""
+    """Learning algorithm, a key of ``abc_env.train.sb3.algorithms.ALGORITHMS`` (ppo, sac)."""
     total_timesteps: int = 15_000_000
     """Slot steps to train for, idle slots included (SB3's ``num_timesteps``)."""
     seed: int = 0
@@ -73,7 +73,8 @@ class TrainConfig:
     """Threads torch may use (the workers take the other cores)."""
 
     curriculum: Curriculum = field(default_factory=Curriculum)
-    """The random training scenarios: each field of train.curriculum.Curriculum is a flag."""
+    """The random training scenarios: each field of abc_env.train.envs.curriculum.Curriculum is a
+    flag."""
     scenario: str = ""
     """Train every episode on this map (a built-in name or a TOML/JSON file) instead of the
     curriculum's random maps ('': the curriculum)."""

@@ -15,9 +15,9 @@ protocol (``--protocol``), says so in its first line, prints a table, and writes
   agent's trajectories (as the paper's Fig. 10-11), ``autd_<scenario>`` (AUTD against
   steps by agent, Fig. 9), and ``episode_<scenario>_<agent>.gif``, an animation of run 0.
 
-Agents are the rows of :data:`agents.registry.AGENTS`, any ``module:Class`` Policy, or
+Agents are the rows of :data:`abc_env.agents.cli.registry.AGENTS`, any ``module:Class`` Policy, or
 names installed packages register in the ``abc_env.agents`` entry-point group; every
-option of an agent (:func:`agents.registry.agent_options`) can be set with
+option of an agent (:func:`abc_env.agents.cli.registry.agent_options`) can be set with
 ``--set NAME=VALUE``. ``--suite paper`` instead plays the paper's sweeps (Fig. 4-11,
 speed 12, k = 10) and writes ``report.md`` beside the figures; see
 :mod:`abc_env.agents.experiments.paper`.

@@ -4,8 +4,8 @@ Each row is an :class:`AgentSpec`: the class to build (``"module:Class"``), keyw
 arguments it is always built with (``rl-shield`` is ``RLPolicy(shield=True)``), the
 packages it needs and whether the default comparison plays it. The options an agent
 takes are read off the class, never re-typed here: a planner's are the fields of its
-``config_types`` (:class:`~agents.abc.ABCConfig`,
-:class:`~agents.objective_config.ObjectiveConfig`, ...), any other class's are the
+``config_types`` (:class:`~abc_env.agents.optimizers.abc.ABCConfig`,
+:class:`~abc_env.agents.objective.config.ObjectiveConfig`, ...), any other class's are the
 keyword parameters of its ``__init__``; each option's type comes from the annotation
 (:func:`agent_options`), so ``--set c_team=100`` is parsed to a float.
 

@@ -26,7 +26,8 @@ per-scenario aggregates:
 * contacts: contacts begun per episode, all kinds and robots together;
 * ms/step: wall time of one ``act`` call for all robots, milliseconds.
 
-Agents are built by :func:`agents.registry.agent_factory`, exactly as ``evaluate-agents``
+Agents are built by :func:`abc_env.agents.cli.registry.agent_factory`, exactly as
+``evaluate-agents``
 builds them (planners at their default budget of 2,000 evaluations per step).
 
 Example::
@@ -233,7 +234,8 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
         "--agents",
         nargs="+",
         default=["rl", "abc", "greedy"],
-        help="agent names of agents.registry to compare (rl-shield is RLPolicy(shield=True))",
+        help="agent names of abc_env.agents.cli.registry to compare "
+        "(rl-shield is RLPolicy(shield=True))",
     )
     parser.add_argument("--model", default=None, help="RL model .zip (default: shipped)")
     parser.add_argument(

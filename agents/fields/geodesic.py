@@ -103,7 +103,7 @@ class GeodesicField:
             scenario's); field k belongs to ``goals[k]``.
         discs: (K, 2) centres of robot-sized discs that block like obstacles (each the
             :func:`disc_polygon` around it; default none): the robots parked on their
-            goals, for :mod:`agents.deadlock`'s escape fields.
+            goals, for :mod:`abc_env.agents.planning.deadlock`'s escape fields.
 
     Attributes:
         residual_grids: (n, ny, nx) float64, ``F_i(node) - ||node - g_i||`` per goal.

@@ -36,7 +36,7 @@ class ObjectiveConfig:
         eps: floor of d_obs, world units, > 0 (default 1e-3).
         penalty: the infeasibility offset, > 0 (default 1e9) [recon].
         field_spacing: grid step of the geodesic distance field, world units, > 0
-            (default 2; ``"geodesic"`` only, see :mod:`agents.geodesic`).
+            (default 2; ``"geodesic"`` only, see :mod:`abc_env.agents.fields.geodesic`).
 
     Raises:
         ValueError: naming the field and value.

@@ -72,7 +72,7 @@ class HeadingObjective:
 
     * ``G`` is ``||p' - g||`` (``goal_metric="euclidean"``, the paper) or the length of
       the shortest obstacle-free path to the goal (``"geodesic"``, beyond the paper; see
-      :mod:`agents.geodesic`).
+      :mod:`abc_env.agents.fields.geodesic`).
     * ``d_obs(p')`` [recon] is the clearance from the disc's centre to the nearest
       obstacle polygon, wall or parked robot (a disc of radius a), minus a, capped at
       ``obstacle_range`` (a sensing range: beyond it the term is the constant
@@ -88,7 +88,7 @@ class HeadingObjective:
       cost stays finite (never NaN or inf).
 
     The options (weights, goal metric, margin, cap, floor, penalty) are the fields of
-    :class:`~agents.objective_config.ObjectiveConfig`, declared and validated there.
+    :class:`~abc_env.agents.objective.config.ObjectiveConfig`, declared and validated there.
 
     Exactness of the segment test: with p outside every grown obstacle and ``s < 2r``
     the segment touches a grown polygon iff p' is within r of one of its edges or a
@@ -99,7 +99,7 @@ class HeadingObjective:
     Args:
         view: the world snapshot of this step.
         config: the options (default ``ObjectiveConfig()``).
-        geodesic: a precomputed :class:`agents.geodesic.GeodesicField` for the view's
+        geodesic: a precomputed :class:`abc_env.agents.fields.geodesic.GeodesicField` for the view's
             scenario (``"geodesic"`` only; default: the cached one for
             ``view.scenario``, built on first use).
         **overrides: fields of :class:`ObjectiveConfig` replacing those of ``config``

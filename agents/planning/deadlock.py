@@ -2,7 +2,7 @@
 
 The one-step objective (:class:`agents.objective.HeadingObjective`) has local minima that
 the geodesic goal term does not remove, because the distance fields know the obstacles
-only (:mod:`agents.geodesic`):
+only (:mod:`abc_env.agents.fields.geodesic`):
 
 * a narrow passage, e.g. between an obstacle and a robot parked on its goal, that the
   field routes through: the obstacle term ``C_obs / d_obs`` of squeezing through costs
@@ -89,7 +89,7 @@ class EscapeField:
     """A geodesic field whose reads for some robots come from their own fields.
 
     Args:
-        base: the scenario's :class:`~agents.geodesic.GeodesicField`.
+        base: the scenario's :class:`~abc_env.agents.fields.geodesic.GeodesicField`.
         own: robot index -> a one-goal field of that robot's goal.
     """
 
@@ -130,10 +130,10 @@ class _MixedLookup:
 
 
 class LazyGoalField(GeodesicField):
-    """A one-goal :class:`~agents.geodesic.GeodesicField` settled as far as it is read.
+    """A one-goal :class:`~abc_env.agents.fields.geodesic.GeodesicField`, settled as read.
 
     The same grid, blocked nodes and sources as the eager field, and the same Dijkstra
-    (:class:`agents.field_kernel.GoalRun`, numba), run only until the nodes of the cells
+    (:class:`abc_env.agents.fields.dijkstra.GoalRun`, numba), run only until the nodes of the cells
     read so far are settled: an escaping robot reads its own field near its path, and a
     settled node's distance is final, so every read is the read of the eager field
     (tests compare them). ``residual_grids`` completes the run.
@@ -175,7 +175,7 @@ class LazyGoalField(GeodesicField):
 
 
 class _LazyLookup:
-    """The bilinear reads of :class:`agents.geodesic.GeodesicField`'s lookups, lazily."""
+    """The bilinear reads of a :class:`~abc_env.agents.fields.geodesic.GeodesicField`, lazily."""
 
     def __init__(self, field: LazyGoalField, origins: np.ndarray) -> None:
         self._run, self._frame = field.run, field.frame(origins)
@@ -189,7 +189,7 @@ def parked_field(scenario: Scenario, robot: int, parked: np.ndarray, spacing: fl
     """The distance field of ``robot``'s goal with the ``parked`` (m, 2) robots as obstacles.
 
     One goal's field on the scenario's grid, the parked robots blocking as robot-sized
-    16-gons (:func:`agents.geodesic.disc_polygon`), each polygon tested on its own
+    16-gons (:func:`abc_env.agents.fields.geodesic.disc_polygon`), each polygon tested on its own
     window of the grid. With numba it is a :class:`LazyGoalField`, settled as far as
     it is read; without, the whole field.
     """

@@ -12,7 +12,7 @@ Every option is declared once, as a field of a frozen config: the optimizer's
 (:class:`~abc_env.agents.optimizers.abc.ABCConfig`,
 :class:`~abc_env.agents.optimizers.de.DEConfig`, :class:`~abc_env.agents.optimizers.pso.PSOConfig`,
 :class:`~abc_env.agents.optimizers.random_search.RandomSearchConfig`), the objective's
-(:class:`~agents.objective_config.ObjectiveConfig`) and the warm start's
+(:class:`~abc_env.agents.objective.config.ObjectiveConfig`) and the warm start's
 (:class:`PlannerConfig`). A planner takes those configs, or any of their fields as
 keyword arguments (``ABCPlanner(budget=500, c_team=100)``), and passes them through.
 """

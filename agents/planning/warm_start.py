@@ -1,6 +1,7 @@
 """Prioritized choice of headings: robots pick one after another, avoiding those before.
 
-Shared by :class:`agents.greedy.GreedyPolicy` (pick the smallest turn away from the goal
+Shared by :class:`abc_env.agents.baselines.greedy.GreedyPolicy` (pick the smallest turn away from
+the goal
 direction) and the planners' warm start (pick the cheapest heading on one's own). The
 feasibility test is the objective's own: a robot's move must be statically feasible
 (:meth:`HeadingObjective.static_violation`) and keep ``2a + margin`` from the moves of

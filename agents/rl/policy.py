@@ -12,7 +12,7 @@ so ``a = 0`` drives straight at the goal. Absolute headings are hard for an MLP:
 from a goal direction to an angle in (-pi, pi] has to jump somewhere, and robots whose
 goal lies near that jump are steered wrongly. The goal-relative offset is continuous
 wherever an avoidance manoeuvre is (left or right of an obstacle), and its zero is the
-greedy move, which also lands the last step exactly on the goal. ``train.vec_env``
+greedy move, which also lands the last step exactly on the goal. ``abc_env.train.envs.vec_env``
 applies the same two transforms during training.
 
 A model is a stable-baselines3 ``.zip`` plus a JSON sidecar of the same stem holding the
@@ -222,7 +222,8 @@ class RLPolicy:
         shield: pass the policy's headings through a robot-robot collision test: robot
             by robot, the smallest turn away from the policy's heading whose whole step
             keeps ``2a + shield_margin`` from parked robots and from the moves of the
-            robots decided before it (the test of :mod:`agents.prioritized`, without the
+            robots decided before it (the test of :mod:`abc_env.agents.planning.warm_start`,
+            without the
             obstacles). Off by default: the plain policy is decentralized (each robot
             sees only its own observation); the shield reads the WorldView.
         shield_turns: headings the shield tries per robot, ``2 pi / shield_turns`` apart.
@@ -322,7 +323,7 @@ class RLPolicy:
 
         Robots decide in the order given; robot i's move must keep ``2a + margin`` from
         every parked robot and from the moves already decided this step, over the whole
-        step (closest approach of the relative motion, as ``agents.prioritized``).
+        step (closest approach of the relative motion, as ``abc_env.agents.planning.warm_start``).
         Obstacles are left to the policy, which rarely touches them.
         """
         index = {name: i for i, name in enumerate(view.agents)}

@@ -25,7 +25,7 @@ __all__ = ["TRAINING_SEED_OFFSET", "Curriculum", "FixedScenario", "ScenarioSampl
 
 
 class ScenarioSampler(Protocol):
-    """What :class:`train.vec_env.SlotVecEnv` asks of a sampler."""
+    """What :class:`abc_env.train.envs.vec_env.SlotVecEnv` asks of a sampler."""
 
     def __call__(self, rng: np.random.Generator, progress: float) -> Scenario:
         """Draw the next episode's scenario at training progress in [0, 1]."""

@@ -81,7 +81,7 @@ class SlotVecEnv(VecEnv):
 
     Args:
         sampler: ``sampler(rng, progress) -> Scenario`` drawing each episode's scenario
-            (:mod:`train.curriculum`); must be picklable when ``n_workers > 0``.
+            (:mod:`abc_env.train.envs.curriculum`); must be picklable when ``n_workers > 0``.
         n_copies: worlds stepped side by side.
         max_robots: slots per world; every drawn scenario must have at most this many.
         n_workers: subprocesses the copies are spread over; 0 steps them in this process.

@@ -2,17 +2,19 @@
 
 Each entry says how to build a fresh stable-baselines3 model from a
 :class:`train.config.TrainConfig`, which class loads a saved one, and how its learning is
-kept off the idle slots of :class:`train.vec_env.SlotVecEnv`:
+kept off the idle slots of :class:`abc_env.train.envs.vec_env.SlotVecEnv`:
 
-* ``ppo`` (on-policy): :func:`train.masking.install_masking` swaps in a rollout buffer whose
+* ``ppo`` (on-policy): :func:`abc_env.train.sb3.masking.install_masking` swaps in a rollout buffer
+whose
   minibatches skip idle entries, and returns the callback that marks them;
 * ``sac`` (off-policy): the model is built with
-  :class:`train.masking.MaskedReplayBuffer`, which never stores an idle slot's
+  :class:`abc_env.train.sb3.masking.MaskedReplayBuffer`, which never stores an idle slot's
   transition, so no callback is needed.
 
 Checkpoints hold the model and the VecNormalize state, not SAC's replay buffer: a resumed
 SAC run starts from an empty buffer (and, being past ``learning_starts``, updates at once).
-Both normalize observations with :class:`train.masking.MaskedVecNormalize` (statistics from
+Both normalize observations with :class:`abc_env.train.sb3.masking.MaskedVecNormalize` (statistics
+from
 live slots only). Another algorithm is one more :class:`Algorithm` in :data:`ALGORITHMS`
 (its actor must be an MLP that :class:`agents.rl.NumpyActor` can copy for ``RLPolicy``).
 """
@@ -105,7 +107,7 @@ def _build_sac(config: Any, env: VecEnv, tensorboard_log: str | None) -> SAC:
 
 
 def _no_callback(model: BaseAlgorithm, seed: int | None) -> None:
-    """The replay buffer masks by itself (see :class:`train.masking.MaskedReplayBuffer`)."""
+    """The buffer masks itself (:class:`~abc_env.train.sb3.masking.MaskedReplayBuffer`)."""
 
 
 ALGORITHMS: dict[str, Algorithm] = {

@@ -1,4 +1,4 @@
-"""Keep the idle slots of :class:`train.vec_env.SlotVecEnv` out of PPO's and SAC's learning.
+"""Keep the idle slots of a :class:`~abc_env.train.envs.vec_env.SlotVecEnv` out of learning.
 
 SB3's on-policy loop stores every slot at every step. Three small pieces drop the idle
 ones (``infos[i]["slot_acted"] == False``) without touching SB3's loop:

@@ -1,10 +1,11 @@
 r"""``train-rl``: one policy shared by every robot (PPO or SAC), on a curriculum of random maps.
 
-``--algo ppo|sac`` picks the algorithm (:mod:`train.algorithms`), ``--seeds 0 1 2`` trains
+``--algo ppo|sac`` picks the algorithm (:mod:`abc_env.train.sb3.algorithms`), ``--seeds 0 1 2``
+trains
 one run per seed (each in ``<out-dir>/seed_<s>``; settings in :mod:`train.config`), and
 ``train-rl compare RUN_DIR...`` compares finished runs (:mod:`train.compare`).
-Every robot of every world copy is one slot of a :class:`train.vec_env.SlotVecEnv`; the
-slots that have no moving robot are masked out of learning (:mod:`train.masking`).
+Every robot of every world copy is one slot of a :class:`abc_env.train.envs.vec_env.SlotVecEnv`; the
+slots that have no moving robot are masked out of learning (:mod:`abc_env.train.sb3.masking`).
 Observations are the goal-frame features of :class:`agents.rl.EgocentricFeatures`,
 normalized by a running mean and variance (VecNormalize, saved with the model); actions
 are goal-relative heading offsets in [-1, 1]; rewards are normalized by the running
