@@ -1,0 +1,71 @@
+"""The crowd scenes (antipodal circles, group swaps past blocks): every agent's table.
+
+Run: ``python benchmarks/bench_crowds.py [--circles 16 64] [--groups 2 5] [--runs 1]``.
+For each scene and size every agent plays ``--runs`` seeds through the evaluator; printed
+per agent: share of robots home, robot contacts begun per episode (all kinds), the
+closest pair's gap (centre distance minus two radii, world units; negative is an
+overlap), steps until every robot arrived (the episode's length if not all did) and
+planning ms per step. Agents: greedy, ABC with the geodesic goal term, and ORCA (RVO2)
+when ``pyrvo`` is installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+
+import numpy as np
+
+from abc_env.agents.cli.registry import agent_factory
+from abc_env.evaluation import evaluate
+from abc_env.scenarios.crowds import antipodal_circle, group_swap
+
+
+def agents() -> dict:
+    """The agents compared, by label."""
+    chosen = {
+        "greedy": agent_factory("greedy"),
+        "abc geodesic": agent_factory("abc", goal_metric="geodesic"),
+    }
+    if importlib.util.find_spec("pyrvo") is not None:
+        chosen["orca"] = agent_factory("orca")
+    return chosen
+
+
+def table(scenario, runs: int, workers: int) -> list[str]:
+    """One printed line per agent on ``scenario``."""
+    results = evaluate(agents(), {scenario.name: scenario}, runs=runs, seed=0, workers=workers)
+    lines = []
+    for agent in results.policies:
+        records = results.select(agent, scenario.name)
+        home = np.mean([r["n_arrived"] / r["n_robots"] for r in records])
+        contacts = np.mean(
+            [r["contacts_robot"] + r["contacts_obstacle"] + r["contacts_wall"] for r in records]
+        )
+        gaps = [r["min_clearance_robot"] for r in records if r["min_clearance_robot"] is not None]
+        steps = np.mean([r["steps"] or r["episode_steps"] for r in records])
+        ms = np.mean([r["plan_ms_mean"] for r in records])
+        gap = f"{min(gaps):.2f}" if gaps else "-"
+        lines.append(
+            f"{scenario.name:<12} {agent:<13} home {100 * home:5.1f}%  contacts {contacts:7.1f}  "
+            f"closest pair gap {gap:>6}  steps {steps:6.1f}  {ms:6.1f} ms/step"
+        )
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--circles", type=int, nargs="*", default=[16, 64], help="robots")
+    parser.add_argument("--groups", type=int, nargs="*", default=[2, 5], help="group sides")
+    parser.add_argument("--runs", type=int, default=1, help="seeds per agent and scene")
+    parser.add_argument("--workers", type=int, default=2)
+    options = parser.parse_args()
+    scenes = [antipodal_circle(n) for n in options.circles]
+    scenes += [group_swap(g) for g in options.groups]
+    for scenario in scenes:
+        for line in table(scenario, options.runs, options.workers):
+            print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main()
