@@ -72,9 +72,12 @@ def scenario_generator(
 ) -> ScenarioGenerator | None:
     """The generator ``name`` stands for, or None when it is a map (name, path, Scenario).
 
+    The generator's own checks (its options, a world too small) run when a map is
+    drawn: the env draws map 0 at construction, so bad options fail there.
+
     Raises:
-        ValueError: for a generator without ``n_robots``, a bad count, options given
-            for a map, or the generator's own refusal of its first map.
+        ValueError: for a generator without ``n_robots``, a bad count, or options given
+            for a map.
     """
     if not (isinstance(name, str) and name in PROCEDURAL):
         if n_obstacles is not None or options:
@@ -91,8 +94,6 @@ def scenario_generator(
                 f"{field}: scenario={name!r} needs an integer >= {least}, got {value!r}"
             )
     assert n_robots is not None  # checked above
-    generator = ScenarioGenerator(
+    return ScenarioGenerator(
         name, int(n_robots), int(n_obstacles or 0), tuple(sorted((options or {}).items()))
     )
-    generator.draw(0)  # bad options fail here, at construction, not at the first reset
-    return generator

@@ -203,9 +203,8 @@ class PhysicsWorld:
             self._drivers.append(driver)
             self._parts.append((body, circle, driver, joint))
         self._new_contacts = np.zeros((n, len(CONTACT_KINDS)), dtype=np.int64)
-        # Contacts open now, per robot: begin adds one, separate removes one. (A
+        # Contacts open now, per robot and kind: begin adds one, separate removes one. (A
         # pre_solve callback would say the same but runs every substep per contact.)
-        self._open_contacts = np.zeros(n, dtype=np.int64)
         self._open_by_kind = np.zeros((n, len(CONTACT_KINDS)), dtype=np.int64)
         self._edges = geometry.polygon_edges(list(scenario.obstacles))
         for other in (_ROBOT, _PARKED, _OBSTACLE, _WALL):
@@ -213,6 +212,11 @@ class PhysicsWorld:
         self.positions = np.array(scenario.starts, dtype=np.float64)
         self.arrived = np.zeros(n, dtype=bool)
         self._index_rows()
+
+    @property
+    def _open_contacts(self) -> np.ndarray:
+        """(n,) int64 contacts open now per robot, all kinds together."""
+        return self._open_by_kind.sum(axis=1)
 
     def _index_rows(self) -> None:
         """Find each moving robot's and drive's row in pymunk's body order.
@@ -252,21 +256,17 @@ class PhysicsWorld:
         column = _KIND_COLUMN[second.collision_type]
         robot = self._robot_of[first]
         self._new_contacts[robot, column] += 1
-        self._open_contacts[robot] += 1
         self._open_by_kind[robot, column] += 1
         if second.collision_type == _ROBOT:
             other = self._robot_of[second]
             self._new_contacts[other, column] += 1
-            self._open_contacts[other] += 1
             self._open_by_kind[other, column] += 1
 
     def _on_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         first, second = arbiter.shapes
         column = _KIND_COLUMN[second.collision_type]
-        self._open_contacts[self._robot_of[first]] -= 1
         self._open_by_kind[self._robot_of[first], column] -= 1
         if second.collision_type == _ROBOT:
-            self._open_contacts[self._robot_of[second]] -= 1
             self._open_by_kind[self._robot_of[second], column] -= 1
 
     def step(
@@ -301,7 +301,7 @@ class PhysicsWorld:
         velocity[:, 0] = speeds * np.cos(theta)
         velocity[:, 1] = speeds * np.sin(theta)
         self._new_contacts[:] = 0
-        touching_before = self._open_contacts > 0
+        touching_before = self._open_by_kind.any(axis=1)
         # Robot and drive get the same velocity; drives of parked robots are gone.
         self._velocity_rows[self._moving_rows] = np.concatenate((velocity, velocity))
         self._set_velocities()
@@ -310,7 +310,7 @@ class PhysicsWorld:
             self._space.step(substep)
         self._settle(substep)
         self._read_positions()
-        touching = touching_before | (self._open_contacts > 0) | self._new_contacts.any(axis=1)
+        touching = touching_before | self._open_by_kind.any(axis=1) | self._new_contacts.any(axis=1)
         return self._new_contacts.copy(), touching
 
     def _settle(self, substep: float) -> None:
@@ -326,12 +326,12 @@ class PhysicsWorld:
         """
         self._velocity_rows.fill(0.0)
         tolerance = self.overlap_tolerance
-        released = tolerance is not None and bool(self._open_contacts.any())
+        released = tolerance is not None and bool(self._open_by_kind.any())
         joints = [self._parts[i][3] for i in self._moving] if released else []
         for joint in joints:
             joint.max_force = 0.0
         for settle in range(self.settling_substeps):
-            if settle and not self._open_contacts.any():
+            if settle and not self._open_by_kind.any():
                 break
             if settle > 1 and tolerance is not None and released:
                 self._read_positions()

@@ -66,8 +66,7 @@ class GreedyPolicy:
         if objective.dim == 0:
             self.last_headings = np.zeros(0, dtype=np.float32)
             return {}
-        to_goal = objective.goals - objective.starts
-        direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+        direct = objective.goal_directions()
         candidates = direct[None, :] + self._offsets[:, None]  # (turns, D), smallest first
         candidates = geometry.wrap_angle(candidates)
         preference = np.broadcast_to(

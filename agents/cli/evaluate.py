@@ -53,7 +53,7 @@ from abc_env.agents.cli.registry import (
     default_selection,
     parse_option,
 )
-from abc_env.agents.cli.specs import agent_from_spec, cwd_on_import_path, split_specs
+from abc_env.agents.cli.specs import agent_from_spec, base_name, cwd_on_import_path, split_specs
 from abc_env.agents.optimizers.base import EQUAL_EVALUATIONS
 from abc_env.evaluation import RecordLog, evaluate, write_csv
 from abc_env.evaluation.outputs import format_table, write_figures
@@ -73,12 +73,6 @@ def _selected(args: argparse.Namespace) -> tuple[list[str], list[str]]:
     return list(defaults), notes
 
 
-def _base_name(spec: str) -> str:
-    """The agent name of a spec, lower case for built-in names."""
-    name = spec.partition("@")[0].strip()
-    return name if ":" in name else name.lower()
-
-
 def _set_options(
     parser: argparse.ArgumentParser, args: argparse.Namespace, specs: Sequence[str]
 ) -> dict[str, dict[str, Any]]:
@@ -87,7 +81,7 @@ def _set_options(
     Exits through ``parser.error`` for malformed text, a value of the wrong type, or an
     option that none of the selected agents has.
     """
-    offered = {spec: agent_options(_base_name(spec)) for spec in specs}
+    offered = {spec: agent_options(base_name(spec)) for spec in specs}
     requested: list[tuple[str, str]] = []
     for item in args.options:
         key, equals, text = item.partition("=")
@@ -138,7 +132,7 @@ def _agents(
     set_options = _set_options(parser, args, specs)
     factories: dict[str, AgentFactory] = {}
     for spec in specs:
-        offered = agent_options(_base_name(spec))
+        offered = agent_options(base_name(spec))
         given = {
             k: v for k, v in {**_legacy_options(args), **set_options[spec]}.items() if k in offered
         }

@@ -17,7 +17,7 @@ from typing import Any
 
 from abc_env.agents.cli.registry import AgentFactory, agent_factory, agent_options, parse_option
 
-__all__ = ["agent_from_spec", "cwd_on_import_path", "spec_options", "split_specs"]
+__all__ = ["agent_from_spec", "base_name", "cwd_on_import_path", "spec_options", "split_specs"]
 
 
 def split_specs(items: Iterable[str]) -> list[str]:
@@ -47,9 +47,21 @@ def spec_options(spec: str) -> tuple[str, dict[str, Any]]:
         ValueError: naming the spec for a malformed item or an option the agent does not
             take (with the options it takes), or a value of the wrong type.
     """
+    name, _, options = _parsed(spec)
+    return name, options
+
+
+def base_name(spec: str) -> str:
+    """The agent name of a spec: a built-in name lower case, ``module:Class`` as given."""
+    name = spec.partition("@")[0].strip()
+    return name if ":" in name else name.lower()
+
+
+def _parsed(spec: str) -> tuple[str, dict[str, tuple[Any, Any]], dict[str, Any]]:
+    """``(name, the agent's options (type, default), the spec's options parsed)``."""
     name, _, option_text = spec.partition("@")
     name = name.strip()
-    hints = agent_options(name.lower() if ":" not in name else name)
+    hints = agent_options(base_name(spec))
     options: dict[str, Any] = {}
     for item in filter(None, (i.strip() for i in option_text.split(","))):
         key, equals, value = item.partition("=")
@@ -61,7 +73,7 @@ def spec_options(spec: str) -> tuple[str, dict[str, Any]]:
                 f"(options: {offered}), got {item!r}"
             )
         options[key] = parse_option(key, value, hints[key][0])
-    return name, options
+    return name, hints, options
 
 
 def agent_from_spec(spec: str, defaults: Mapping[str, Any] | None = None) -> AgentFactory:
@@ -75,8 +87,7 @@ def agent_from_spec(spec: str, defaults: Mapping[str, Any] | None = None) -> Age
     Raises:
         ValueError: from :func:`spec_options` or :func:`agent_factory`.
     """
-    name, options = spec_options(spec)
-    offered = agent_options(name.lower() if ":" not in name else name)
+    name, offered, options = _parsed(spec)
     merged = {k: v for k, v in (defaults or {}).items() if k in offered}
     merged.update(options)
     return agent_factory(name, **merged)

@@ -217,6 +217,11 @@ class HeadingObjective:
             raise ValueError(f"thetas: expected shape (P, {self.dim}), got {thetas.shape}")
         return thetas
 
+    def goal_directions(self) -> np.ndarray:
+        """(D,) float64 each moving robot's heading straight at its goal, radians."""
+        to_goal = self.goals - self.starts
+        return np.arctan2(to_goal[:, 1], to_goal[:, 0])
+
     def displacements(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(P, D) x and y moves ``s_i (cos theta_i, sin theta_i)``, world units."""
         return EVALUATE.displacements(self._checked(thetas), self.step_lengths)

@@ -43,12 +43,13 @@ class PlannerConfig:
             (:mod:`~abc_env.agents.planning.decomposition`, beyond the paper [recon]), one of
             :data:`DECOMPOSE`: ``"auto"`` (default: with ``goal_metric="geodesic"``
             only, so the paper's planner is unchanged), ``"on"`` or ``"off"``.
-        take_goals: a robot that can reach its goal this step without adding to the
-            plan's constraint violation heads straight at it (default True [recon]:
+        take_goals: a robot that can reach its goal this step, where the plan stays
+            feasible with it, heads straight at it (default True [recon]:
             the paper's objective can hold a robot a few units off its goal, where the
             obstacle term against a parked neighbour outweighs the distance left;
             :mod:`~abc_env.agents.planning.goal_take`). False: the paper's objective
-            alone.
+            alone (decomposition, beyond the paper, applies the rule to each group
+            either way, as it always has).
 
     Raises:
         ValueError: naming the field and value.

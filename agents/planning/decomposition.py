@@ -42,6 +42,7 @@ from scipy.sparse.csgraph import connected_components
 
 from abc_env.agents.objective.heading import HeadingObjective
 from abc_env.agents.optimizers.base import headings_box
+from abc_env.agents.planning.goal_take import feasible, take_reachable_goals
 from abc_env.agents.planning.warm_start import warm_rows
 from abc_env.world.view import WorldView
 
@@ -174,8 +175,7 @@ class GroupSearch:
 
 def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tuple[np.ndarray, int]:
     """(m,) each robot's best heading on its own: a scan, then a finer scan near the best."""
-    to_goal = objective.goals - objective.starts
-    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    direct = objective.goal_directions()
     offsets = 2.0 * np.pi * np.arange(scan) / scan
     headings = np.concatenate([direct[None, :] + offsets[:, None], previous[None, :]])
     costs = objective.robot_costs(headings)
@@ -185,32 +185,6 @@ def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tupl
     refined = np.concatenate([best[None, :], best[None, :] + near[:, None]])
     costs = objective.robot_costs(refined)
     return refined[np.argmin(costs, axis=0), np.arange(objective.dim)], len(headings) + fine
-
-
-def _arrive(objective: HeadingObjective, headings: np.ndarray) -> np.ndarray:
-    """``headings`` with every robot that can land on its goal this step sent there.
-
-    [recon] The obstacle term can make hovering a few units off the goal cheaper than
-    landing beside a parked neighbour (a local minimum that leaves a robot short for
-    the rest of the episode); a robot whose step reaches its goal takes the goal
-    direction whenever that keeps its group's headings feasible.
-    """
-    to_goal = objective.goals - objective.starts
-    remaining = np.hypot(to_goal[:, 0], to_goal[:, 1])
-    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
-    headings = headings.copy()
-    for k in np.flatnonzero(objective.step_lengths >= remaining).tolist():
-        trial = headings.copy()
-        trial[k] = direct[k]
-        if objective.terms(trial[None, :].astype(np.float32).astype(np.float64)).violation[0] <= 0:
-            headings = trial
-    return headings
-
-
-def _feasible(objective: HeadingObjective, headings: np.ndarray) -> bool:
-    """Whether ``headings`` ((m,), as sent: rounded to float32) violate no constraint."""
-    sent = headings[None, :].astype(np.float32).astype(np.float64)
-    return bool(objective.terms(sent).violation[0] <= 0)
 
 
 def _optimize_group(
@@ -242,7 +216,7 @@ def _optimize_group(
         used += result.evaluations
         if best_x is None or result.cost < best_cost:
             best_x, best_cost = result.x, result.cost
-        if _feasible(sub, best_x):
+        if feasible(sub, best_x):
             break
         initial = np.concatenate([best_x[None, :], initial])
     assert best_x is not None  # the loop runs at least once
@@ -289,7 +263,7 @@ def decomposed_headings(
         if batch.size:
             sub = _sub_objective(objective, batch, field, scale)
             alone, used = _alone(sub, scan, previous[batch])
-            headings[batch] = _arrive(sub, alone)
+            headings[batch] = take_reachable_goals(sub, alone)
             evaluations += used
     optimizer = search.optimizer
     floor = optimizer.size + scan + 2 * optimizer.size  # a population, the scan, one cycle
@@ -300,7 +274,7 @@ def decomposed_headings(
         initial = warm_rows(sub, scan, previous[group])
         budget = min(search.budget, max(floor, robot_budget * len(group))) - scan
         x, used = _optimize_group(search, sub, rng, initial, budget)
-        headings[group] = _arrive(sub, x)
+        headings[group] = take_reachable_goals(sub, x)
         evaluations += used + scan
     cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])
     return DecomposedStep(headings=headings, evaluations=evaluations, cost=cost, groups=groups)

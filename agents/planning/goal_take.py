@@ -5,10 +5,11 @@ teammates closer than two radii and for nearness to obstacles, parked robots inc
 A few units from a goal beside a parked robot, the obstacle term ``C_obs / clearance``
 can outweigh the distance left, and the optimizer keeps the robot hovering off its goal
 for ever (two robots with goals 16 units apart never finish, where greedy takes 17
-steps). The rule, applied after the optimizer's run: each robot whose goal is within
-its step, taken in index order, heads straight at it when that adds nothing to the
-plan's constraint violation (swept robot-robot separation, obstacles, walls, parked
-robots); otherwise it keeps the optimizer's heading. ``take_goals=False``
+steps). The rule, applied to the optimizer's headings: each robot whose goal is within
+its step, taken in index order, heads straight at it when the plan stays feasible
+(swept robot-robot separation, obstacles, walls, parked robots); otherwise it keeps the
+optimizer's heading. The planners apply it to every step's plan (decomposition to each
+group's); ``take_goals=False``
 (:class:`~abc_env.agents.planning.config.PlannerConfig`) is the paper's objective alone.
 """
 
@@ -18,18 +19,13 @@ import numpy as np
 
 from abc_env.agents.objective.heading import HeadingObjective
 
-__all__ = ["goal_directions", "take_reachable_goals"]
+__all__ = ["feasible", "take_reachable_goals"]
 
 
-def goal_directions(objective: HeadingObjective) -> np.ndarray:
-    """(D,) each moving robot's heading straight at its goal, radians."""
-    to_goal = objective.goals - objective.starts
-    return np.arctan2(to_goal[:, 1], to_goal[:, 0])
-
-
-def _violation(objective: HeadingObjective, plan: np.ndarray) -> float:
-    """The plan's total constraint violation, world units, as the env will apply it."""
-    return float(objective.terms(plan.astype(np.float64)[None]).violation[0])
+def feasible(objective: HeadingObjective, headings: np.ndarray) -> bool:
+    """Whether ``headings`` ((D,), as sent: rounded to float32) violate no constraint."""
+    sent = headings[None, :].astype(np.float32).astype(np.float64)
+    return bool(objective.terms(sent).violation[0] <= 0)
 
 
 def take_reachable_goals(objective: HeadingObjective, headings: np.ndarray) -> np.ndarray:
@@ -37,27 +33,19 @@ def take_reachable_goals(objective: HeadingObjective, headings: np.ndarray) -> n
 
     Args:
         objective: this step's objective (its robots, goals and step lengths).
-        headings: (D,) float32 headings the optimizer chose, radians.
+        headings: (D,) headings the optimizer chose, radians.
 
     Returns:
-        (D,) float32 headings: robot i's replaced by its goal direction where its goal
-        is within its step and the replacement does not raise the plan's violation.
+        (D,) headings of ``headings``' dtype: robot i's replaced by its goal direction
+        where its goal is within its step and the plan with it stays feasible.
     """
-    distance = np.hypot(*(objective.goals - objective.starts).T)
-    reachable = np.flatnonzero(distance <= objective.step_lengths)
-    if not len(reachable):
-        return headings
-    direct = goal_directions(objective).astype(np.float32)
-    plan = np.array(headings, dtype=np.float32)
-    violation = None
-    for robot in reachable:
-        if plan[robot] == direct[robot]:
-            continue
-        if violation is None:
-            violation = _violation(objective, plan)
-        trial = plan.copy()
+    to_goal = objective.goals - objective.starts
+    reachable = np.flatnonzero(objective.step_lengths >= np.hypot(to_goal[:, 0], to_goal[:, 1]))
+    direct = objective.goal_directions()
+    headings = headings.copy()
+    for robot in reachable.tolist():
+        trial = headings.copy()
         trial[robot] = direct[robot]
-        trial_violation = _violation(objective, trial)
-        if trial_violation <= violation:
-            plan, violation = trial, trial_violation
-    return plan
+        if feasible(objective, trial):
+            headings = trial
+    return headings

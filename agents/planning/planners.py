@@ -45,7 +45,7 @@ from abc_env.agents.optimizers.random_search import RandomSearch
 from abc_env.agents.planning.config import PlannerConfig
 from abc_env.agents.planning.deadlock import DeadlockConfig, DeadlockMonitor
 from abc_env.agents.planning.decomposition import GroupSearch, decomposed_headings
-from abc_env.agents.planning.goal_take import goal_directions, take_reachable_goals
+from abc_env.agents.planning.goal_take import take_reachable_goals
 from abc_env.agents.planning.warm_start import warm_rows
 from abc_env.scenarios.scenario import Scenario
 from abc_env.world.geometry import norms
@@ -232,7 +232,7 @@ class SwarmPlanner:
 
     def _initial(self, objective: HeadingObjective) -> tuple[np.ndarray, int]:
         """(4, D) warm-start rows and the evaluations the scan used."""
-        previous = self._previous_headings(objective, goal_directions(objective))
+        previous = self._previous_headings(objective, objective.goal_directions())
         return warm_rows(objective, self.scan, previous), self.scan
 
     def _previous_headings(
@@ -240,7 +240,7 @@ class SwarmPlanner:
     ) -> np.ndarray:
         """(D,) last step's headings (the goal direction ``direct`` for robots without one)."""
         if direct is None:
-            direct = goal_directions(objective)
+            direct = objective.goal_directions()
         previous = self._previous
         return np.array(
             [
@@ -316,7 +316,7 @@ class SwarmPlanner:
             self.last_stats = dict.fromkeys(STEP_STATS)
         else:
             headings = self._optimized(objective)
-        if self.planner_config.take_goals:
+        if self.planner_config.take_goals and not self.decompose:  # groups apply it
             headings = take_reachable_goals(objective, headings)
         self.last_headings = headings
         landed = objective.next_positions(headings.astype(np.float64)[None])[0]  # (D, 2)

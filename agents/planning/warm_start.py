@@ -35,8 +35,7 @@ def warm_rows(objective: HeadingObjective, scan: int, previous: np.ndarray) -> n
     chooses among the same headings robot by robot (:func:`prioritized_headings`); row 3
     is ``previous``, (D,) last step's headings, radians.
     """
-    to_goal = objective.goals - objective.starts
-    direct = np.arctan2(to_goal[:, 1], to_goal[:, 0])
+    direct = objective.goal_directions()
     offsets = 2.0 * np.pi * np.arange(scan) / scan
     headings = direct[None, :] + offsets[:, None]
     own, static = objective.robot_costs_and_violation(headings)
