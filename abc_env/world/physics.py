@@ -301,7 +301,7 @@ class PhysicsWorld:
         velocity[:, 0] = speeds * np.cos(theta)
         velocity[:, 1] = speeds * np.sin(theta)
         self._new_contacts[:] = 0
-        touching_before = self._open_by_kind.any(axis=1)
+        touching_before = self._open_contacts > 0
         # Robot and drive get the same velocity; drives of parked robots are gone.
         self._velocity_rows[self._moving_rows] = np.concatenate((velocity, velocity))
         self._set_velocities()
@@ -310,7 +310,7 @@ class PhysicsWorld:
             self._space.step(substep)
         self._settle(substep)
         self._read_positions()
-        touching = touching_before | self._open_by_kind.any(axis=1) | self._new_contacts.any(axis=1)
+        touching = touching_before | (self._open_contacts > 0) | self._new_contacts.any(axis=1)
         return self._new_contacts.copy(), touching
 
     def _settle(self, substep: float) -> None:
