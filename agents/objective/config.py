@@ -12,10 +12,13 @@ from dataclasses import dataclass
 
 from abc_env.agents.validation import check_real
 
-__all__ = ["GOAL_METRICS", "ObjectiveConfig"]
+__all__ = ["GOAL_METRICS", "TEAM_MARGIN", "ObjectiveConfig"]
 
 GOAL_METRICS: tuple[str, ...] = ("euclidean", "geodesic")
 """Goal terms: the paper's straight-line distance, or the obstacle-free path length."""
+
+TEAM_MARGIN: float = 3.0
+"""Default reach of the teammate term above 2a, world units [recon]."""
 
 
 @dataclass(frozen=True)
@@ -26,6 +29,11 @@ class ObjectiveConfig:
         c_team: teammate weight C_team >= 0 (default 5000). The paper gives 5000 and 100
             without saying which term takes which [recon]; the ablation swaps them with
             ``c_team=100, c_obs=5000``.
+        team_margin: the teammate term's reach above 2a, world units, >= 0 (default
+            TEAM_MARGIN) [recon]: the term penalizes ``min(0, d - 2a - team_margin)^2``,
+            so it acts on feasible moves (the hard swept test already keeps every pair at
+            2a + margin); 0 is the paper's ``min(0, d - 2a)^2``, which no feasible move
+            makes non-zero. See docs/model.md, "Objective".
         c_obs: obstacle weight C_obs >= 0 (default 100) [recon].
         goal_metric: one of :data:`GOAL_METRICS` (default ``"euclidean"``, the paper).
         margin: safety margin added to the radius in the feasibility tests, world
@@ -43,6 +51,7 @@ class ObjectiveConfig:
     """
 
     c_team: float = 5000.0
+    team_margin: float = TEAM_MARGIN
     c_obs: float = 100.0
     goal_metric: str = "euclidean"
     margin: float = 0.1
@@ -59,6 +68,7 @@ class ObjectiveConfig:
         margin = check_real("margin", self.margin, low=0.0)
         checked = {
             "c_team": check_real("c_team", self.c_team, low=0.0),
+            "team_margin": check_real("team_margin", self.team_margin, low=0.0),
             "c_obs": check_real("c_obs", self.c_obs, low=0.0),
             "margin": margin,
             "obstacle_range": check_real(

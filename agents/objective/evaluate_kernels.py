@@ -32,6 +32,7 @@ ARRAYS = (
     "_point_threshold", "_point_starts", "_cross_robot", "_cross_wx", "_cross_wy",
     "_cross_ex", "_cross_ey", "_cross_we", "_team_i", "_team_j", "_team_g", "clearance",
     "radius", "obstacle_range", "eps", "c_obs", "c_team", "margin", "penalty",
+    "team_distance",
 )  # fmt: skip
 """The attributes of a :class:`~agents.objective.HeadingObjective` the kernels read, in
 the order of their ``arrays`` argument."""
@@ -160,7 +161,7 @@ def _population(moves, residual, arrays, terms):
     (to_goal, edge_robot, edge_w, edge_e, edge_ce, edge_offset, edge_starts, has_discs,
      has_points, point_robot, point_w, point_cw, point_threshold, _, cross_robot, cross_wx,
      cross_wy, cross_ex, cross_ey, cross_we, team_i, team_j, team_g, clearance, radius,
-     obstacle_range, eps, c_obs, c_team, margin, penalty) = arrays  # fmt: skip
+     obstacle_range, eps, c_obs, c_team, margin, penalty, team_distance) = arrays  # fmt: skip
     rows, dim = moves.shape
     gathered, keep = rows > 1, terms.shape[0] > 0
     out = np.empty(rows)
@@ -199,7 +200,7 @@ def _population(moves, residual, arrays, terms):
             for k in range(pairs):
                 vx = moves[p, team_i[k]].real - moves[p, team_j[k]].real
                 vy = moves[p, team_i[k]].imag - moves[p, team_j[k]].imag
-                overlap = min(modulus(vx + team_g[k].real, vy + team_g[k].imag) - 2.0 * radius, 0.0)
+                overlap = min(modulus(vx + team_g[k].real, vy + team_g[k].imag) - team_distance, 0.0)
                 row_team[k] = overlap * overlap
                 row_swept[k] = swept_violation(team_g[k].real, team_g[k].imag, vx, vy, reach)
             team = _total(row_team, pairs, gathered)
@@ -238,7 +239,7 @@ def _robot_costs(moves, residual, arrays):
     (to_goal, edge_robot, edge_w, edge_e, edge_ce, edge_offset, edge_starts, has_discs,
      has_points, point_robot, point_w, point_cw, point_threshold, point_starts, cross_robot,
      cross_wx, cross_wy, cross_ex, cross_ey, cross_we, _, _, _, clearance, radius,
-     obstacle_range, eps, c_obs, _, _, penalty) = arrays  # fmt: skip
+     obstacle_range, eps, c_obs, _, _, penalty, _) = arrays  # fmt: skip
     rows, dim = moves.shape
     own, depth = np.empty((rows, dim)), np.empty((rows, dim))
     ends = _ends(edge_starts, len(edge_robot))

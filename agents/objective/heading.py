@@ -39,7 +39,7 @@ class ObjectiveTerms:
 
     Attributes:
         goal: sum over robots of the distance to the goal after the move.
-        team: ``C_team * sum_{i<j} min(0, d_ij - 2a)^2`` on the new positions.
+        team: ``C_team * sum_{i<j} min(0, d_ij - 2a - team_margin)^2`` on the new positions.
         obstacle: ``C_obs * sum_i 1 / max(d_obs_i, eps)``.
         violation: total violation depth (world units), 0 for a feasible candidate.
         infeasible: ``penalty + violation`` where violation > 0, else 0.
@@ -66,7 +66,7 @@ class HeadingObjective:
     theta_i)``, and the cost is ::
 
         f = SUM_i G(p_i')                                          goal term   [paper]
-          + C_team * SUM_{i<j} min(0, ||p_i' - p_j'|| - 2a)^2     teammates   [paper; recon]
+          + C_team * SUM_{i<j} min(0, ||p_i' - p_j'|| - 2a - m_t)^2   teammates   [paper; recon]
           + C_obs  * SUM_i 1 / max(d_obs(p_i'), eps)               obstacles   [paper; recon]
           + (penalty + depth) if the move is infeasible, else 0               [recon]
 
@@ -83,7 +83,9 @@ class HeadingObjective:
       closer than ``a + r`` to a parked robot, or when two moving robots, both moving
       linearly over the step as in the env, come closer than ``2a + margin`` at any time
       of the step (so the soft teammate term, which sees only the end positions, cannot
-      trade a small overlap for progress). ``depth`` sums how far each such constraint
+      trade a small overlap for progress). The teammate term therefore acts only through
+      ``m_t = team_margin`` [recon]: with ``m_t = 0`` (the paper's form) it is zero on
+      every feasible move. ``depth`` sums how far each such constraint
       is violated (world units), so the optimizer still gets a slope out of it; the
       cost stays finite (never NaN or inf).
 
@@ -131,12 +133,14 @@ class HeadingObjective:
             raise ValueError(f"view: expected a WorldView, got {type(view).__name__}")
         self.config = config = configured(ObjectiveConfig, config, overrides)
         self.c_team, self.c_obs = config.c_team, config.c_obs
+        self.team_margin = config.team_margin
         self.goal_metric = goal_metric = config.goal_metric
         self.margin, self.obstacle_range = config.margin, config.obstacle_range
         self.eps, self.penalty = config.eps, config.penalty
         self.view = view
         self.radius = a = float(view.radius)
         self.clearance = r = a + self.margin
+        self.team_distance = 2.0 * a + self.team_margin
         self.moving, p, goals, s, self._to_goal, parked = compiled_view_arrays(view)
         self.starts, self.goals, self.step_lengths = p, goals, s
         for array in (p, goals, s):
@@ -204,9 +208,10 @@ class HeadingObjective:
         self._has_discs, self._has_points = discs > 0, points > 0
 
     def _build_team(self, p: np.ndarray, s: np.ndarray, a: float) -> None:
-        """Keep the pairs of moving robots that can come within 2a + margin this step."""
+        """Keep the pairs of moving robots that can come within 2a + margin (or 2a +
+        team_margin, if larger) this step."""
         self._team_i, self._team_j, self._team_g = KERNELS.team_candidates(
-            p, s, 2.0 * a, self.margin, _SLACK
+            p, s, 2.0 * a, max(self.margin, self.team_margin), _SLACK
         )
 
     # -- evaluation -----------------------------------------------------------------

@@ -92,7 +92,8 @@ class NumpyObjective(HeadingObjective):
         self._numpy_static(view, p, s, parked, self.radius, self.clearance)
         first, second = np.triu_indices(self.dim, k=1)
         gap = as_complex(p[first] - p[second])
-        near = np.abs(gap) <= s[first] + s[second] + 2.0 * self.radius + self.margin + _SLACK
+        reach = max(self.margin, self.team_margin)
+        near = np.abs(gap) <= s[first] + s[second] + 2.0 * self.radius + reach + _SLACK
         self._team_i, self._team_j, self._team_g = first[near], second[near], gap[near]
         self._kernel_arrays = None
 
@@ -186,7 +187,7 @@ class NumpyObjective(HeadingObjective):
 
     def _team(self, moves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         v = moves[:, self._team_i] - moves[:, self._team_j]
-        overlap = np.minimum(np.abs(v + self._team_g) - 2.0 * self.radius, 0.0)
+        overlap = np.minimum(np.abs(v + self._team_g) - self.team_distance, 0.0)
         team = self.c_team * _row_sum(overlap * overlap)
         gap = self._team_g
         depth = geometry.swept_violation(
