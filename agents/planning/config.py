@@ -50,6 +50,12 @@ class PlannerConfig:
             :mod:`~abc_env.agents.planning.goal_take`). False: the paper's objective
             alone (decomposition, beyond the paper, applies the rule to each group
             either way, as it always has).
+        horizon: steps of look-ahead H, an int >= 1 (default 1: the paper's one-step
+            objective, bit for bit) [recon, beyond the paper]. With H > 1 the optimizer
+            chooses H headings per moving robot, the objective scores the H-step rollout
+            (:class:`~abc_env.agents.objective.horizon.HorizonObjective`), the planner
+            applies the first heading and warm-starts the next step from the plan
+            shifted by one; the budget stays evaluations per step.
 
     Raises:
         ValueError: naming the field and value.
@@ -61,8 +67,10 @@ class PlannerConfig:
     iterations: int | None = None
     decompose: str = "auto"
     take_goals: bool = True
+    horizon: int = 1
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "horizon", check_int("horizon", self.horizon, minimum=1))
         if not isinstance(self.take_goals, bool | np.bool_):
             raise ValueError(f"take_goals: expected True or False, got {self.take_goals!r}")
         object.__setattr__(self, "take_goals", bool(self.take_goals))

@@ -21,6 +21,12 @@ component's objective), so each component's headings are optimized on their own
   (:func:`_arrive`);
 * a group whose optimizer ends infeasible runs again with twice the evaluations, up to
   :data:`REPAIR_ROUNDS` times (:func:`_optimize_group`);
+* with a planning horizon H > 1 (``GroupSearch.horizon``, beyond the paper) the
+  interaction graph uses each robot's reach over the horizon, ``H s_i``, and a group
+  runs its optimizer on its own :class:`~abc_env.agents.objective.horizon.HorizonObjective`
+  warm-started by :func:`~abc_env.agents.planning.horizon_plans.horizon_warm_rows`; its
+  repair reruns while the applied (first) step is infeasible; a robot alone keeps the
+  one-step scan, its plan completed towards its goal;
 * the robots the planner's deadlock rule finds stuck
   (:mod:`~abc_env.agents.planning.deadlock`) escape: their groups' ``c_obs`` is scaled
   down and their goal term reads their own fields.
@@ -41,8 +47,10 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.objective.horizon import HorizonObjective, make_objective, one_step
 from abc_env.agents.optimizers.base import headings_box
 from abc_env.agents.planning.goal_take import feasible, take_reachable_goals
+from abc_env.agents.planning.horizon_plans import horizon_warm_rows
 from abc_env.agents.planning.warm_start import warm_rows
 from abc_env.world.view import WorldView
 
@@ -103,12 +111,17 @@ class _FieldSubset:
 
 
 def _sub_objective(
-    objective: HeadingObjective, columns: np.ndarray, field: Any, obstacle_scale: float = 1.0
-) -> HeadingObjective:
+    objective: HeadingObjective,
+    columns: np.ndarray,
+    field: Any,
+    obstacle_scale: float = 1.0,
+    horizon: int = 1,
+) -> HeadingObjective | HorizonObjective:
     """The objective of the moving robots ``columns`` alone (parked robots kept).
 
     ``obstacle_scale`` multiplies ``c_obs`` (an escaping robot's group,
-    :mod:`~abc_env.agents.planning.deadlock`).
+    :mod:`~abc_env.agents.planning.deadlock`); ``horizon`` > 1 gives the group's
+    :class:`HorizonObjective`.
     """
     view = objective.view
     robots = objective.moving[columns]
@@ -131,7 +144,7 @@ def _sub_objective(
     config = objective.config
     if obstacle_scale != 1.0:
         config = dataclasses.replace(config, c_obs=config.c_obs * obstacle_scale)
-    return HeadingObjective(sub, config, geodesic=subset)
+    return make_objective(sub, config, horizon=horizon, geodesic=subset)
 
 
 @dataclass
@@ -143,12 +156,15 @@ class DecomposedStep:
         evaluations: candidate rows scored over all groups (a group's row has m columns).
         cost: the full objective of ``headings``.
         groups: the interaction groups (column indices), as :func:`interaction_groups`.
+        plans: (D, H) float64 each robot's plan (its first column ``headings`` before
+            the goal-take rule), radians.
     """
 
     headings: np.ndarray
     evaluations: int
     cost: float
     groups: list[np.ndarray]
+    plans: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -164,6 +180,7 @@ class GroupSearch:
             None (equal evaluations: each group gets its share of ``budget``).
         seed: this step's seed (one draw of the planner's stream); each group's stream
             is seeded with it and the group's first robot.
+        horizon: the planning horizon H >= 1 (default 1, the paper's one step) [recon].
     """
 
     optimizer: Any
@@ -171,6 +188,7 @@ class GroupSearch:
     budget: int
     iterations: int | None
     seed: int
+    horizon: int = 1
 
 
 def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tuple[np.ndarray, int]:
@@ -189,7 +207,7 @@ def _alone(objective: HeadingObjective, scan: int, previous: np.ndarray) -> tupl
 
 def _optimize_group(
     search: GroupSearch,
-    sub: HeadingObjective,
+    sub: HeadingObjective | HorizonObjective,
     rng: np.random.Generator,
     initial: np.ndarray,
     budget: int,
@@ -216,7 +234,7 @@ def _optimize_group(
         used += result.evaluations
         if best_x is None or result.cost < best_cost:
             best_x, best_cost = result.x, result.cost
-        if feasible(sub, best_x):
+        if feasible(one_step(sub), best_x[: one_step(sub).dim]):
             break
         initial = np.concatenate([best_x[None, :], initial])
     assert best_x is not None  # the loop runs at least once
@@ -231,6 +249,7 @@ def decomposed_headings(
     robot_budget: int = ROBOT_BUDGET,
     escaping: np.ndarray | None = None,
     obstacle_scale: float = 1.0,
+    plans: np.ndarray | None = None,
 ) -> DecomposedStep:
     """Optimize each interaction group of ``objective``'s robots on its own.
 
@@ -244,13 +263,19 @@ def decomposed_headings(
             (:mod:`~abc_env.agents.planning.deadlock`); their groups' ``c_obs`` is
             multiplied by ``obstacle_scale`` [recon].
         obstacle_scale: that factor, in [0, 1].
+        plans: (D, H) last step's plans (``search.horizon`` > 1 only; default:
+            ``previous`` repeated).
 
     Returns:
         The headings, the evaluations spent and the groups.
     """
     reach = 2.0 * objective.radius + objective.margin
-    groups = interaction_groups(objective.starts, objective.step_lengths, reach)
+    horizon = search.horizon
+    groups = interaction_groups(objective.starts, horizon * objective.step_lengths, reach)
     headings = np.empty(objective.dim)
+    if plans is None:
+        plans = np.repeat(previous[:, None], horizon, axis=1)
+    chosen = np.empty((objective.dim, horizon))
     if escaping is None:
         escaping = np.zeros(objective.dim, dtype=bool)
     singles = np.concatenate([g for g in groups if len(g) == 1] or [np.zeros(0, np.int64)])
@@ -263,18 +288,29 @@ def decomposed_headings(
         if batch.size:
             sub = _sub_objective(objective, batch, field, scale)
             alone, used = _alone(sub, scan, previous[batch])
+            chosen[batch, 0] = alone
             headings[batch] = take_reachable_goals(sub, alone)
+            if horizon > 1:
+                ahead = _sub_objective(objective, batch, field, scale, horizon)
+                assert isinstance(ahead, HorizonObjective)
+                chosen[batch] = ahead.completed(alone[None, :])[0].reshape(horizon, -1).T
             evaluations += used
     optimizer = search.optimizer
     floor = optimizer.size + scan + 2 * optimizer.size  # a population, the scan, one cycle
     for group in (g for g in groups if len(g) > 1):
         scale = obstacle_scale if escaping[group].any() else 1.0
-        sub = _sub_objective(objective, group, field, scale)
+        sub = _sub_objective(objective, group, field, scale, horizon)
         rng = np.random.default_rng([search.seed, int(objective.moving[group[0]])])
-        initial = warm_rows(sub, scan, previous[group])
+        if isinstance(sub, HorizonObjective):
+            initial = horizon_warm_rows(sub, scan, previous[group], plans[group])
+        else:
+            initial = warm_rows(sub, scan, previous[group])
         budget = min(search.budget, max(floor, robot_budget * len(group))) - scan
         x, used = _optimize_group(search, sub, rng, initial, budget)
-        headings[group] = take_reachable_goals(sub, x)
+        chosen[group] = x.reshape(horizon, len(group)).T
+        headings[group] = take_reachable_goals(one_step(sub), x[: len(group)])
         evaluations += used + scan
     cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])
-    return DecomposedStep(headings=headings, evaluations=evaluations, cost=cost, groups=groups)
+    return DecomposedStep(
+        headings=headings, evaluations=evaluations, cost=cost, groups=groups, plans=chosen
+    )

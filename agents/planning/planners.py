@@ -26,6 +26,7 @@ import numpy as np
 from abc_env.agents.fields.geodesic import geodesic_field
 from abc_env.agents.objective.config import ObjectiveConfig
 from abc_env.agents.objective.heading import HeadingObjective
+from abc_env.agents.objective.horizon import HorizonObjective, make_objective, one_step
 from abc_env.agents.optimizers.abc import ArtificialBeeColony
 from abc_env.agents.optimizers.base import (
     EQUAL_EVALUATIONS,
@@ -46,6 +47,7 @@ from abc_env.agents.planning.config import PlannerConfig
 from abc_env.agents.planning.deadlock import DeadlockConfig, DeadlockMonitor
 from abc_env.agents.planning.decomposition import GroupSearch, decomposed_headings
 from abc_env.agents.planning.goal_take import take_reachable_goals
+from abc_env.agents.planning.horizon_plans import horizon_warm_rows, stored_plans
 from abc_env.agents.planning.warm_start import warm_rows
 from abc_env.scenarios.scenario import Scenario
 from abc_env.world.geometry import norms
@@ -101,6 +103,15 @@ class SwarmPlanner:
     spent; under ``"equal-iterations"`` it runs :attr:`iterations` iterations and the
     step counts what they cost, plus the warm-start scan on top.
 
+    Horizon (``horizon``, :class:`PlannerConfig`) [recon, beyond the paper]: with
+    ``horizon=H > 1`` the optimizer chooses H headings per moving robot and minimizes
+    the H-step rollout objective (:class:`~abc_env.agents.objective.horizon.HorizonObjective`);
+    the first heading is applied (receding horizon) and, with the warm start, the
+    next step's fourth warm row is this plan shifted by one sub-step
+    (:mod:`~abc_env.agents.planning.horizon_plans`). The budget stays evaluations
+    per step, so every H spends the same number of them. ``horizon=1`` is today's
+    planner, unchanged.
+
     The heading sent is the optimizer's best rounded to float32 (the env's action
     type); the free-space prediction :attr:`last_prediction` uses that rounded value,
     so it matches the env to rounding error (the rounding moves a robot ~1e-6 units;
@@ -124,7 +135,10 @@ class SwarmPlanner:
         last_evaluations: objective evaluations used by the last :meth:`act`.
         last_stats: the last :meth:`act`'s :data:`STEP_STATS` (see :meth:`step_stats`).
         last_cost: the objective value of the optimizer's best headings in the last
-            :meth:`act` (before their float32 rounding).
+            :meth:`act` (before their float32 rounding; the rollout's value under a
+            horizon, the one-step value of the applied headings when decomposed).
+        last_plan: (D, H) float64 the last :meth:`act`'s plan per moving robot (its
+            first column the headings applied before rounding).
         last_headings: (D,) float32 headings sent by the last :meth:`act`.
         last_prediction: (n, 2) float64 positions the last headings lead to in free
             space (arrivals snapped to the goal as the env parks them), world units.
@@ -151,6 +165,7 @@ class SwarmPlanner:
         self.goal_metric = self.objective_config.goal_metric
         self.warm_start = self.planner_config.warm_start
         self.protocol = self.planner_config.protocol
+        self.horizon = self.planner_config.horizon
         decompose = self.planner_config.decompose
         geodesic = self.goal_metric == "geodesic"
         self.decompose = decompose == "on" or (decompose == "auto" and geodesic)
@@ -171,12 +186,14 @@ class SwarmPlanner:
         self._field: Any = None
         self._scenario: Scenario | None = None
         self._previous: dict[int, float] = {}
+        self._plans: dict[int, np.ndarray] = {}
         self._deadlock: DeadlockMonitor | None = None
         self.last_evaluations = 0
         self.last_stats: dict[str, float | None] = {}
         self.last_cost = float("nan")
         self.last_headings = np.zeros(0, dtype=np.float32)
         self.last_prediction = np.zeros((0, 2))
+        self.last_plan = np.zeros((0, self.horizon))
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.optimizer!r}, goal_metric={self.goal_metric!r})"
@@ -218,21 +235,26 @@ class SwarmPlanner:
         self._rng = np.random.default_rng(seed)
         self._scenario = scenario
         self._previous = {}
+        self._plans = {}
         self._field = None
         self._deadlock = DeadlockMonitor(self.deadlock_config, self.objective_config.field_spacing)
         if self.goal_metric == "geodesic":
             self._field = geodesic_field(scenario, spacing=self.objective_config.field_spacing)
 
-    def objective(self, view: WorldView) -> HeadingObjective:
-        """The objective this planner minimizes on ``view``."""
+    def objective(self, view: WorldView) -> HeadingObjective | HorizonObjective:
+        """The objective this planner minimizes on ``view`` (a horizon's for H > 1)."""
         # The field precomputed in reset, unless the view plays another scenario (then
         # the objective finds that scenario's field in the cache).
         field = self._field if view.scenario is self._scenario else None
-        return HeadingObjective(view, self.objective_config, geodesic=field)
+        return make_objective(view, self.objective_config, horizon=self.horizon, geodesic=field)
 
-    def _initial(self, objective: HeadingObjective) -> tuple[np.ndarray, int]:
-        """(4, D) warm-start rows and the evaluations the scan used."""
-        previous = self._previous_headings(objective, objective.goal_directions())
+    def _initial(self, objective: HeadingObjective | HorizonObjective) -> tuple[np.ndarray, int]:
+        """(4, dim) warm-start rows and the evaluations the scan used."""
+        step = one_step(objective)
+        previous = self._previous_headings(step, step.goal_directions())
+        if isinstance(objective, HorizonObjective):
+            plans = stored_plans(self._plans, step.moving, previous, self.horizon)
+            return horizon_warm_rows(objective, self.scan, previous, plans), self.scan
         return warm_rows(objective, self.scan, previous), self.scan
 
     def _previous_headings(
@@ -249,8 +271,11 @@ class SwarmPlanner:
             ]
         )
 
-    def _optimized(self, objective: HeadingObjective) -> np.ndarray:
-        """(D,) float32 headings: one optimizer run over every moving robot."""
+    def _optimized(self, objective: HeadingObjective | HorizonObjective) -> np.ndarray:
+        """(D,) float32 headings: one optimizer run over every moving robot.
+
+        Its plan, (D, H), goes to :attr:`last_plan`.
+        """
         initial, used = (None, 0)
         if self.warm_start:
             initial, used = self._initial(objective)
@@ -267,7 +292,9 @@ class SwarmPlanner:
         measured = getattr(self.optimizer, "last_stats", {})
         self.last_stats = {name: measured.get(name) for name in STEP_STATS}
         self.last_cost = result.cost
-        return result.x.astype(np.float32)
+        d = one_step(objective).dim
+        self.last_plan = np.asarray(result.x, dtype=np.float64).reshape(self.horizon, d).T
+        return result.x[:d].astype(np.float32)
 
     def act(self, observations: dict[str, np.ndarray], view: WorldView) -> dict[str, np.ndarray]:
         """Return ``{agent: array([theta], float32)}`` for every robot still moving.
@@ -283,12 +310,14 @@ class SwarmPlanner:
             raise ValueError("act: call reset(scenario, seed) first")
         if not isinstance(view, WorldView):
             raise ValueError(f"view: expected a WorldView, got {type(view).__name__}")
-        objective = self.objective(view)
+        planned = self.objective(view)
+        objective = one_step(planned)
         prediction = np.array(view.positions, dtype=np.float64)
         if objective.dim == 0:
             self.last_evaluations, self.last_cost, self.last_stats = 0, 0.0, {}
             self.last_headings = np.zeros(0, dtype=np.float32)
             self.last_prediction = prediction
+            self.last_plan = np.zeros((0, self.horizon))
             return {}
         if self.decompose:
             field = None
@@ -302,20 +331,28 @@ class SwarmPlanner:
                 self.budget,
                 self.iterations,
                 int(self._rng.integers(2**63)),
+                self.horizon,
             )
             step = decomposed_headings(
                 search,
                 objective,
                 field,
                 self._previous_headings(objective),
+                plans=stored_plans(
+                    self._plans,
+                    objective.moving,
+                    self._previous_headings(objective),
+                    self.horizon,
+                ),
                 escaping=escaping,
                 obstacle_scale=self.deadlock_config.deadlock_obstacle_scale,
             )
             headings = step.headings.astype(np.float32)
             self.last_evaluations, self.last_cost = step.evaluations, step.cost
             self.last_stats = dict.fromkeys(STEP_STATS)
+            self.last_plan = step.plans
         else:
-            headings = self._optimized(objective)
+            headings = self._optimized(planned)
         if self.planner_config.take_goals and not self.decompose:  # groups apply it
             headings = take_reachable_goals(objective, headings)
         self.last_headings = headings
@@ -325,6 +362,8 @@ class SwarmPlanner:
         self.last_prediction = prediction
         moving = objective.moving.tolist()
         self._previous = dict(zip(moving, headings.tolist(), strict=True))
+        if self.horizon > 1:
+            self._plans = dict(zip(moving, self.last_plan, strict=True))
         actions = headings[:, None].copy()  # (D, 1) float32: one row per robot
         return {view.agents[i]: row for i, row in zip(moving, actions, strict=True)}
 

@@ -1,0 +1,223 @@
+"""The H-step rollout objective's compiled loops (numba) [recon, beyond the paper].
+
+:class:`abc_env.agents.objective.horizon.HorizonObjective` scores a candidate of H
+headings per moving robot by rolling the robots out H steps in free space, as the env
+moves them, and scoring every sub-step. Three kernels, each hot loop written once:
+
+* :func:`kept_items`: per step, each robot's obstacle edges, vertices and parked discs
+  within its reach over the whole horizon (``H s_i`` plus the sensing range), and the
+  pairs of moving robots that can come near each other within it (CSR lists);
+* :func:`rollout`: the (P, H + 1, D) complex positions of a population's rollouts;
+* :func:`rollout_terms`: the goal, obstacle, teammate and violation terms of those
+  rollouts.
+
+Everything is float64 without fast-math, in a fixed order, so the same inputs give the
+same bits on every run. Points are complex numbers ``x + iy``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numba
+import numpy as np
+
+from abc_env.agents.arithmetic import modulus, segment_distance, swept_violation
+
+__all__ = ["HORIZON_KERNELS", "HorizonKernels"]
+
+
+class HorizonKernels(NamedTuple):
+    """The compiled kernels (each one's contract is the comment at its top)."""
+
+    kept_items: Any
+    rollout: Any
+    rollout_terms: Any
+
+
+@numba.njit(cache=True, fastmath=False)
+def _csr(counts):
+    # Row pointers (len + 1,) of a CSR list with these row counts.
+    pointers = np.zeros(len(counts) + 1, dtype=np.int64)
+    for i in range(len(counts)):
+        pointers[i + 1] = pointers[i] + counts[i]
+    return pointers
+
+
+@numba.njit(cache=True, fastmath=False)
+def kept_items(p, travel, edges, vertices, parked, a, r, sense, team_reach, slack):
+    # Per robot i (start p_i, at most ``travel_i`` world units of motion over the
+    # horizon): the edges with distance from p_i <= travel_i + a + sense + slack (past
+    # that the obstacle term is capped and no segment comes within r), the vertices with
+    # distance <= travel_i + r + slack, the parked discs with centre distance <=
+    # travel_i + a + max(sense, r) + slack; and the pairs i < j (row-major) with
+    # |p_i - p_j| <= travel_i + travel_j + team_reach + slack. Returns the CSR lists
+    # (edge_ptr, edge_id, vertex_ptr, vertex_id, disc_ptr, disc_id) and the pairs'
+    # (first, second) indices.
+    d, e, v, k = len(p), len(edges), len(vertices), len(parked)
+    edge_count = np.zeros(d, np.int64)
+    vertex_count = np.zeros(d, np.int64)
+    disc_count = np.zeros(d, np.int64)
+    edge_id = np.empty(d * e, np.int64)
+    vertex_id = np.empty(d * v, np.int64)
+    disc_id = np.empty(d * k, np.int64)
+    ne = nv = nk = 0
+    for i in range(d):
+        px, py, reach = p[i, 0], p[i, 1], travel[i]
+        for j in range(e):
+            distance = segment_distance(
+                px, py, edges[j, 0, 0], edges[j, 0, 1], edges[j, 1, 0], edges[j, 1, 1]
+            )
+            if distance <= reach + a + sense + slack:
+                edge_id[ne] = j
+                ne += 1
+                edge_count[i] += 1
+        for j in range(v):
+            if math.hypot(px - vertices[j, 0], py - vertices[j, 1]) <= reach + r + slack:
+                vertex_id[nv] = j
+                nv += 1
+                vertex_count[i] += 1
+        for j in range(k):
+            distance = math.hypot(px - parked[j, 0], py - parked[j, 1])
+            if distance <= reach + a + max(sense, r) + slack:
+                disc_id[nk] = j
+                nk += 1
+                disc_count[i] += 1
+    first = np.empty(d * (d - 1) // 2, np.int64)
+    second = np.empty(d * (d - 1) // 2, np.int64)
+    m = 0
+    for i in range(d):
+        for j in range(i + 1, d):
+            gap = math.hypot(p[i, 0] - p[j, 0], p[i, 1] - p[j, 1])
+            if gap <= travel[i] + travel[j] + team_reach + slack:
+                first[m], second[m] = i, j
+                m += 1
+    return (_csr(edge_count), edge_id[:ne], _csr(vertex_count), vertex_id[:nv],
+            _csr(disc_count), disc_id[:nk], first[:m], second[:m])  # fmt: skip
+
+
+@numba.njit(cache=True, fastmath=False)
+def rollout(thetas, starts, goals, full, tolerance, horizon):
+    # (P, H + 1, D) complex positions of the rollouts of ``thetas`` (P, H * D): column
+    # h * D + d is robot d's heading at sub-step h. At sub-step h robot d moves
+    # min(full_d, |g_d - q|) (full_d = v_d dt) along its heading, as the env moves it;
+    # once it ends a sub-step within ``tolerance`` of its goal it is parked on the goal
+    # (as the env parks it) and moves no more. The last position is not snapped (the goal
+    # term reads it as the one-step objective does).
+    rows = thetas.shape[0]
+    dim = len(starts)
+    out = np.empty((rows, horizon + 1, dim), dtype=np.complex128)
+    for p in range(rows):
+        for d in range(dim):
+            qx, qy = starts[d, 0], starts[d, 1]
+            gx, gy = goals[d, 0], goals[d, 1]
+            out[p, 0, d] = complex(qx, qy)
+            parked = False
+            for h in range(horizon):
+                if not parked:
+                    rx, ry = gx - qx, gy - qy
+                    step = min(full[d], math.sqrt(rx * rx + ry * ry))
+                    theta = thetas[p, h * dim + d]
+                    qx += step * math.cos(theta)
+                    qy += step * math.sin(theta)
+                    if h + 1 < horizon and math.hypot(gx - qx, gy - qy) <= tolerance:
+                        parked = True
+                        qx, qy = gx, gy
+                    out[p, h + 1, d] = complex(qx, qy)
+                else:
+                    out[p, h + 1, d] = complex(gx, gy)
+    return out
+
+
+@numba.njit(cache=True, fastmath=False)
+def _segment_crosses(px, py, mx, my, ax, ay, bx, by):
+    # Whether the segment p -> p + m crosses the segment a -> b (parallel: no; a
+    # parallel touch is found by the clearance and vertex tests).
+    ex, ey = bx - ax, by - ay
+    denominator = mx * ey - my * ex
+    if denominator == 0.0:
+        return False
+    wx, wy = ax - px, ay - py
+    t = (wx * ey - wy * ex) / denominator
+    u = (wx * my - wy * mx) / denominator
+    return 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0
+
+
+@numba.njit(cache=True, fastmath=False)
+def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, constants):
+    # (P, 4) each rollout's goal, obstacle, team and violation terms. ``positions``: the
+    # (P, H + 1, D) rollouts; ``residual``: (P, D) the geodesic field's residual at the
+    # last positions, or (0, 0) for none; ``kept``: kept_items' lists; ``constants``:
+    # (a, r, obstacle_range, eps, c_obs, c_team, team_distance, reach).
+    # * goal: sum_d |g_d - q_H,d| (+ residual);
+    # * obstacle: the mean over sub-steps of sum_d c_obs / max(min(near - a, range), eps)
+    #   over the robots still moving in that sub-step, near = the distance from its end
+    #   point to the nearest kept edge or parked disc's rim (inf if none);
+    # * team: the mean over sub-steps of c_team * sum_pairs min(0, |q_i - q_j| - team_distance)^2
+    #   at the sub-step's end points;
+    # * violation: the sum over sub-steps of every constraint's depth: r - near where
+    #   positive, each kept vertex within r (parked centre within a + r) of the
+    #   sub-step's segment, r for each kept edge the segment crosses, and the swept
+    #   robot-robot depth (reach - closest approach) of each kept pair.
+    (edge_ptr, edge_id, vertex_ptr, vertex_id, disc_ptr, disc_id, first, second) = kept
+    a, r, sense, eps, c_obs, c_team, team_distance, reach = constants
+    rows, steps, dim = positions.shape[0], positions.shape[1] - 1, positions.shape[2]
+    out = np.zeros((rows, 4))
+    for p in range(rows):
+        goal = 0.0
+        for d in range(dim):
+            q = positions[p, steps, d]
+            goal += modulus(goals[d, 0] - q.real, goals[d, 1] - q.imag)
+            if residual.shape[0]:
+                goal += residual[p, d]
+        obstacle = team = violation = 0.0
+        for h in range(steps):
+            for d in range(dim):
+                q0, q1 = positions[p, h, d], positions[p, h + 1, d]
+                mx, my = q1.real - q0.real, q1.imag - q0.imag
+                if mx == 0.0 and my == 0.0 and h > 0:
+                    continue  # parked in the rollout: a static disc, scored in pairs only
+                near = np.inf
+                for k in range(edge_ptr[d], edge_ptr[d + 1]):
+                    j = edge_id[k]
+                    ax, ay, bx, by = edges[j, 0, 0], edges[j, 0, 1], edges[j, 1, 0], edges[j, 1, 1]
+                    near = min(near, segment_distance(q1.real, q1.imag, ax, ay, bx, by))
+                    if _segment_crosses(q0.real, q0.imag, mx, my, ax, ay, bx, by):
+                        violation += r
+                for k in range(disc_ptr[d], disc_ptr[d + 1]):
+                    j = disc_id[k]
+                    centre = math.hypot(q1.real - parked[j, 0], q1.imag - parked[j, 1])
+                    near = min(near, centre - a)
+                    gap = segment_distance(parked[j, 0], parked[j, 1], q0.real, q0.imag,
+                                           q1.real, q1.imag)  # fmt: skip
+                    violation += max(a + r - gap, 0.0)
+                for k in range(vertex_ptr[d], vertex_ptr[d + 1]):
+                    j = vertex_id[k]
+                    gap = segment_distance(vertices[j, 0], vertices[j, 1], q0.real, q0.imag,
+                                           q1.real, q1.imag)  # fmt: skip
+                    violation += max(r - gap, 0.0)
+                violation += max(r - near, 0.0)
+                obstacle += c_obs / max(min(near - a, sense), eps)
+            for k in range(len(first)):
+                i, j = first[k], second[k]
+                gx = positions[p, h, i].real - positions[p, h, j].real
+                gy = positions[p, h, i].imag - positions[p, h, j].imag
+                vx = (positions[p, h + 1, i].real - positions[p, h, i].real) - (
+                    positions[p, h + 1, j].real - positions[p, h, j].real
+                )
+                vy = (positions[p, h + 1, i].imag - positions[p, h, i].imag) - (
+                    positions[p, h + 1, j].imag - positions[p, h, j].imag
+                )
+                overlap = min(modulus(gx + vx, gy + vy) - team_distance, 0.0)
+                team += overlap * overlap
+                violation += swept_violation(gx, gy, vx, vy, reach)
+        out[p, 0] = goal
+        out[p, 1] = obstacle / steps
+        out[p, 2] = c_team * team / steps
+        out[p, 3] = violation
+    return out
+
+
+HORIZON_KERNELS = HorizonKernels(kept_items, rollout, rollout_terms)
+"""The compiled kernels."""

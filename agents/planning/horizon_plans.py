@@ -1,0 +1,60 @@
+"""The warm start of a planning horizon: last step's plan shifted by one [recon].
+
+With ``horizon=H > 1`` (:class:`~abc_env.agents.objective.horizon.HorizonObjective`, beyond
+the paper) a candidate is H headings per robot. Its warm rows are the one-step warm rows
+(:func:`~abc_env.agents.planning.warm_start.warm_rows`: direct, alone, prioritized) for the
+first sub-step, each completed by heading every robot straight at its goal from where the
+rollout has put it, and last step's plan shifted by one sub-step (receding horizon), its
+last sub-step completed the same way.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from abc_env.agents.objective.horizon import HorizonObjective
+from abc_env.agents.planning.warm_start import warm_rows
+
+__all__ = ["horizon_warm_rows", "stored_plans"]
+
+
+def horizon_warm_rows(
+    objective: HorizonObjective, scan: int, previous: np.ndarray, plans: np.ndarray
+) -> np.ndarray:
+    """(4, H * D) warm rows of a horizon objective.
+
+    Args:
+        objective: this step's horizon objective (H >= 2).
+        scan: headings per robot of the one-step scan (``scan`` evaluations).
+        previous: (D,) last step's applied headings (goal direction where none), radians.
+        plans: (D, H) last step's plans, radians (row d: robot d's H headings; a robot
+            without one: its ``previous`` heading repeated).
+
+    Returns:
+        Rows direct, alone, prioritized (each completed towards the goals) and the
+        shifted plan, in the candidate layout (column ``h * D + d``).
+    """
+    rows = warm_rows(objective.step, scan, previous)
+    completed = objective.completed(rows[:3])
+    prefix = np.ascontiguousarray(plans[:, 1:].T).reshape(1, -1)  # sub-steps 1.. of last plan
+    shifted = objective.completed(prefix)
+    return np.concatenate([completed, shifted])
+
+
+def stored_plans(
+    store: dict[int, np.ndarray], robots: np.ndarray, previous: np.ndarray, horizon: int
+) -> np.ndarray:
+    """(D, H) the stored plans of ``robots`` (their ``previous`` heading repeated where none).
+
+    Args:
+        store: robot index -> its last (H,) plan, radians.
+        robots: (D,) robot indices.
+        previous: (D,) fallback headings, radians.
+        horizon: H.
+    """
+    out = np.repeat(np.asarray(previous, dtype=np.float64)[:, None], horizon, axis=1)
+    for k, robot in enumerate(np.asarray(robots).tolist()):
+        plan = store.get(int(robot))
+        if plan is not None and len(plan) == horizon:
+            out[k] = plan
+    return out
