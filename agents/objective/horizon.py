@@ -157,13 +157,7 @@ class HorizonObjective:
     def _raw_terms(self, thetas: np.ndarray) -> np.ndarray:
         """(P, 4) goal, obstacle, team, violation of checked ``thetas``."""
         positions = self._rollout(thetas)
-        residual = _NO_RESIDUAL
-        field = self.step._field
-        if field is not None:
-            moved = positions[:, -1, :] - (self.starts[:, 0] + 1j * self.starts[:, 1])
-            residual = field.residual(
-                np.ascontiguousarray(moved.real), np.ascontiguousarray(moved.imag)
-            )
+        residual = self._residual(positions)
         return HORIZON_KERNELS.rollout_terms(
             positions,
             self.goals,
@@ -174,6 +168,43 @@ class HorizonObjective:
             self._kept,
             self._constants,
         )
+
+    def _residual(self, positions: np.ndarray) -> np.ndarray:
+        """(P, D) the geodesic residual at the rollouts' last positions, or (0, 0)."""
+        field = self.step._field
+        if field is None:
+            return _NO_RESIDUAL
+        moved = positions[:, -1, :] - (self.starts[:, 0] + 1j * self.starts[:, 1])
+        return field.residual(np.ascontiguousarray(moved.real), np.ascontiguousarray(moved.imag))
+
+    def prioritized(self, plans: np.ndarray) -> np.ndarray:
+        """(H * D,) a jointly feasible plan where robot-by-robot choice finds one [recon].
+
+        Args:
+            plans: (K, H * D) candidate plans; robot d chooses among their columns d,
+                D + d, ... (its own K candidate rollouts), in index order, the cheapest
+                on its own (goal at the end plus obstacles) that violates nothing
+                against the static world and the rollouts the robots before it chose,
+                over every sub-step; if none, the least violating.
+        """
+        plans = self._checked(plans)
+        positions = self._rollout(plans)
+        own, static = HORIZON_KERNELS.robot_rollouts(
+            positions,
+            self.goals,
+            self._residual(positions),
+            self._edges,
+            self._vertices,
+            self._parked,
+            self._kept,
+            self._constants,
+        )
+        chosen = HORIZON_KERNELS.prioritized_rollouts(
+            positions, own, static, self.horizon * self.step_lengths, self._constants[7]
+        )
+        d = self.robots
+        columns = np.arange(self.dim)
+        return plans[np.tile(chosen, self.horizon), columns] if d else plans[0]
 
     def terms(self, thetas: np.ndarray) -> ObjectiveTerms:
         """Score ``thetas`` ((P, H * D) radians) term by term; see the class docstring.

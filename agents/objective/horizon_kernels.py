@@ -9,7 +9,9 @@ moves them, and scoring every sub-step. Three kernels, each hot loop written onc
   pairs of moving robots that can come near each other within it (CSR lists);
 * :func:`rollout`: the (P, H + 1, D) complex positions of a population's rollouts;
 * :func:`rollout_terms`: the goal, obstacle, teammate and violation terms of those
-  rollouts.
+  rollouts; :func:`robot_rollouts` each robot's own part of them;
+* :func:`prioritized_rollouts`: the warm start's robot-by-robot choice among candidate
+  rollouts, each avoiding the rollouts chosen before it over every sub-step.
 
 Everything is float64 without fast-math, in a fixed order, so the same inputs give the
 same bits on every run. Points are complex numbers ``x + iy``.
@@ -34,6 +36,8 @@ class HorizonKernels(NamedTuple):
     kept_items: Any
     rollout: Any
     rollout_terms: Any
+    robot_rollouts: Any
+    prioritized_rollouts: Any
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -144,6 +148,40 @@ def _segment_crosses(px, py, mx, my, ax, ay, bx, by):
     return 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0
 
 
+@numba.njit(cache=True, fastmath=False, inline="always")
+def _robot_static(positions, p, h, d, edges, vertices, parked, kept, constants):
+    # Robot d's sub-step h of rollout p against the static world: (moved, obstacle
+    # term, violation depth). ``moved`` is False for a robot parked in the rollout
+    # (a still disc after h = 0: scored in the pair tests only). The terms are
+    # rollout_terms' (below).
+    edge_ptr, edge_id, vertex_ptr, vertex_id, disc_ptr, disc_id = kept[:6]
+    a, r, sense, eps, c_obs = constants[:5]
+    q0, q1 = positions[p, h, d], positions[p, h + 1, d]
+    mx, my = q1.real - q0.real, q1.imag - q0.imag
+    if mx == 0.0 and my == 0.0 and h > 0:
+        return False, 0.0, 0.0
+    violation = 0.0
+    near = np.inf
+    for k in range(edge_ptr[d], edge_ptr[d + 1]):
+        j = edge_id[k]
+        ax, ay, bx, by = edges[j, 0, 0], edges[j, 0, 1], edges[j, 1, 0], edges[j, 1, 1]
+        near = min(near, segment_distance(q1.real, q1.imag, ax, ay, bx, by))
+        if _segment_crosses(q0.real, q0.imag, mx, my, ax, ay, bx, by):
+            violation += r
+    for k in range(disc_ptr[d], disc_ptr[d + 1]):
+        j = disc_id[k]
+        centre = math.hypot(q1.real - parked[j, 0], q1.imag - parked[j, 1])
+        near = min(near, centre - a)
+        gap = segment_distance(parked[j, 0], parked[j, 1], q0.real, q0.imag, q1.real, q1.imag)
+        violation += max(a + r - gap, 0.0)
+    for k in range(vertex_ptr[d], vertex_ptr[d + 1]):
+        j = vertex_id[k]
+        gap = segment_distance(vertices[j, 0], vertices[j, 1], q0.real, q0.imag, q1.real, q1.imag)
+        violation += max(r - gap, 0.0)
+    violation += max(r - near, 0.0)
+    return True, c_obs / max(min(near - a, sense), eps), violation
+
+
 @numba.njit(cache=True, fastmath=False)
 def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, constants):
     # (P, 4) each rollout's goal, obstacle, team and violation terms. ``positions``: the
@@ -160,8 +198,8 @@ def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, con
     #   positive, each kept vertex within r (parked centre within a + r) of the
     #   sub-step's segment, r for each kept edge the segment crosses, and the swept
     #   robot-robot depth (reach - closest approach) of each kept pair.
-    (edge_ptr, edge_id, vertex_ptr, vertex_id, disc_ptr, disc_id, first, second) = kept
-    a, r, sense, eps, c_obs, c_team, team_distance, reach = constants
+    first, second = kept[6], kept[7]
+    c_team, team_distance, reach = constants[5], constants[6], constants[7]
     rows, steps, dim = positions.shape[0], positions.shape[1] - 1, positions.shape[2]
     out = np.zeros((rows, 4))
     for p in range(rows):
@@ -174,31 +212,11 @@ def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, con
         obstacle = team = violation = 0.0
         for h in range(steps):
             for d in range(dim):
-                q0, q1 = positions[p, h, d], positions[p, h + 1, d]
-                mx, my = q1.real - q0.real, q1.imag - q0.imag
-                if mx == 0.0 and my == 0.0 and h > 0:
-                    continue  # parked in the rollout: a static disc, scored in pairs only
-                near = np.inf
-                for k in range(edge_ptr[d], edge_ptr[d + 1]):
-                    j = edge_id[k]
-                    ax, ay, bx, by = edges[j, 0, 0], edges[j, 0, 1], edges[j, 1, 0], edges[j, 1, 1]
-                    near = min(near, segment_distance(q1.real, q1.imag, ax, ay, bx, by))
-                    if _segment_crosses(q0.real, q0.imag, mx, my, ax, ay, bx, by):
-                        violation += r
-                for k in range(disc_ptr[d], disc_ptr[d + 1]):
-                    j = disc_id[k]
-                    centre = math.hypot(q1.real - parked[j, 0], q1.imag - parked[j, 1])
-                    near = min(near, centre - a)
-                    gap = segment_distance(parked[j, 0], parked[j, 1], q0.real, q0.imag,
-                                           q1.real, q1.imag)  # fmt: skip
-                    violation += max(a + r - gap, 0.0)
-                for k in range(vertex_ptr[d], vertex_ptr[d + 1]):
-                    j = vertex_id[k]
-                    gap = segment_distance(vertices[j, 0], vertices[j, 1], q0.real, q0.imag,
-                                           q1.real, q1.imag)  # fmt: skip
-                    violation += max(r - gap, 0.0)
-                violation += max(r - near, 0.0)
-                obstacle += c_obs / max(min(near - a, sense), eps)
+                moved, cost, depth = _robot_static(positions, p, h, d, edges, vertices, parked,
+                                                   kept, constants)  # fmt: skip
+                if moved:
+                    obstacle += cost
+                    violation += depth
             for k in range(len(first)):
                 i, j = first[k], second[k]
                 gx = positions[p, h, i].real - positions[p, h, j].real
@@ -219,5 +237,68 @@ def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, con
     return out
 
 
-HORIZON_KERNELS = HorizonKernels(kept_items, rollout, rollout_terms)
+@numba.njit(cache=True, fastmath=False)
+def robot_rollouts(positions, goals, residual, edges, vertices, parked, kept, constants):
+    # (own, static), each (K, D): robot d's part of rollout k's cost on its own (goal
+    # at the end, plus residual, plus its mean obstacle term) and its summed static
+    # violation depth (rollout_terms' terms of one robot; teammates ignored).
+    rows, steps, dim = positions.shape[0], positions.shape[1] - 1, positions.shape[2]
+    own, static = np.zeros((rows, dim)), np.zeros((rows, dim))
+    for p in range(rows):
+        for d in range(dim):
+            q = positions[p, steps, d]
+            goal = modulus(goals[d, 0] - q.real, goals[d, 1] - q.imag)
+            if residual.shape[0]:
+                goal += residual[p, d]
+            obstacle = violation = 0.0
+            for h in range(steps):
+                moved, cost, depth = _robot_static(positions, p, h, d, edges, vertices, parked,
+                                                   kept, constants)  # fmt: skip
+                if moved:
+                    obstacle += cost
+                    violation += depth
+            own[p, d] = goal + obstacle / steps
+            static[p, d] = violation
+    return own, static
+
+
+@numba.njit(cache=True, fastmath=False)
+def prioritized_rollouts(positions, own, static, travel, reach):
+    # Robot by robot in index order, the rollout k (of K) each robot takes: the lowest
+    # ``own`` among those with no static violation and no swept violation (over every
+    # sub-step) against the rollouts the robots before it took, else the least violating.
+    # A predecessor j counts when |p_i - p_j| <= travel_i + travel_j + reach.
+    rows, steps, dim = positions.shape[0], positions.shape[1] - 1, positions.shape[2]
+    chosen = np.zeros(dim, np.int64)
+    near = np.empty(dim, np.int64)
+    for i in range(dim):
+        m = 0
+        for j in range(i):
+            gap = positions[0, 0, i] - positions[0, 0, j]
+            if abs(gap) <= travel[i] + travel[j] + reach:
+                near[m] = j
+                m += 1
+        best, best_own, least, least_depth = -1, np.inf, 0, np.inf
+        for k in range(rows):
+            depth = static[k, i]
+            for n in range(m):
+                j = near[n]
+                c = chosen[j]
+                for h in range(steps):
+                    g = positions[k, h, i] - positions[c, h, j]
+                    v = (positions[k, h + 1, i] - positions[k, h, i]) - (
+                        positions[c, h + 1, j] - positions[c, h, j]
+                    )
+                    depth += swept_violation(g.real, g.imag, v.real, v.imag, reach)
+            if depth <= 0.0 and own[k, i] < best_own:
+                best, best_own = k, own[k, i]
+            if depth < least_depth:
+                least, least_depth = k, depth
+        chosen[i] = best if best >= 0 else least
+    return chosen
+
+
+HORIZON_KERNELS = HorizonKernels(
+    kept_items, rollout, rollout_terms, robot_rollouts, prioritized_rollouts
+)
 """The compiled kernels."""

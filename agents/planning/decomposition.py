@@ -302,14 +302,14 @@ def decomposed_headings(
         sub = _sub_objective(objective, group, field, scale, horizon)
         rng = np.random.default_rng([search.seed, int(objective.moving[group[0]])])
         if isinstance(sub, HorizonObjective):
-            initial = horizon_warm_rows(sub, scan, previous[group], plans[group])
+            initial, warm = horizon_warm_rows(sub, scan, previous[group], plans[group])
         else:
-            initial = warm_rows(sub, scan, previous[group])
-        budget = min(search.budget, max(floor, robot_budget * len(group))) - scan
+            initial, warm = warm_rows(sub, scan, previous[group]), scan
+        budget = min(search.budget, max(floor + warm - scan, robot_budget * len(group))) - warm
         x, used = _optimize_group(search, sub, rng, initial, budget)
         chosen[group] = x.reshape(horizon, len(group)).T
         headings[group] = take_reachable_goals(one_step(sub), x[: len(group)])
-        evaluations += used + scan
+        evaluations += used + warm
     cost = float(objective.evaluate(headings[None, :].astype(np.float32).astype(np.float64))[0])
     return DecomposedStep(
         headings=headings, evaluations=evaluations, cost=cost, groups=groups, plans=chosen

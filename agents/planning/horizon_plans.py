@@ -4,8 +4,11 @@ With ``horizon=H > 1`` (:class:`~abc_env.agents.objective.horizon.HorizonObjecti
 the paper) a candidate is H headings per robot. Its warm rows are the one-step warm rows
 (:func:`~abc_env.agents.planning.warm_start.warm_rows`: direct, alone, prioritized) for the
 first sub-step, each completed by heading every robot straight at its goal from where the
-rollout has put it, and last step's plan shifted by one sub-step (receding horizon), its
-last sub-step completed the same way.
+rollout has put it, the prioritized row chosen over the whole horizon instead (each robot
+in turn takes the cheapest of its ``scan`` completed scan headings, the shifted plan and
+the completed rows that keeps clear, over every sub-step, of the rollouts chosen before it:
+:meth:`~abc_env.agents.objective.horizon.HorizonObjective.prioritized`), and last step's
+plan shifted by one sub-step (receding horizon), its last sub-step completed the same way.
 """
 
 from __future__ import annotations
@@ -20,8 +23,8 @@ __all__ = ["horizon_warm_rows", "stored_plans"]
 
 def horizon_warm_rows(
     objective: HorizonObjective, scan: int, previous: np.ndarray, plans: np.ndarray
-) -> np.ndarray:
-    """(4, H * D) warm rows of a horizon objective.
+) -> tuple[np.ndarray, int]:
+    """(4, H * D) warm rows of a horizon objective, and the evaluations they took.
 
     Args:
         objective: this step's horizon objective (H >= 2).
@@ -31,14 +34,21 @@ def horizon_warm_rows(
             without one: its ``previous`` heading repeated).
 
     Returns:
-        Rows direct, alone, prioritized (each completed towards the goals) and the
-        shifted plan, in the candidate layout (column ``h * D + d``).
+        Rows direct and alone (completed towards the goals), prioritized over the
+        horizon, and the shifted plan, in the candidate layout (column ``h * D + d``);
+        and the evaluations: ``scan`` for the one-step scan plus one per candidate
+        rollout of the prioritized choice (``scan + 4``), as a scan's row counts one.
     """
     rows = warm_rows(objective.step, scan, previous)
     completed = objective.completed(rows[:3])
     prefix = np.ascontiguousarray(plans[:, 1:].T).reshape(1, -1)  # sub-steps 1.. of last plan
     shifted = objective.completed(prefix)
-    return np.concatenate([completed, shifted])
+    direct = objective.goal_directions()
+    offsets = 2.0 * np.pi * np.arange(scan) / scan
+    candidates = objective.completed(direct[None, :] + offsets[:, None])
+    candidates = np.concatenate([candidates, shifted, completed])
+    completed[2] = objective.prioritized(candidates)  # over the horizon, not one step
+    return np.concatenate([completed, shifted]), scan + len(candidates)
 
 
 def stored_plans(

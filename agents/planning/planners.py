@@ -182,6 +182,13 @@ class SwarmPlanner:
             raise ValueError(
                 f"scan: must be <= budget - population = {room} with warm_start, got {scan}"
             )
+        warm = 2 * self.scan + 4  # a horizon's warm start: two scans and four rows
+        horizon_warm = self.horizon > 1 and self.warm_start
+        if horizon_warm and self.protocol == EQUAL_EVALUATIONS and warm > room:
+            raise ValueError(
+                f"scan: must be <= (budget - population - 4) / 2 = {(room - 4) // 2} "
+                f"with warm_start and horizon={self.horizon}, got {self.scan}"
+            )
         self._rng: np.random.Generator | None = None
         self._field: Any = None
         self._scenario: Scenario | None = None
@@ -254,7 +261,7 @@ class SwarmPlanner:
         previous = self._previous_headings(step, step.goal_directions())
         if isinstance(objective, HorizonObjective):
             plans = stored_plans(self._plans, step.moving, previous, self.horizon)
-            return horizon_warm_rows(objective, self.scan, previous, plans), self.scan
+            return horizon_warm_rows(objective, self.scan, previous, plans)
         return warm_rows(objective, self.scan, previous), self.scan
 
     def _previous_headings(
