@@ -1,12 +1,15 @@
 """The crowd scenes (antipodal circles, group swaps past blocks): every agent's table.
 
-Run: ``python benchmarks/bench_crowds.py [--circles 16 64] [--groups 2 5] [--runs 1]``.
+Run: ``python benchmarks/bench_crowds.py [--circles 16 64] [--groups 2 5] [--runs 1]
+[--horizons 1 2 4 8] [--orca time_horizon=5 neighbour_distance=100 radius_margin=2]``.
 For each scene and size every agent plays ``--runs`` seeds through the evaluator; printed
 per agent: share of robots home, robot contacts begun per episode (all kinds), the
 closest pair's gap (centre distance minus two radii, world units; negative is an
 overlap), steps until every robot arrived (the episode's length if not all did) and
-planning ms per step. Agents: greedy, ABC with the geodesic goal term, and ORCA (RVO2)
-when ``pyrvo`` is installed.
+planning ms per step. Agents: greedy, ABC with the geodesic goal term at each planning
+horizon of ``--horizons`` (``abc H=1`` is today's planner; the horizon is beyond the
+paper [recon]), and ORCA (RVO2) when ``pyrvo`` is installed, with ``--orca`` parameters
+(default: its defaults; ``benchmarks/tune_orca.py`` chooses them).
 """
 
 from __future__ import annotations
@@ -21,20 +24,19 @@ from abc_env.evaluation import evaluate
 from abc_env.scenarios.crowds import antipodal_circle, group_swap
 
 
-def agents() -> dict:
-    """The agents compared, by label."""
-    chosen = {
-        "greedy": agent_factory("greedy"),
-        "abc geodesic": agent_factory("abc", goal_metric="geodesic"),
-    }
+def agents(horizons: list[int], orca: dict[str, float]) -> dict:
+    """The agents compared, by label: greedy, geodesic ABC at each horizon, ORCA."""
+    chosen = {"greedy": agent_factory("greedy")}
+    for horizon in horizons:
+        chosen[f"abc H={horizon}"] = agent_factory("abc", goal_metric="geodesic", horizon=horizon)
     if importlib.util.find_spec("pyrvo") is not None:
-        chosen["orca"] = agent_factory("orca")
+        chosen["orca"] = agent_factory("orca", **orca)
     return chosen
 
 
-def table(scenario, runs: int, workers: int) -> list[str]:
+def table(scenario, runs: int, workers: int, chosen: dict) -> list[str]:
     """One printed line per agent on ``scenario``."""
-    results = evaluate(agents(), {scenario.name: scenario}, runs=runs, seed=0, workers=workers)
+    results = evaluate(chosen, {scenario.name: scenario}, runs=runs, seed=0, workers=workers)
     lines = []
     for agent in results.policies:
         records = results.select(agent, scenario.name)
@@ -59,11 +61,17 @@ def main() -> None:
     parser.add_argument("--groups", type=int, nargs="*", default=[2, 5], help="group sides")
     parser.add_argument("--runs", type=int, default=1, help="seeds per agent and scene")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--horizons", type=int, nargs="*", default=[1], help="ABC horizons")
+    parser.add_argument(
+        "--orca", nargs="*", default=[], metavar="NAME=VALUE", help="ORCA parameters"
+    )
     options = parser.parse_args()
+    orca = {name: float(value) for name, value in (item.split("=", 1) for item in options.orca)}
+    chosen = agents(options.horizons, orca)
     scenes = [antipodal_circle(n) for n in options.circles]
     scenes += [group_swap(g) for g in options.groups]
     for scenario in scenes:
-        for line in table(scenario, options.runs, options.workers):
+        for line in table(scenario, options.runs, options.workers, chosen):
             print(line, flush=True)
 
 

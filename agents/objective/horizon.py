@@ -47,7 +47,8 @@ class HorizonObjective:
         f = SUM_d G(q_H,d)                                              goal, at the end
           + (1/H) SUM_h C_obs  SUM_d 1 / max(d_obs(q_h+1,d), eps)       obstacles, mean
           + (1/H) SUM_h C_team SUM_{i<j} min(0, |q_i - q_j| - 2a - m_t)^2   teammates, mean
-          + (penalty + depth) if any sub-step is infeasible, else 0
+          + penalty [first sub-step infeasible] + penalty / 2 [a later one infeasible]
+          + depth (where any is), else 0
 
     with the terms, weights, goal metric (euclidean or geodesic) and feasibility tests
     of :class:`HeadingObjective` applied to every sub-step: each sub-step's segment
@@ -55,7 +56,11 @@ class HorizonObjective:
     swept robot-robot test of every pair over every sub-step (robots parked during the
     rollout stay in the pair tests as still discs). The penalties are averaged, not
     summed, so their weight against the goal term is the one-step objective's at every
-    H [recon]; the depth is summed (any violation is one). At H = 1 the value equals
+    H [recon]; the depth is summed over the sub-steps. The applied (first) sub-step's
+    infeasibility costs the full ``penalty``, a later one's half of it [recon], so a
+    plan whose first step is feasible always beats one whose first step is not (the
+    receding horizon applies only the first step; a one-offset rule let the optimizer
+    trade a small contact now for a feasible future). At H = 1 the value equals
     :class:`HeadingObjective`'s to rounding (the tests compare them); the planners use
     :func:`make_objective`, which returns the one-step objective itself for H = 1.
 
@@ -155,7 +160,7 @@ class HorizonObjective:
         )
 
     def _raw_terms(self, thetas: np.ndarray) -> np.ndarray:
-        """(P, 4) goal, obstacle, team, violation of checked ``thetas``."""
+        """(P, 5) goal, obstacle, team, violation, first sub-step's violation."""
         positions = self._rollout(thetas)
         residual = self._residual(positions)
         return HORIZON_KERNELS.rollout_terms(
@@ -185,11 +190,12 @@ class HorizonObjective:
                 D + d, ... (its own K candidate rollouts), in index order, the cheapest
                 on its own (goal at the end plus obstacles) that violates nothing
                 against the static world and the rollouts the robots before it chose,
-                over every sub-step; if none, the least violating.
+                over every sub-step; if none, the least violating of those whose first
+                sub-step violates nothing; if none, the least violating.
         """
         plans = self._checked(plans)
         positions = self._rollout(plans)
-        own, static = HORIZON_KERNELS.robot_rollouts(
+        own, static, first = HORIZON_KERNELS.robot_rollouts(
             positions,
             self.goals,
             self._residual(positions),
@@ -200,7 +206,7 @@ class HorizonObjective:
             self._constants,
         )
         chosen = HORIZON_KERNELS.prioritized_rollouts(
-            positions, own, static, self.horizon * self.step_lengths, self._constants[7]
+            positions, own, static, first, self.horizon * self.step_lengths, self._constants[7]
         )
         d = self.robots
         columns = np.arange(self.dim)
@@ -216,8 +222,13 @@ class HorizonObjective:
         goal, obstacle, team, violation = (raw[:, k].copy() for k in range(4))
         if not np.isfinite(goal).all():
             raise ValueError("thetas: headings must be finite")
-        infeasible = np.where(violation > 0.0, self.penalty + violation, 0.0)
-        return ObjectiveTerms(goal, team, obstacle, violation, infeasible)
+        return ObjectiveTerms(goal, team, obstacle, violation, self._infeasible(raw))
+
+    def _infeasible(self, raw: np.ndarray) -> np.ndarray:
+        """(P,) the infeasibility term of raw terms (class docstring)."""
+        first, later = raw[:, 4] > 0.0, raw[:, 3] - raw[:, 4] > 0.0
+        offset = np.where(first, self.penalty, 0.0) + np.where(later, 0.5 * self.penalty, 0.0)
+        return np.where(raw[:, 3] > 0.0, offset + raw[:, 3], 0.0)
 
     def evaluate(self, thetas: np.ndarray) -> np.ndarray:
         """(P,) float64 costs of ``thetas`` ((P, H * D) headings, radians), finite always.
@@ -226,8 +237,7 @@ class HorizonObjective:
             ValueError: for a wrong shape or non-finite headings.
         """
         raw = self._raw_terms(self._checked(thetas))
-        cost = raw[:, 0] + raw[:, 1] + raw[:, 2] + raw[:, 3]
-        cost += np.where(raw[:, 3] > 0.0, self.penalty, 0.0)
+        cost = raw[:, 0] + raw[:, 1] + raw[:, 2] + self._infeasible(raw)
         if not math.isfinite(cost.sum()):
             raise ValueError("thetas: headings must be finite")
         return cost

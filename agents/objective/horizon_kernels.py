@@ -184,7 +184,8 @@ def _robot_static(positions, p, h, d, edges, vertices, parked, kept, constants):
 
 @numba.njit(cache=True, fastmath=False)
 def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, constants):
-    # (P, 4) each rollout's goal, obstacle, team and violation terms. ``positions``: the
+    # (P, 5) each rollout's goal, obstacle, team and violation terms, and the first
+    # sub-step's part of the violation. ``positions``: the
     # (P, H + 1, D) rollouts; ``residual``: (P, D) the geodesic field's residual at the
     # last positions, or (0, 0) for none; ``kept``: kept_items' lists; ``constants``:
     # (a, r, obstacle_range, eps, c_obs, c_team, team_distance, reach).
@@ -201,7 +202,7 @@ def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, con
     first, second = kept[6], kept[7]
     c_team, team_distance, reach = constants[5], constants[6], constants[7]
     rows, steps, dim = positions.shape[0], positions.shape[1] - 1, positions.shape[2]
-    out = np.zeros((rows, 4))
+    out = np.zeros((rows, 5))
     for p in range(rows):
         goal = 0.0
         for d in range(dim):
@@ -211,6 +212,8 @@ def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, con
                 goal += residual[p, d]
         obstacle = team = violation = 0.0
         for h in range(steps):
+            if h == 1:
+                out[p, 4] = violation  # the applied sub-step's
             for d in range(dim):
                 moved, cost, depth = _robot_static(positions, p, h, d, edges, vertices, parked,
                                                    kept, constants)  # fmt: skip
@@ -234,16 +237,19 @@ def rollout_terms(positions, goals, residual, edges, vertices, parked, kept, con
         out[p, 1] = obstacle / steps
         out[p, 2] = c_team * team / steps
         out[p, 3] = violation
+        if steps == 1:
+            out[p, 4] = violation
     return out
 
 
 @numba.njit(cache=True, fastmath=False)
 def robot_rollouts(positions, goals, residual, edges, vertices, parked, kept, constants):
-    # (own, static), each (K, D): robot d's part of rollout k's cost on its own (goal
-    # at the end, plus residual, plus its mean obstacle term) and its summed static
-    # violation depth (rollout_terms' terms of one robot; teammates ignored).
+    # (own, static, first), each (K, D): robot d's part of rollout k's cost on its own
+    # (goal at the end, plus residual, plus its mean obstacle term), its summed static
+    # violation depth and that of its first sub-step (rollout_terms' terms of one
+    # robot; teammates ignored).
     rows, steps, dim = positions.shape[0], positions.shape[1] - 1, positions.shape[2]
-    own, static = np.zeros((rows, dim)), np.zeros((rows, dim))
+    own, static, first = np.zeros((rows, dim)), np.zeros((rows, dim)), np.zeros((rows, dim))
     for p in range(rows):
         for d in range(dim):
             q = positions[p, steps, d]
@@ -257,16 +263,19 @@ def robot_rollouts(positions, goals, residual, edges, vertices, parked, kept, co
                 if moved:
                     obstacle += cost
                     violation += depth
+                if h == 0:
+                    first[p, d] = violation
             own[p, d] = goal + obstacle / steps
             static[p, d] = violation
-    return own, static
+    return own, static, first
 
 
 @numba.njit(cache=True, fastmath=False)
-def prioritized_rollouts(positions, own, static, travel, reach):
+def prioritized_rollouts(positions, own, static, first, travel, reach):
     # Robot by robot in index order, the rollout k (of K) each robot takes: the lowest
     # ``own`` among those with no static violation and no swept violation (over every
-    # sub-step) against the rollouts the robots before it took, else the least violating.
+    # sub-step) against the rollouts the robots before it took; else the least violating
+    # among those whose first sub-step violates nothing; else the least violating.
     # A predecessor j counts when |p_i - p_j| <= travel_i + travel_j + reach.
     rows, steps, dim = positions.shape[0], positions.shape[1] - 1, positions.shape[2]
     chosen = np.zeros(dim, np.int64)
@@ -279,8 +288,9 @@ def prioritized_rollouts(positions, own, static, travel, reach):
                 near[m] = j
                 m += 1
         best, best_own, least, least_depth = -1, np.inf, 0, np.inf
+        safe, safe_depth = -1, np.inf
         for k in range(rows):
-            depth = static[k, i]
+            depth, now = static[k, i], first[k, i]
             for n in range(m):
                 j = near[n]
                 c = chosen[j]
@@ -289,12 +299,17 @@ def prioritized_rollouts(positions, own, static, travel, reach):
                     v = (positions[k, h + 1, i] - positions[k, h, i]) - (
                         positions[c, h + 1, j] - positions[c, h, j]
                     )
-                    depth += swept_violation(g.real, g.imag, v.real, v.imag, reach)
+                    violation = swept_violation(g.real, g.imag, v.real, v.imag, reach)
+                    depth += violation
+                    if h == 0:
+                        now += violation
             if depth <= 0.0 and own[k, i] < best_own:
                 best, best_own = k, own[k, i]
+            if now <= 0.0 and depth < safe_depth:
+                safe, safe_depth = k, depth
             if depth < least_depth:
                 least, least_depth = k, depth
-        chosen[i] = best if best >= 0 else least
+        chosen[i] = best if best >= 0 else (safe if safe >= 0 else least)
     return chosen
 
 

@@ -4,7 +4,7 @@ With ``horizon=H > 1`` (:class:`~abc_env.agents.objective.horizon.HorizonObjecti
 the paper) a candidate is H headings per robot. Its warm rows are the one-step warm rows
 (:func:`~abc_env.agents.planning.warm_start.warm_rows`: direct, alone, prioritized) for the
 first sub-step, each completed by heading every robot straight at its goal from where the
-rollout has put it, the prioritized row chosen over the whole horizon instead (each robot
+rollout has put it; a prioritized row chosen over the whole horizon (each robot
 in turn takes the cheapest of its ``scan`` completed scan headings, the shifted plan and
 the completed rows that keeps clear, over every sub-step, of the rollouts chosen before it:
 :meth:`~abc_env.agents.objective.horizon.HorizonObjective.prioritized`), and last step's
@@ -24,7 +24,7 @@ __all__ = ["horizon_warm_rows", "stored_plans"]
 def horizon_warm_rows(
     objective: HorizonObjective, scan: int, previous: np.ndarray, plans: np.ndarray
 ) -> tuple[np.ndarray, int]:
-    """(4, H * D) warm rows of a horizon objective, and the evaluations they took.
+    """(5, H * D) warm rows of a horizon objective, and the evaluations they took.
 
     Args:
         objective: this step's horizon objective (H >= 2).
@@ -34,10 +34,11 @@ def horizon_warm_rows(
             without one: its ``previous`` heading repeated).
 
     Returns:
-        Rows direct and alone (completed towards the goals), prioritized over the
-        horizon, and the shifted plan, in the candidate layout (column ``h * D + d``);
-        and the evaluations: ``scan`` for the one-step scan plus one per candidate
-        rollout of the prioritized choice (``scan + 4``), as a scan's row counts one.
+        Rows direct, alone and prioritized over one step (completed towards the
+        goals), prioritized over the horizon, and the shifted plan, in the candidate
+        layout (column ``h * D + d``); and the evaluations: ``scan`` for the one-step
+        scan plus one per candidate rollout of the horizon's prioritized choice
+        (``scan + 4``), as a scan's row counts one.
     """
     rows = warm_rows(objective.step, scan, previous)
     completed = objective.completed(rows[:3])
@@ -47,8 +48,8 @@ def horizon_warm_rows(
     offsets = 2.0 * np.pi * np.arange(scan) / scan
     candidates = objective.completed(direct[None, :] + offsets[:, None])
     candidates = np.concatenate([candidates, shifted, completed])
-    completed[2] = objective.prioritized(candidates)  # over the horizon, not one step
-    return np.concatenate([completed, shifted]), scan + len(candidates)
+    ahead = objective.prioritized(candidates)[None, :]  # chosen over the whole horizon
+    return np.concatenate([completed, ahead, shifted]), scan + len(candidates)
 
 
 def stored_plans(
