@@ -63,25 +63,24 @@ def test_the_registry_offers_horizon():
         agent_factory("abc", horizon=0)()
 
 
-# The crowd targets of issue 24: every robot home with no contact under geodesic ABC.
-CROWD_HORIZON = 1
-"""The horizon of the crowd tests: the best measured (docs/swarm.md, "Crowd scenes and
-the planning horizon")."""
+# The crowd targets of issue 24: every robot home with no contact under geodesic ABC, at
+# the best horizon measured for each scene (docs/swarm.md, "Crowd scenes and the planning
+# horizon").
 
 
 def test_a_circle_of_32_ends_home_without_contact():
+    # Measured (seed 0): H = 1 all home with 22 contacts in 40 steps; H = 2 all home, 0.
     _, contacts, home = _trajectory(
-        ABCPlanner(goal_metric="geodesic", horizon=CROWD_HORIZON), antipodal_circle(32)
+        ABCPlanner(goal_metric="geodesic", horizon=2), antipodal_circle(32)
     )
     assert home and contacts == 0
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured (seed 0, H=1): 35 of 36 home, 209 robot contacts in the central jam",
+    reason="measured (seed 0, 178 steps allowed): H=4 0 contacts but 33 of 36 home (a jam "
+    "between the blocks); H=1 35 of 36 home with 209 contacts; H=2 32/36, 138; H=8 1/36, 24",
 )
 def test_a_block_swap_of_4_x_9_ends_home_without_contact():
-    _, contacts, home = _trajectory(
-        ABCPlanner(goal_metric="geodesic", horizon=CROWD_HORIZON), group_swap(3)
-    )
+    _, contacts, home = _trajectory(ABCPlanner(goal_metric="geodesic", horizon=4), group_swap(3))
     assert home and contacts == 0
