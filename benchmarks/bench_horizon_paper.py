@@ -16,6 +16,7 @@ import numpy as np
 
 from abc_env.agents.cli.registry import agent_factory
 from abc_env.evaluation import evaluate
+from abc_env.scenarios.files import load_scenario
 
 
 def main() -> None:
@@ -33,14 +34,8 @@ def main() -> None:
             "abc", goal_metric=options.metric, horizon=horizon
         )
     name = options.scenario
-    results = evaluate(
-        agents,
-        {name: name},
-        runs=options.runs,
-        seed=0,
-        workers=options.workers,
-        env_kwargs={"n_robots": options.robots},
-    )
+    scenario = load_scenario(name, n_robots=options.robots)
+    results = evaluate(agents, {name: scenario}, runs=options.runs, seed=0, workers=options.workers)
     for agent in results.policies:
         records = results.select(agent, name)
         done = [r for r in records if r["n_arrived"] == r["n_robots"]]
