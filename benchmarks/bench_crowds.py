@@ -9,16 +9,21 @@ overlap), steps until every robot arrived (the episode's length if not all did) 
 planning ms per step. Agents: greedy, ABC with the geodesic goal term at each planning
 horizon of ``--horizons`` (``abc H=1`` is today's planner; the horizon is beyond the
 paper [recon]), and ORCA (RVO2) when ``pyrvo`` is installed, with ``--orca`` parameters
-(default: its defaults; ``benchmarks/tune_orca.py`` chooses them).
+(default: its defaults; ``benchmarks/tune_orca.py`` chooses them). ``--timing STEPS``
+instead times geodesic ABC's planning at each horizon over the first STEPS steps of each
+scene (wall and thread CPU ms per step, the CPU time being less sensitive to a shared
+machine's load).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import time
 
 import numpy as np
 
+import abc_env
 from abc_env.agents.cli.registry import agent_factory
 from abc_env.evaluation import evaluate
 from abc_env.scenarios.crowds import antipodal_circle, group_swap
@@ -55,6 +60,29 @@ def table(scenario, runs: int, workers: int, chosen: dict) -> list[str]:
     return lines
 
 
+def timing(scenario, horizons: list[int], steps: int) -> list[str]:
+    """Planning wall and thread-CPU ms per step of geodesic ABC at each horizon."""
+    lines = []
+    for horizon in horizons:
+        planner = agent_factory("abc", goal_metric="geodesic", horizon=horizon)()
+        env = abc_env.parallel_env(scenario=scenario)
+        observations, _ = env.reset(seed=0)
+        planner.reset(scenario, 0)
+        walls, cpus = [], []
+        while env.agents and len(walls) < steps:
+            view = env.unwrapped.world_view()
+            wall, cpu = time.perf_counter(), time.thread_time()
+            actions = planner.act(observations, view)
+            cpus.append(time.thread_time() - cpu)
+            walls.append(time.perf_counter() - wall)
+            observations, *_ = env.step(actions)
+        lines.append(
+            f"{scenario.name:<12} abc H={horizon:<7} {len(walls)} steps  "
+            f"wall {1e3 * np.mean(walls):7.1f} ms/step  cpu {1e3 * np.mean(cpus):7.1f} ms/step"
+        )
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--circles", type=int, nargs="*", default=[16, 64], help="robots")
@@ -65,11 +93,17 @@ def main() -> None:
     parser.add_argument(
         "--orca", nargs="*", default=[], metavar="NAME=VALUE", help="ORCA parameters"
     )
+    parser.add_argument("--timing", type=int, default=0, metavar="STEPS")
     options = parser.parse_args()
-    orca = {name: float(value) for name, value in (item.split("=", 1) for item in options.orca)}
-    chosen = agents(options.horizons, orca)
     scenes = [antipodal_circle(n) for n in options.circles]
     scenes += [group_swap(g) for g in options.groups]
+    if options.timing:
+        for scenario in scenes:
+            for line in timing(scenario, options.horizons, options.timing):
+                print(line, flush=True)
+        return
+    orca = {name: float(value) for name, value in (item.split("=", 1) for item in options.orca)}
+    chosen = agents(options.horizons, orca)
     for scenario in scenes:
         for line in table(scenario, options.runs, options.workers, chosen):
             print(line, flush=True)

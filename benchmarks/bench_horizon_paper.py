@@ -3,9 +3,9 @@
 Run: ``python benchmarks/bench_horizon_paper.py [--scenario paper_o4] [--robots 6]
 [--runs 5] [--horizons 1 2 4] [--metric euclidean]``. Every agent plays ``--runs`` seeds
 (0, 1, ...) of the scenario through the evaluator, warm start on (the planners' Python
-default); printed per agent: share of runs with every robot home, mean steps of the
-successful runs, mean ATPD, contacts per run and planning ms per step. The horizon is
-beyond the paper [recon]; ``abc H=1`` is the paper's planner.
+default); printed per agent: runs with every robot home, mean steps and mean ATPD
+(total path deviation) of those runs, contacts per run and planning ms per step. The
+horizon is beyond the paper [recon]; ``abc H=1`` is the paper's planner.
 """
 
 from __future__ import annotations
@@ -40,7 +40,8 @@ def main() -> None:
         records = results.select(agent, name)
         done = [r for r in records if r["n_arrived"] == r["n_robots"]]
         steps = np.mean([r["steps"] for r in done]) if done else float("nan")
-        atpd = np.mean([r["atpd"] for r in records if r.get("atpd") is not None] or [np.nan])
+        deviations = [r["path_deviation"] for r in done if r["path_deviation"] is not None]
+        atpd = np.mean(deviations) if deviations else float("nan")
         contacts = np.mean(
             [r["contacts_robot"] + r["contacts_obstacle"] + r["contacts_wall"] for r in records]
         )
