@@ -27,6 +27,8 @@ from abc_env.world.view import WorldView
 __all__ = ["HorizonObjective", "check_horizon", "make_objective", "one_step"]
 
 _SLACK = 1e-9  # culling keeps anything within reach plus this, world units
+COMPLETION_HEADINGS = 16
+"""Headings the geodesic completion of a warm row compares per sub-step [recon]."""
 _NO_RESIDUAL = np.zeros((0, 0))
 
 
@@ -251,20 +253,41 @@ class HorizonObjective:
     def completed(self, prefix: np.ndarray) -> np.ndarray:
         """(R, H * D) plans whose first k sub-steps are ``prefix`` ((R, k * D), k >= 1).
 
-        Each later sub-step heads every robot straight at its goal from where the
-        rollout so far has put it (in free space): the warm start's completion.
+        Each later sub-step heads every robot, from where the rollout so far has put it
+        (in free space), straight at its goal (Euclidean goal term), or along the best
+        of :data:`COMPLETION_HEADINGS` headings by the goal term at the sub-step's end
+        (geodesic: down the distance field, round the obstacles): the warm start's
+        completion.
         """
         prefix = np.asarray(prefix, dtype=np.float64)
         rows, d = prefix.shape[0], self.robots
         k = prefix.shape[1] // max(d, 1)
         plans = np.empty((rows, self.dim))
         plans[:, : k * d] = prefix[:, : k * d]
+        goals = (self.goals[:, 0] + 1j * self.goals[:, 1])[None, :]
+        origin = (self.starts[:, 0] + 1j * self.starts[:, 1])[None, :]
+        field = self.step._field
+        turns = 2.0 * np.pi * np.arange(COMPLETION_HEADINGS) / COMPLETION_HEADINGS
         for h in range(k, self.horizon):
             partial = plans.copy()
             partial[:, h * d :] = 0.0
             q = self._rollout(partial)[:, h, :]  # positions at the start of sub-step h
-            to_goal = (self.goals[:, 0] + 1j * self.goals[:, 1])[None, :] - q
-            plans[:, h * d : (h + 1) * d] = np.angle(to_goal)
+            direct = np.angle(goals - q)
+            if field is None or not d:
+                plans[:, h * d : (h + 1) * d] = direct
+                continue
+            step = np.minimum(self._full[None, :], np.abs(goals - q))  # (R, D)
+            headings = direct[:, None, :] + turns[None, :, None]  # (R, K, D)
+            ends = q[:, None, :] + step[:, None, :] * np.exp(1j * headings)
+            moved = (ends - origin[:, None, :]).reshape(-1, d)
+            residual = field.residual(
+                np.ascontiguousarray(moved.real), np.ascontiguousarray(moved.imag)
+            ).reshape(rows, COMPLETION_HEADINGS, d)
+            cost = np.abs(goals[:, None, :] - ends) + residual
+            best = np.argmin(cost, axis=1)  # (R, D)
+            plans[:, h * d : (h + 1) * d] = np.take_along_axis(headings, best[:, None, :], 1)[
+                :, 0, :
+            ]
         return plans
 
 

@@ -78,9 +78,10 @@ def test_a_circle_of_32_ends_home_without_contact():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured (seed 0, 178 steps allowed): H=4 0 contacts but 33 of 36 home (a jam "
-    "between the blocks); H=1 35 of 36 home with 209 contacts; H=2 32/36, 138; H=8 1/36, 24",
+    reason="measured (seed 0, 178 steps allowed): H=8 0 contacts but 35 of 36 home (robot 22 "
+    "stops 46.9 units short once the others have parked); H=1 35/36 with 209 contacts; "
+    "H=4 35/36 with 49",
 )
 def test_a_block_swap_of_4_x_9_ends_home_without_contact():
-    _, contacts, home = _trajectory(ABCPlanner(goal_metric="geodesic", horizon=4), group_swap(3))
+    _, contacts, home = _trajectory(ABCPlanner(goal_metric="geodesic", horizon=8), group_swap(3))
     assert home and contacts == 0
