@@ -11,7 +11,10 @@ from abc_env.agents.objective.config import GOAL_METRICS
 from abc_env.agents.optimizers.base import PROTOCOLS
 from abc_env.scenarios.files import BUILTIN_SCENARIOS
 
-__all__ = ["DEFAULT_ROBOTS", "DEFAULT_SCENARIO", "VIZ_HINT", "build_parser"]
+DEFAULT_RUNS = 10
+"""Runs per agent and scenario when ``--runs`` is not given (the paper's k = 10)."""
+
+__all__ = ["DEFAULT_ROBOTS", "DEFAULT_RUNS", "DEFAULT_SCENARIO", "VIZ_HINT", "build_parser"]
 
 DEFAULT_SCENARIO = "paper_o4"
 DEFAULT_ROBOTS = 6
@@ -28,6 +31,7 @@ EXAMPLES = """examples:
   evaluate-agents --agents my_package.module:MyPolicy,greedy
   evaluate-agents --scenario my_map.toml --workers 2 --out results/my_map
   evaluate-agents --suite paper --workers 2
+  evaluate-agents --suite study --workers 2 --out results/study
   evaluate-agents --suite paper --backend ray --address auto
 """
 
@@ -102,7 +106,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
     """The runs, the planners' short flags, where results go and how they are played."""
-    parser.add_argument("--runs", type=int, default=10, help="runs k per agent and scenario")
+    parser.add_argument(
+        "--runs",
+        type=int,
+        help=f"runs k per agent and scenario (default {DEFAULT_RUNS}; with --suite study: "
+        "maps per family, default 30)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="run r uses seed SEED + r")
     parser.add_argument(
         "--budget",
@@ -139,7 +148,10 @@ def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
         "--debug", action="store_true", help="show the traceback of an error, not one line"
     )
     parser.add_argument(
-        "--suite", choices=("paper",), help="run the paper's experiments and write report.md"
+        "--suite",
+        choices=("paper", "study"),
+        help="paper: run the paper's experiments and write report.md; study: the decisive "
+        "comparison at matched cost on maps never tuned (study.md)",
     )
     parser.add_argument(
         "--backend", choices=("local", "ray"), default="local", help="where runs are played"

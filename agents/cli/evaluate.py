@@ -36,6 +36,7 @@ import numpy as np
 
 from abc_env.agents.cli.arguments import (
     DEFAULT_ROBOTS,
+    DEFAULT_RUNS,
     DEFAULT_SCENARIO,
     VIZ_HINT,
     build_parser,
@@ -247,7 +248,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     """The command once its arguments parsed; see :func:`main`."""
-    if args.runs < 1:
+    if args.runs is not None and args.runs < 1:
         parser.error("--runs: must be >= 1")
     if args.workers < 1:
         parser.error("--workers: must be >= 1")
@@ -260,6 +261,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         parser.error(f"--out {out}: cannot create it ({error.strerror})")
     if args.suite == "paper":
         return _run_suite(parser, args, out)
+    if args.suite == "study":
+        return _run_study(parser, args, out)
+    if args.runs is None:
+        args.runs = DEFAULT_RUNS
     specs, notes = _selected(args)
     factories = _agents(parser, args, specs)
     scenarios = _scenarios(parser, args)
@@ -371,6 +376,40 @@ def _run_suite(parser: argparse.ArgumentParser, args: argparse.Namespace, out: P
     )
     print(screen_part(report.read_text()))
     print(f"\n{len(results.records)} episodes; report: {report}")
+    return 0
+
+
+def _run_study(parser: argparse.ArgumentParser, args: argparse.Namespace, out: Path) -> int:
+    from abc_env.agents.experiments.study import StudyConfig, run_study_report
+    from abc_env.agents.experiments.study.report import SCREEN_END
+
+    given = [
+        flag
+        for flag, value in (
+            ("--agents", args.agents), ("--scenario", args.scenario), ("--robots", args.robots),
+            ("--set", args.options), ("--budget", args.budget), ("--protocol", args.protocol),
+            ("--model", args.model), ("--goal-metric", args.goal_metric),
+            ("--warm-start", args.warm_start),
+        )
+        if value
+    ]  # fmt: skip
+    if given:
+        parser.error(
+            f"--suite study plays its own agents, maps and budgets; drop {', '.join(given)}"
+        )
+    if args.backend != "local":
+        parser.error("--suite study: --backend ray is not supported; use --workers")
+    config = StudyConfig()
+    if args.runs is not None:
+        config = StudyConfig(seeds=args.runs, state_maps=min(config.state_maps, args.runs))
+    data, report, notes = run_study_report(
+        out, config, workers=args.workers, progress=not args.quiet, figures=not args.no_figures
+    )
+    print(report.read_text().split(SCREEN_END)[0].rstrip())
+    counts = f"{len(data.results.records)} episodes, {len(data.anytime)} anytime runs"
+    print(f"\n{counts}; report: {report}")
+    for note in notes:
+        print(f"note: {note}")
     return 0
 
 

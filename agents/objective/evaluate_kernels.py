@@ -200,7 +200,9 @@ def _population(moves, residual, arrays, terms):
             for k in range(pairs):
                 vx = moves[p, team_i[k]].real - moves[p, team_j[k]].real
                 vy = moves[p, team_i[k]].imag - moves[p, team_j[k]].imag
-                overlap = min(modulus(vx + team_g[k].real, vy + team_g[k].imag) - team_distance, 0.0)
+                overlap = min(
+                    modulus(vx + team_g[k].real, vy + team_g[k].imag) - team_distance, 0.0
+                )
                 row_team[k] = overlap * overlap
                 row_swept[k] = swept_violation(team_g[k].real, team_g[k].imag, vx, vy, reach)
             team = _total(row_team, pairs, gathered)

@@ -208,8 +208,7 @@ class HeadingObjective:
         self._has_discs, self._has_points = discs > 0, points > 0
 
     def _build_team(self, p: np.ndarray, s: np.ndarray, a: float) -> None:
-        """Keep the pairs of moving robots that can come within 2a + margin (or 2a +
-        team_margin, if larger) this step."""
+        """Keep the pairs of moving robots that can come within 2a + max(margin, team_margin)."""
         self._team_i, self._team_j, self._team_g = KERNELS.team_candidates(
             p, s, 2.0 * a, max(self.margin, self.team_margin), _SLACK
         )

@@ -7,6 +7,7 @@ import pytest
 import shapely
 
 import abc_env
+from abc_env.agents.objective.config import TEAM_MARGIN
 from abc_env.agents.objective.heading import HeadingObjective
 from abc_env.world.view import WorldView
 
@@ -14,7 +15,8 @@ from abc_env.world.view import WorldView
 
 
 def reference_terms(view: WorldView, theta: np.ndarray, *, c_team=5000.0, c_obs=100.0,
-                    margin=0.1, obstacle_range=40.0, eps=1e-3, geodesic=None):  # fmt: skip
+                    margin=0.1, obstacle_range=40.0, eps=1e-3, geodesic=None,
+                    team_margin=TEAM_MARGIN):  # fmt: skip
     """(goal, team, obstacle, infeasible, slack) of one candidate, written plainly."""
     a = view.radius
     r = a + margin
@@ -55,7 +57,7 @@ def reference_terms(view: WorldView, theta: np.ndarray, *, c_team=5000.0, c_obs=
     for k in range(len(moving)):
         for m in range(k + 1, len(moving)):
             distance = float(np.linalg.norm(ends[k] - ends[m]))
-            team += c_team * min(0.0, distance - 2 * a) ** 2
+            team += c_team * min(0.0, distance - 2 * a - team_margin) ** 2
             # closest approach, both moving linearly: minimize a quadratic in tau
             g0 = starts[k] - starts[m]
             v = (ends[k] - starts[k]) - (ends[m] - starts[m])
@@ -153,6 +155,23 @@ def test_matches_reference_on_random_populations(seed, obstacle_range):
     assert compared >= 1 and infeasible >= 10  # both branches exercised
 
 
+@pytest.mark.parametrize("team_margin", [0.0, 4.0])
+def test_teammate_term_acts_on_feasible_moves_only_with_a_margin(team_margin):
+    # The swept test keeps every feasible pair >= 2a + margin apart, so the paper's form
+    # (team_margin = 0) is zero on every feasible candidate; a margin makes it act there.
+    view = crowded_view(3)
+    objective = HeadingObjective(view, team_margin=team_margin)
+    rng = np.random.default_rng(3)
+    scan = np.linspace(-np.pi, np.pi, 72, endpoint=False)[:, None].repeat(objective.dim, 1)
+    best = scan[np.argmin(objective.robot_costs(scan), axis=0), np.arange(objective.dim)]
+    terms = objective.terms(best + rng.normal(scale=0.3, size=(400, objective.dim)))
+    feasible = terms.violation == 0
+    assert feasible.sum() >= 20
+    acting = (terms.team[feasible] > 0).sum()
+    assert (acting > 0) == (team_margin > 0), acting
+    check_against_reference(view, objective, best[None], team_margin=team_margin)
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_matches_reference_with_near_feasible_candidates(seed):
     # Mostly feasible populations: each robot's heading jittered around its own best.
@@ -208,13 +227,17 @@ def test_teammate_overlap_and_swept_contact():
         obstacles=(), bounds=scenario.bounds, step=0, agents=("robot_0", "robot_1"),
         scenario=scenario,
     )  # fmt: skip
-    objective = HeadingObjective(view)
+    objective = HeadingObjective(view, team_margin=0.0)  # the paper's min(0, d - 2a)^2
     # Head-on: they meet exactly in the middle (distance 0 at the end): team term and
     # infeasible. Swapping sides (passing through each other) is infeasible though the
     # end positions are far enough apart.
     head_on = objective.terms(np.array([[0.0, np.pi]]))
     assert head_on.team[0] == pytest.approx(5000.0 * 144.0)
     assert head_on.violation[0] > 0
+    reach = 12.0 + TEAM_MARGIN  # the default term reaches team_margin beyond 2a
+    assert HeadingObjective(view).terms(np.array([[0.0, np.pi]])).team[0] == pytest.approx(
+        5000.0 * reach**2
+    )
     apart = objective.terms(np.array([[np.pi, 0.0]]))
     assert apart.team[0] == 0.0 and apart.violation[0] == 0.0
     slow = WorldView(

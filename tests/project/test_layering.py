@@ -127,7 +127,7 @@ AGENT_PACKAGES = {
     "baselines": {"fields", "objective", "planning", "validation"},
     "rl": set(),
     "cli": {"experiments", "objective", "optimizers", "optimizers.engine", "rl"},
-    "experiments": {"cli", "objective", "optimizers", "planning", "rl"},
+    "experiments": {"cli", "objective", "optimizers", "planning", "rl", "validation"},
 }
 """Which of ``abc_env.agents``' packages each may import (the README's layout table)."""
 
