@@ -208,7 +208,7 @@ def _e_rms_table(summary: Summary, plan: SuitePlan, protocol: str) -> list[str]:
         ["RMS of the averaged ATPT profile (ATPT_X + ATPT_ABC) / 2"],
         ["relative E_rms: E_rms / RMS of the averaged profile"],
         ["relative E_rms: E_rms / RMS of ATPT_ABC"],
-        ["E_rms of ATPD against ABC (Fig. 8)"],
+        ["E_rms of ATPD against ABC (Fig. 8; equals the ATPT row, see below)"],
         ["signs of ATPT_X - ATPT_ABC over robots (+ / 0 / -)"],
     ]
     for rival in RIVALS:
@@ -240,6 +240,10 @@ def _e_rms_table(summary: Summary, plan: SuitePlan, protocol: str) -> list[str]:
         *(md_row(*row) for row in rows),
         "",
         _signs_sentence(atpt, ref),
+        "",
+        "Fig. 8 is Fig. 7 shifted: no path is shorter than its ideal, so every run's ATPD is "
+        "its ATPT minus the map's ideal total, the same for every algorithm on a map; "
+        "ATPD's E_rms therefore equals ATPT's, and Fig. 8 adds no comparison Fig. 7 lacks.",
         "",
     ]
 

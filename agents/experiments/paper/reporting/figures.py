@@ -81,14 +81,14 @@ def atpd_by_obstacles(summary: Summary, plan: SuitePlan) -> Drawn:
     return figure, "fig6b_atpd_vs_obstacles"
 
 
-def _by_algorithm(summary: Summary, plan: SuitePlan, metric: str, name: str) -> Any:
+def _by_algorithm(summary: Summary, plan: SuitePlan, metric: str, name: str, note: str = "") -> Any:
     labels = plan.compare_labels
     return plots.metric_figure(
         plan.config.robots,
         {a: summary.series(a, labels, metric) for a in ALGORITHMS},
         xlabel="robots",
         ylabel=f"{name} (world units)",
-        title=f"{name} vs robots, {summary.obstacles(labels[0])} obstacles",
+        title=f"{name} vs robots, {summary.obstacles(labels[0])} obstacles{note}",
         legend_title="algorithm",
         incomplete={a: summary.incomplete(a, labels) for a in ALGORITHMS},
     )
@@ -124,8 +124,9 @@ def fig7b(summary: Summary, plan: SuitePlan, protocol: str) -> list[Drawn]:
 
 
 def atpd_by_algorithm(summary: Summary, plan: SuitePlan) -> Drawn:
-    """Fig. 8: ATPD against robots, one line per algorithm."""
-    return _by_algorithm(summary, plan, "atpd", "ATPD"), "fig8_atpd_vs_robots"
+    """Fig. 8: ATPD against robots, one line per algorithm: Fig. 7 less the ideal total."""
+    note = "\n(= ATPT - ideal total: Fig. 7 shifted)"
+    return _by_algorithm(summary, plan, "atpd", "ATPD", note), "fig8_atpd_vs_robots"
 
 
 def autd_by_algorithm(summary: Summary, plan: SuitePlan) -> Drawn:

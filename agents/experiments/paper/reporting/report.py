@@ -57,8 +57,11 @@ def intro(summary: Summary, plan: SuitePlan, played_seconds: float) -> list[str]
         "values. Their ideal paths were calibrated to the paper's step counts and traversed "
         "lengths (docs/maps.md), so steps close to the paper's show only that the planners "
         "add a few steps of detour: evidence of the reproduction, not of which algorithm "
-        "plans best. Policy names: `ABC`, `DE`, `PSO` under the first protocol with the "
-        "default weights, `/iter` or `/eval` for the other protocol, `/swap` for the "
+        "plans best. Equal iterations is the paper-style protocol and not budget-fair (ABC "
+        "then spends about twice DE's and PSO's evaluations per step); which optimizer "
+        "plans better at matched cost on maps never tuned is the study's question "
+        "(`evaluate-agents --suite study`, study.md). Policy names: `ABC`, `DE`, `PSO` "
+        "under the first protocol with the default weights, `/iter` or `/eval` for the other protocol, `/swap` for the "
         "exchanged weights. Mean [95 % t-interval] over runs; a run in which not every "
         "robot arrived counts its full length in steps (a lower bound) and lowers the "
         "success rate.\n",
