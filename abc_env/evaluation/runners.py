@@ -146,7 +146,7 @@ def _failure(failed: list[Future], futures: dict[Future, RunTask], delivered: in
         f"{delivered} finished runs were delivered whole, nothing of the unfinished ones "
         "was recorded: evaluate again with the delivered records as `done` to resume (if "
         "every worker dies at once from a script, guard the script's call with "
-        "`if __name__ == \"__main__\":`: worker processes import the main module)"
+        '`if __name__ == "__main__":`: worker processes import the main module)'
     )
     died.__cause__ = error
     return died

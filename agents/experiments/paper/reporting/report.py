@@ -62,9 +62,9 @@ def intro(summary: Summary, plan: SuitePlan, played_seconds: float) -> list[str]
         "plans better at matched cost on maps never tuned is the study's question "
         "(`evaluate-agents --suite study`, study.md). Policy names: `ABC`, `DE`, `PSO` "
         "under the first protocol with the default weights, `/iter` or `/eval` for the "
-        "other protocol, `/swap` for the exchanged weights. Mean [95 % t-interval] over runs; a run in which not every "
-        "robot arrived counts its full length in steps (a lower bound) and lowers the "
-        "success rate.\n",
+        "other protocol, `/swap` for the exchanged weights. Mean [95 % t-interval] over "
+        "runs; a run in which not every robot arrived counts its full length in steps (a "
+        "lower bound) and lowers the success rate.\n",
     ]
 
 
