@@ -29,3 +29,25 @@ def test_every_optimizer_finishes_beside_a_parked_robot(name):
     assert success["rule"] == 1.0
     if name != "random-search":  # the paper's objective hovers off the goal for ever
         assert success["paper"] == 0.0
+
+
+CORRIDOR_SWAP = Scenario(
+    width=400.0,
+    height=72.0,  # six robot diameters: two lanes pass one another
+    starts=[[30.0, 18.0], [30.0, 54.0], [60.0, 18.0], [60.0, 54.0],
+            [370.0, 36.0], [340.0, 18.0], [340.0, 54.0], [310.0, 36.0]],
+    goals=[[370.0, 18.0], [370.0, 54.0], [340.0, 18.0], [340.0, 54.0],
+           [30.0, 36.0], [60.0, 36.0], [90.0, 36.0], [90.0, 60.0]],
+    max_steps=150,
+    name="corridor_swap_8",
+)  # fmt: skip
+
+
+def test_the_default_planners_finish_a_corridor_swap_of_eight_robots_as_greedy_does():
+    names = ("abc", "de", "pso", "greedy")
+    policies = {name: agent_factory(name, **({} if name == "greedy" else {"warm_start": False}))
+                for name in names}  # fmt: skip
+    results = evaluate(policies, {"corridor": CORRIDOR_SWAP}, runs=1, seed=0)
+    rows = {row["policy"]: row for row in results.aggregates()}
+    assert {name: rows[name]["success_rate"] for name in names} == dict.fromkeys(names, 1.0)
+    assert all(r["contacts_robot"] == 0 for r in results.records if r["policy"] != "greedy")
