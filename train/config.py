@@ -16,12 +16,20 @@ import inspect
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
+from pathlib import Path
 from typing import Any
 
 from abc_env.envs.observations import OBSERVATION_LAYOUTS
 from abc_env.envs.rewards import RewardWeights
 from abc_env.scenarios.files import load_scenario
-from abc_env.train.envs.curriculum import Curriculum, FixedScenario, ScenarioSampler
+from abc_env.scenarios.random_maps import TRAINING_SEED_OFFSET
+from abc_env.scenarios.scenario import Scenario
+from abc_env.train.envs.curriculum import (
+    Curriculum,
+    FixedScenario,
+    GeneratedScenario,
+    ScenarioSampler,
+)
 
 __all__ = [
     "NOT_CONFIGURATION",
@@ -76,8 +84,10 @@ class TrainConfig:
     """The random training scenarios: each field of abc_env.train.envs.curriculum.Curriculum is a
     flag."""
     scenario: str = ""
-    """Train every episode on this map (a built-in name or a TOML/JSON file) instead of the
-    curriculum's random maps ('': the curriculum)."""
+    """Train every episode on this map (a built-in name or a TOML/JSON file), or on a new map
+    per episode from a generator module:function (function(seed) -> Scenario, the current
+    directory on the import path), instead of the curriculum's random maps ('': the
+    curriculum)."""
     lidar_rays: int = 16
     """``lidar_rays`` of the env (fixes the observation layout)."""
     k_nearest: int = 4
@@ -153,20 +163,35 @@ class TrainConfig:
                 f"observation: expected one of {OBSERVATION_LAYOUTS}, got {self.observation!r}"
             )
         if self.scenario:
-            load_scenario(self.scenario)  # a bad map fails here, naming its file and field
+            self._first_map()  # a bad map or generator fails here, naming it
+
+    def _generated(self) -> bool:
+        """Whether ``scenario`` names a generator (module:function) rather than a map."""
+        return ":" in self.scenario and not Path(self.scenario).suffix
+
+    def _first_map(self) -> Scenario:
+        """The fixed map, or the generator's map of the first training seed."""
+        if self._generated():
+            return GeneratedScenario(self.scenario, 10**9).draw(TRAINING_SEED_OFFSET)
+        return load_scenario(self.scenario)
 
     @property
     def sampler(self) -> ScenarioSampler:
-        """Where episodes' scenarios come from: the fixed map, or the curriculum."""
+        """Where episodes' scenarios come from: the map, the generator or the curriculum."""
+        if self.scenario and self._generated():
+            return GeneratedScenario(self.scenario, self.max_robots)
         if self.scenario:
             return FixedScenario(load_scenario(self.scenario))
         return self.curriculum
 
     @property
     def max_robots(self) -> int:
-        """Robots of the largest training scenario (the VecEnv's slots per world copy)."""
+        """Robots of the largest training scenario (the VecEnv's slots per world copy).
+
+        A generator's is its first map's: every later map must have at most as many.
+        """
         if self.scenario:
-            return load_scenario(self.scenario).n_robots
+            return self._first_map().n_robots
         return self.curriculum.robots_max
 
     @property

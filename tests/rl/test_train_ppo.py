@@ -258,3 +258,40 @@ def test_train_rl_trains_on_a_users_map(tmp_path):
     assert sidecar["train_config"]["scenario"] == str(own)
     with pytest.raises(ValueError, match=r"missing\.toml"):
         main([*TINY_RUN, "--scenario", str(tmp_path / "missing.toml")])
+
+
+GENERATOR = """
+from abc_env.scenarios.random_maps import random_scenario
+
+SEEDS = []
+
+
+def small(seed):
+    SEEDS.append(seed)
+    return random_scenario(3 - seed % 2, 1, seed, max_steps=30)
+
+
+def too_big(seed):
+    return random_scenario(2 if seed == 1_000_000 else 4, 1, seed)
+"""
+
+
+def test_train_rl_trains_on_a_users_generator(tmp_path, monkeypatch):
+    """--scenario module:function: a new map of the user's generator every episode."""
+    import json
+    import sys
+
+    (tmp_path / "my_maps.py").write_text(GENERATOR)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (paths,) = main([*TINY_RUN, "--total-timesteps", "300", "--scenario", "my_maps:small",
+                     "--out-dir", str(tmp_path / "run")])  # fmt: skip
+    sidecar = json.loads(paths["sidecar"].read_text())
+    assert sidecar["train_config"]["scenario"] == "my_maps:small"
+    seeds = sys.modules["my_maps"].SEEDS
+    assert len(set(seeds)) >= 3 and min(seeds) >= 1_000_000  # training seeds, new maps
+    with pytest.raises(ValueError, match="more than the 2 of its seed-1000000 map"):
+        main([*TINY_RUN, "--total-timesteps", "300", "--scenario", "my_maps:too_big",
+              "--out-dir", str(tmp_path / "big")])  # fmt: skip
+    with pytest.raises(ValueError, match="cannot import it"):
+        main([*TINY_RUN, "--scenario", "no_such_module:f"])

@@ -1,4 +1,4 @@
-"""Scenario samplers for training: a fixed scenario, and a curriculum of random ones.
+"""Scenario samplers for training: a fixed scenario, a user's generator, and a curriculum.
 
 A sampler is any picklable callable ``sampler(rng, progress) -> Scenario``: ``rng`` is the
 world copy's ``numpy.random.Generator`` (seeded through ``VecEnv.seed``) and ``progress``
@@ -12,6 +12,10 @@ training therefore never sees.
 
 from __future__ import annotations
 
+import importlib
+import os
+import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -21,7 +25,13 @@ from abc_env.scenarios.crossing import CROSSING_LAYOUTS, crossing_scenario
 from abc_env.scenarios.random_maps import TRAINING_SEED_OFFSET, random_scenario
 from abc_env.scenarios.scenario import Scenario
 
-__all__ = ["TRAINING_SEED_OFFSET", "Curriculum", "FixedScenario", "ScenarioSampler"]
+__all__ = [
+    "TRAINING_SEED_OFFSET",
+    "Curriculum",
+    "FixedScenario",
+    "GeneratedScenario",
+    "ScenarioSampler",
+]
 
 
 class ScenarioSampler(Protocol):
@@ -44,6 +54,74 @@ class FixedScenario:
     def __call__(self, rng: np.random.Generator, progress: float) -> Scenario:
         """Return the fixed scenario."""
         return self.scenario
+
+
+@dataclass(frozen=True)
+class GeneratedScenario:
+    """A new map every episode from a user's generator (``train-rl --scenario mod:func``).
+
+    ``func(seed)`` is called with an int seed in [``TRAINING_SEED_OFFSET``,
+    ``TRAINING_SEED_OFFSET`` + 2**30) drawn from the copy's generator and must return a
+    :class:`Scenario` of at most ``max_robots`` robots.
+
+    Attributes:
+        target: ``"module:function"`` (the module found on the import path, the current
+            directory included).
+        max_robots: the most robots a drawn map may have (the VecEnv's slots per copy).
+
+    Raises:
+        ValueError: naming the target, for one that cannot be imported or called, or a
+            draw that is not a Scenario or has more than ``max_robots`` robots.
+    """
+
+    target: str
+    max_robots: int
+
+    def draw(self, seed: int) -> Scenario:
+        """The map of ``seed``."""
+        function = load_generator(self.target)
+        try:
+            scenario = function(seed)
+        except Exception as error:
+            raise ValueError(
+                f"--scenario {self.target}: {self.target}({seed}) failed: {error}"
+            ) from error
+        if not isinstance(scenario, Scenario):
+            raise ValueError(
+                f"--scenario {self.target}: {self.target}({seed}) returned a "
+                f"{type(scenario).__name__}, not an abc_env Scenario"
+            )
+        if scenario.n_robots > self.max_robots:
+            raise ValueError(
+                f"--scenario {self.target}: {self.target}({seed}) has {scenario.n_robots} "
+                f"robots, more than the {self.max_robots} of its seed-{TRAINING_SEED_OFFSET} "
+                "map (the training slots): return at most that many"
+            )
+        return scenario
+
+    def __call__(self, rng: np.random.Generator, progress: float) -> Scenario:
+        """A map of a seed drawn from ``rng``."""
+        return self.draw(TRAINING_SEED_OFFSET + int(rng.integers(2**30)))
+
+
+def load_generator(target: str) -> Callable[[int], Scenario]:
+    """The function ``"module:function"`` names (the current directory on the path).
+
+    Raises:
+        ValueError: naming the target, for a malformed name or one that cannot be imported.
+    """
+    module_name, _, name = target.partition(":")
+    if not module_name or not name:
+        raise ValueError(f"--scenario {target!r}: expected module:function")
+    if "" not in sys.path and os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())
+    try:
+        function = getattr(importlib.import_module(module_name), name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"--scenario {target}: cannot import it ({error})") from None
+    if not callable(function):
+        raise ValueError(f"--scenario {target}: {name} is not callable")
+    return function
 
 
 @dataclass(frozen=True)
