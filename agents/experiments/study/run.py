@@ -15,12 +15,13 @@ The steps, each resumable from what ``out`` already holds:
 
 Files in ``out``: ``runs.jsonl`` (every episode, keyed by agent, map and the agent's full
 options), ``states_tuning.json``, ``states_heldout.json``, ``tuning.json`` and
-``anytime.json`` (each with the config it was made under: a file made under another
-config is made again, never reused), then ``study.md`` and ``figures/``.
+``anytime.json`` (each with the config and a digest of the states it was made from: a
+file made from others is made again, never reused), then ``study.md`` and ``figures/``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from collections.abc import Mapping, Sequence
@@ -95,17 +96,26 @@ class StudyData:
         self.__dict__.update(fields)
 
 
-def _stored(path: Path, config: StudyConfig) -> Any:
-    """The ``data`` of ``path`` if it was made under ``config``, else None."""
+def _identity(config: StudyConfig, states: Sequence[FrozenState]) -> dict[str, Any]:
+    """What a stored result was made from: the config and a digest of the states."""
+    text = json.dumps([state.to_dict() for state in states], sort_keys=True)
+    return {
+        "config": json.loads(json.dumps(asdict(config))),
+        "states": hashlib.sha256(text.encode()).hexdigest(),
+    }
+
+
+def _stored(path: Path, config: StudyConfig, states: Sequence[FrozenState]) -> Any:
+    """The ``data`` of ``path`` if it was made from ``config`` and ``states``, else None."""
     if not path.is_file():
         return None
     stored = json.loads(path.read_text())
-    same = stored.get("config") == json.loads(json.dumps(asdict(config)))
+    same = stored.get("made_from") == _identity(config, states)
     return stored["data"] if same else None
 
 
-def _store(path: Path, config: StudyConfig, data: Any) -> None:
-    atomic_write_text(path, json.dumps({"config": asdict(config), "data": data}))
+def _store(path: Path, config: StudyConfig, states: Sequence[FrozenState], data: Any) -> None:
+    atomic_write_text(path, json.dumps({"made_from": _identity(config, states), "data": data}))
 
 
 def _play(
@@ -135,9 +145,9 @@ def _states(
     results: EvaluationResults,
     maps: Mapping[str, Scenario],
     families: Mapping[str, str],
-    sources: Mapping[str, str],
+    sources: Sequence[str],
 ) -> list[FrozenState]:
-    """One state per (map, source) episode, at a fraction cycling with the map."""
+    """One state per (map, source planner) episode, at a fraction cycling with the map."""
     states = []
     for index, label in enumerate(maps):
         for k, source in enumerate(sources):
@@ -184,7 +194,7 @@ def _tune(
     config: StudyConfig, out: Path, states: Sequence[FrozenState], workers: int
 ) -> dict[str, Any]:
     """Each optimizer's grid scored on the tuning states, and its chosen setting."""
-    stored = _stored(out / "tuning.json", config)
+    stored = _stored(out / "tuning.json", config, states)
     if stored is not None:
         return stored
     grids = tuning_agents(config.tuning_budget)
@@ -199,7 +209,7 @@ def _tune(
         best = min(scores, key=lambda label: scores[label])  # first of the least: grid order
         options = dict(zip(grid, TUNING_GRIDS[name], strict=True))[best]
         tuning[name] = {"grid": scores, "chosen": dict(options), "chosen_label": best}
-    _store(out / "tuning.json", config, tuning)
+    _store(out / "tuning.json", config, states, tuning)
     return tuning
 
 
@@ -248,7 +258,7 @@ def run_study(
     with RecordLog(out / "runs.jsonl") as log:
         tuning_maps, tuning_families = family_maps(config, TUNING_SEED_OFFSET, config.state_maps)
         played = _play(sources, tuning_maps, log, workers, progress)
-        tuning_states = _states(played, tuning_maps, tuning_families, sources)
+        tuning_states = _states(played, tuning_maps, tuning_families, list(sources))
         save_states(out / "states_tuning.json", tuning_states)
         seconds["tuning episodes"] = time.perf_counter() - clock
         clock = time.perf_counter()
@@ -273,13 +283,13 @@ def run_study(
         for label, scenario in heldout.items()
         if int(label.rsplit("_s", 1)[1]) < HELDOUT_SEED_OFFSET + config.state_maps
     }
-    states = _states(results, state_maps, families, {name: name for name in STATE_SOURCES})
+    states = _states(results, state_maps, families, STATE_SOURCES)
     save_states(out / "states_heldout.json", states)
-    stored = _stored(out / "anytime.json", config)
+    stored = _stored(out / "anytime.json", config, states)
     labels = anytime_agents(config)
     if stored is None:
         runs = _anytime_parallel(labels, states, config.budgets, config.state_seeds, workers)
-        _store(out / "anytime.json", config, _runs_to_json(runs))
+        _store(out / "anytime.json", config, states, _runs_to_json(runs))
     else:
         runs = _runs_from_json(stored)
     seconds["anytime"] = time.perf_counter() - clock
