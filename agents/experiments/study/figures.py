@@ -45,7 +45,7 @@ def _anytime(data: StudyData, population: int) -> Any:
     ax.set_xticks(list(data.config.budgets), [str(b) for b in data.config.budgets])
     ax.set_yscale("symlog", linthresh=0.1)
     ax.set_xlabel("objective evaluations per step")
-    ax.set_ylabel("normalized regret (median over states)")
+    ax.set_ylabel("normalized regret (median)")
     ax.set_title(f"per-step quality, population {population}")
     ax.grid(alpha=0.3, linewidth=0.5)
     ax.legend(frameon=False)
@@ -57,7 +57,7 @@ def _forest(data: StudyData, settings: dict[str, Sequence[str]]) -> Any:
 
     pairs = [(a, b) for a, b in _PAIRS if a in data.comparison and b in data.comparison]
     rows = episode_pairs(data.results, pairs, settings, "ATPT")
-    figure = new_figure(4.6, 0.25 * len(rows) + 1.0)
+    figure = new_figure(6.4, 0.25 * len(rows) + 1.2)
     ax = figure.subplots()
     y = np.arange(len(rows))[::-1]
     r = np.array([row["r"] for row in rows])
@@ -70,8 +70,8 @@ def _forest(data: StudyData, settings: dict[str, Sequence[str]]) -> Any:
     ax.axvline(0.0, color="0.5", linewidth=0.6)
     ax.set_yticks(y, [f"{row['a']} vs {row['b']}, {row['setting']}" for row in rows])
     ax.set_xlim(-1.05, 1.05)
-    ax.set_xlabel("rank-biserial r of ATPT (negative: first is shorter)")
-    ax.legend(frameon=False, loc="lower right")
+    ax.set_xlabel("rank-biserial r of ATPT (< 0: the first is shorter)")
+    ax.legend(frameon=False, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncols=2)
     return figure
 
 
@@ -94,7 +94,7 @@ def _differences(data: StudyData, settings: dict[str, Sequence[str]]) -> Any:
         ax.set_xticks(range(1, len(shown) + 1), [f"{a}-{b}" for a, b in shown], rotation=20)
         ax.set_title(family)
         ax.grid(alpha=0.3, linewidth=0.5, axis="y")
-    axes[0].set_ylabel("ATPT difference per map, world units")
+    axes[0].set_ylabel("ATPT difference (world units)")
     return figure
 
 
