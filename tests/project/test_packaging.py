@@ -63,3 +63,21 @@ def test_only_the_rl_extra_names_torch(extra):
     # .ci/run and the README install torch==2.13.0 first; any other torch requirement
     # would pull a multi-GB CUDA build
     assert "torch" not in requirements(extra)
+
+
+def test_every_package_folder_is_in_the_wheel_list():
+    # [tool.setuptools] packages is explicit: a new package folder left out of it is
+    # missing from the wheel (and from mypy's check of the wheel).
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(setuptools["packages"])
+    folders = {
+        "abc_env": ROOT / "abc_env",
+        **{k: ROOT / v for k, v in setuptools["package-dir"].items()},
+    }
+    found = set()
+    for name, folder in folders.items():
+        for init in folder.rglob("__init__.py"):
+            parts = init.parent.relative_to(folder).parts
+            if "__pycache__" not in parts and not any(p.startswith(".") for p in parts):
+                found.add(".".join((name, *parts)))
+    assert found - listed == set(), "add these to [tool.setuptools] packages"
