@@ -24,6 +24,7 @@ from abc_env.scenarios.files import load_scenario
 from abc_env.train.envs.curriculum import Curriculum, FixedScenario, ScenarioSampler
 
 __all__ = [
+    "MARL_ALGORITHMS",
     "NOT_CONFIGURATION",
     "TrainConfig",
     "add_dataclass_flags",
@@ -31,6 +32,9 @@ __all__ = [
     "parse_args",
     "parse_runs",
 ]
+
+MARL_ALGORITHMS = {"mappo": "MAPPO", "ippo": "IPPO"}
+"""``--algo`` names trained by :mod:`abc_env.train.marl` (TorchRL) -> their sidecar names."""
 
 NOT_CONFIGURATION = (
     "seed", "out_dir", "resume", "overwrite", "progress_bar", "tensorboard", "checkpoint_every",
@@ -51,7 +55,8 @@ class TrainConfig:
     """
 
     algo: str = "ppo"
-    """Learning algorithm, a key of ``abc_env.train.sb3.algorithms.ALGORITHMS`` (ppo, sac)."""
+    """Learning algorithm: ppo, sac (stable-baselines3, ``abc_env.train.sb3.algorithms``), or
+    mappo, ippo (TorchRL, ``abc_env.train.marl``: a fixed group of --robots-max robots)."""
     total_timesteps: int = 15_000_000
     """Slot steps to train for, idle slots included (SB3's ``num_timesteps``)."""
     seed: int = 0
@@ -146,8 +151,9 @@ class TrainConfig:
     def __post_init__(self) -> None:
         from abc_env.train.sb3.algorithms import ALGORITHMS
 
-        if self.algo not in ALGORITHMS:
-            raise ValueError(f"algo: expected one of {sorted(ALGORITHMS)}, got {self.algo!r}")
+        if self.algo not in ALGORITHMS and self.algo not in MARL_ALGORITHMS:
+            names = sorted([*ALGORITHMS, *MARL_ALGORITHMS])
+            raise ValueError(f"algo: expected one of {names}, got {self.algo!r}")
         if self.observation not in OBSERVATION_LAYOUTS:
             raise ValueError(
                 f"observation: expected one of {OBSERVATION_LAYOUTS}, got {self.observation!r}"
@@ -235,7 +241,8 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="train-rl",
         description="Train one policy shared by every robot on random abc_env scenarios "
-        "(PPO or SAC). `train-rl compare RUN_DIR...` compares finished runs.",
+        "(PPO or SAC; MAPPO or IPPO on TorchRL). `train-rl compare RUN_DIR...` compares "
+        "finished runs.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     add_dataclass_flags(parser, TrainConfig, skip=("curriculum",))

@@ -3,7 +3,8 @@
 :class:`NumpyActor` evaluates the mean of a trained Gaussian MLP policy with numpy, so
 :class:`abc_env.agents.rl.policy.RLPolicy` acts without torch's per-call overhead;
 :func:`load_torch_policy` reads the policy out of a model .zip written by ``train-rl``
-(PPO or SAC) with torch, once, at construction.
+(PPO or SAC) with torch, once, at construction; :func:`load_torchrl_actor` reads the actor
+of a MAPPO / IPPO ``model.pt`` (``train-rl --algo mappo|ippo``).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["NumpyActor", "load_torch_policy"]
+__all__ = ["NumpyActor", "load_torch_policy", "load_torchrl_actor"]
 
 
 _ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
@@ -111,6 +112,39 @@ def load_torch_policy(model_path: Path, device: str) -> Any:
     policy.to(device)
     policy.set_training_mode(False)
     return policy
+
+
+def load_torchrl_actor(model_path: Path) -> NumpyActor:
+    """The actor of a MAPPO / IPPO ``model.pt``: Tanh hidden layers, a linear head.
+
+    The file is read with ``torch.load(weights_only=True)`` (plain tensors only); its
+    ``"actor"`` entry holds ``weights`` ((in, out) each), ``biases`` and ``log_std``.
+
+    Raises:
+        ValueError: naming the file, for one without an actor of that layout.
+    """
+    import torch
+
+    data = torch.load(model_path, map_location="cpu", weights_only=True)
+    actor = data.get("actor") if isinstance(data, dict) else None
+    if not isinstance(actor, dict) or not {"weights", "biases", "log_std"} <= set(actor):
+        raise ValueError(f"model: {model_path} holds no MAPPO/IPPO actor (weights, biases)")
+    weights = [np.asarray(w, dtype=np.float32) for w in actor["weights"]]
+    biases = [np.asarray(b, dtype=np.float32) for b in actor["biases"]]
+    if not weights or len(weights) != len(biases):
+        raise ValueError(f"model: {model_path}: {len(weights)} weights, {len(biases)} biases")
+    for (w, b), following in zip(
+        zip(weights, biases, strict=True), [*weights[1:], None], strict=True
+    ):
+        if (
+            w.ndim != 2
+            or b.shape != (w.shape[1],)
+            or (following is not None and following.shape[0] != w.shape[1])
+        ):
+            raise ValueError(f"model: {model_path}: layer shapes {w.shape}, {b.shape} do not chain")
+    activations = ["Tanh"] * (len(weights) - 1) + ["Identity"]
+    layers = tuple(zip(weights, biases, activations, strict=True))
+    return NumpyActor(layers, np.asarray(actor["log_std"][0], dtype=np.float32))
 
 
 def _zero_schedule(_progress_remaining: float) -> float:

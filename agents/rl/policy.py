@@ -15,7 +15,9 @@ wherever an avoidance manoeuvre is (left or right of an obstacle), and its zero 
 greedy move, which also lands the last step exactly on the goal. ``abc_env.train.envs.vec_env``
 applies the same two transforms during training.
 
-A model is a stable-baselines3 ``.zip`` plus a JSON sidecar of the same stem holding the
+A model is a stable-baselines3 ``.zip`` (or, when the sidecar's ``model_kind`` is
+``"torchrl"``, a MAPPO / IPPO ``model.pt`` of ``train-rl --algo mappo|ippo``, whose shared
+actor is played the same way) plus a JSON sidecar of the same stem holding the
 observation normalization (VecNormalize's running mean and variance), the feature layout
 and the env keyword arguments the model was trained with. stable-baselines3 and torch
 are imported only to load a model; acting runs the copied weights in numpy
@@ -32,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from abc_env.agents.rl.actor import NumpyActor, load_torch_policy
+from abc_env.agents.rl.actor import NumpyActor, load_torch_policy, load_torchrl_actor
 from abc_env.scenarios.scenario import Scenario
 from abc_env.world import geometry
 from abc_env.world.view import WorldView
@@ -55,7 +57,7 @@ SIDECAR_FORMAT = 1
 
 
 def sidecar_path(model_path: str | Path) -> Path:
-    """The JSON sidecar of a model: the same path with ``.json`` for ``.zip``."""
+    """The JSON sidecar of a model: the same path with ``.json`` for ``.zip`` (or ``.pt``)."""
     return Path(model_path).with_suffix(".json")
 
 
@@ -207,14 +209,15 @@ class ObservationNormalizer:
 
 
 class RLPolicy:
-    """A trained PPO policy that every robot runs on its own observation.
+    """A trained policy (PPO, SAC, MAPPO or IPPO) that every robot runs on its own observation.
 
     Implements :class:`abc_env.policy.Policy`. The policy is decentralized at run time
     (each robot sees only its own observation) and shared (one network for all robots).
     Build the env with :attr:`env_kwargs` (the shipped model: the env defaults).
 
     Args:
-        model_path: a ``.zip`` written by ``train-rl`` with its JSON sidecar next to it;
+        model_path: a ``.zip`` (or MAPPO / IPPO ``.pt``) written by ``train-rl`` with its
+            JSON sidecar next to it;
             default: the model shipped in ``agents/models``.
         deterministic: act with the mean of the Gaussian policy (default) instead of
             sampling from it; samples come from a generator seeded by :meth:`reset`.
@@ -269,7 +272,10 @@ class RLPolicy:
         self.shield = shield
         self.shield_margin = float(shield_margin)
         self._turns = geometry.turn_offsets(shield_turns)
-        self._actor = NumpyActor.from_policy(load_torch_policy(self.model_path, device))
+        if self.metadata.get("model_kind") == "torchrl":  # train-rl --algo mappo|ippo
+            self._actor = load_torchrl_actor(self.model_path)
+        else:
+            self._actor = NumpyActor.from_policy(load_torch_policy(self.model_path, device))
         if not deterministic and not np.isfinite(self._actor.log_std).all():
             raise ValueError(f"RLPolicy: {self.model_path} (SAC) acts deterministically only")
         self._rng = np.random.default_rng()

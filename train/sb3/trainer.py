@@ -1,9 +1,10 @@
 r"""``train-rl``: one policy shared by every robot (PPO or SAC), on a curriculum of random maps.
 
-``--algo ppo|sac`` picks the algorithm (:mod:`abc_env.train.sb3.algorithms`), ``--seeds 0 1 2``
-trains
-one run per seed (each in ``<out-dir>/seed_<s>``; settings in :mod:`train.config`), and
-``train-rl compare RUN_DIR...`` compares finished runs (:mod:`train.compare`).
+``--algo ppo|sac`` picks the algorithm (:mod:`abc_env.train.sb3.algorithms`);
+``--algo mappo|ippo`` runs TorchRL's multi-agent PPO instead (:mod:`abc_env.train.marl`).
+``--seeds 0 1 2`` trains one run per seed (each in ``<out-dir>/seed_<s>``; settings in
+:mod:`train.config`), and ``train-rl compare RUN_DIR...`` compares finished runs
+(:mod:`train.compare`).
 Every robot of every world copy is one slot of a :class:`abc_env.train.envs.vec_env.SlotVecEnv`; the
 slots that have no moving robot are masked out of learning (:mod:`abc_env.train.sb3.masking`).
 Observations are the goal-frame features of :class:`agents.rl.EgocentricFeatures`,
@@ -67,7 +68,7 @@ from abc_env.agents.rl.policy import (
     sidecar_path,
 )
 from abc_env.files import atomic_open, atomic_write_bytes
-from abc_env.train.config import TrainConfig, jsonable, parse_args, parse_runs
+from abc_env.train.config import MARL_ALGORITHMS, TrainConfig, jsonable, parse_args, parse_runs
 from abc_env.train.envs.vec_env import ProximityShaping, SlotVecEnv
 from abc_env.train.sb3.algorithms import ALGORITHMS
 from abc_env.train.sb3.interrupts import stop_on_signals
@@ -410,7 +411,12 @@ def _train_all(configs: Sequence[TrainConfig]) -> tuple[list[dict[str, Path]], b
     """Each run's paths, and whether Ctrl-C stopped them (the remaining seeds too)."""
     runs = []
     for config in configs:
-        paths, interrupted = _train(config)
+        if config.algo in MARL_ALGORITHMS:  # TorchRL's MAPPO / IPPO
+            from abc_env.train.marl.trainer import train as train_marl
+
+            paths, interrupted = train_marl(config)
+        else:
+            paths, interrupted = _train(config)
         runs.append(paths)
         if interrupted:
             return runs, True
