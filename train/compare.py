@@ -1,11 +1,12 @@
 r"""``train-rl compare RUN_DIR...``: learning curves and held-out numbers across seeds.
 
-Each ``RUN_DIR`` is a finished ``train-rl`` run (``model.zip``, ``model.json``,
-``episodes.csv``). Runs are grouped into *configurations*: two runs share one when their
-training configs (``model.json``'s ``train_config``) agree on every field except those of
-:data:`train.config.NOT_CONFIGURATION` (the seed, the output directory, ...). A
-configuration is labelled by the fields in which the configurations differ
-(``observation=neighbour_goals``), or by its algorithm when there is only one.
+Each ``RUN_DIR`` is a finished ``train-rl`` run (``model.zip``, or MAPPO / IPPO's
+``model.pt``; ``model.json``, ``episodes.csv``). Runs are grouped into *configurations*:
+two runs share one when their training configs (``model.json``'s ``train_config``) agree
+on every field except those of :data:`train.config.NOT_CONFIGURATION` (the seed, the
+output directory, ...). A configuration is labelled by the fields in which the
+configurations differ (``observation=neighbour_goals``), or by its algorithm when there is
+only one.
 
 Curves. Every run's robot episodes are binned by the sample (slot step) at which they
 ended, on ``--bins`` equal bins from 0 to the shortest run of all (the range every run
@@ -53,6 +54,7 @@ __all__ = [
     "group_runs",
     "load_run",
     "main",
+    "model_file",
     "seed_interval",
 ]
 
@@ -117,6 +119,22 @@ def load_run(path: str | Path) -> Run:
     except ValueError:
         raise ValueError(f"{episodes}: expected 6 numeric columns per row") from None
     return Run(path, config, timesteps, data)
+
+
+MODEL_FILES = ("model.zip", "model.pt")
+"""A run's model: stable-baselines3's ``.zip``, or MAPPO / IPPO's ``.pt``."""
+
+
+def model_file(run_dir: Path) -> Path:
+    """The model of a run directory (:data:`MODEL_FILES`, the first present).
+
+    Raises:
+        ValueError: naming the directory, when it holds neither.
+    """
+    for name in MODEL_FILES:
+        if (run_dir / name).is_file():
+            return run_dir / name
+    raise ValueError(f"{run_dir}: no model ({' or '.join(MODEL_FILES)})")
 
 
 def group_runs(runs: Sequence[Run]) -> dict[str, list[Run]]:
@@ -228,7 +246,7 @@ def heldout_table(groups: dict[str, list[Run]], options: argparse.Namespace) -> 
     for label, runs in groups.items():
         per_run = []
         for run in runs:
-            policy = RLPolicy(run.path / "model.zip")
+            policy = RLPolicy(model_file(run.path))
             (row,) = evaluate_heldout(
                 {"rl": policy}, scenarios, policy.env_kwargs, workers=options.workers
             )

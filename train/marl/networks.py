@@ -12,6 +12,9 @@ Both are :class:`torchrl.modules.MultiAgentMLP` over the group ``"robot"``:
 * IPPO critic: ``centralized=False, share_params=True``: each robot's value from its own
   features only, as the stable-baselines3 runs' value network.
 
+Both are initialized as stable-baselines3 initializes its ``MlpPolicy`` (orthogonal,
+gains sqrt(2) / 0.01 / 1), so the three algorithms of the comparison start alike.
+
 :func:`actor_layers` exports the actor for :class:`agents.rl.NumpyActor`.
 """
 
@@ -51,6 +54,23 @@ class StateIndependentScale(nn.Module):
         return loc, self.log_std.exp().expand_as(loc)
 
 
+def _orthogonal_init(mlp: MultiAgentMLP, head_gain: float) -> None:
+    """stable-baselines3's initialization: orthogonal weights, zero biases.
+
+    Hidden layers get gain sqrt(2), the last layer ``head_gain`` (SB3: 0.01 for the
+    action mean, so a fresh policy drives nearly straight at the goal; 1 for values).
+    Each robot's network of a non-shared MLP is initialized on its own.
+    """
+    layers = sorted({int(key[0]) for key in mlp.params.keys(True, True)})
+    with torch.no_grad():
+        for layer in layers:
+            weight = mlp.params[str(layer), "weight"]
+            gain = head_gain if layer == layers[-1] else float(np.sqrt(2.0))
+            for matrix in weight.reshape(-1, *weight.shape[-2:]):
+                nn.init.orthogonal_(matrix, gain=gain)
+            mlp.params[str(layer), "bias"].zero_()
+
+
 def _mlp(
     inputs: int, outputs: int, n_agents: int, arch: Sequence[int], *, centralized: bool,
     share_params: bool,
@@ -81,10 +101,9 @@ def make_actor(
         arch: hidden layer widths (Tanh between).
         log_std_init: initial log standard deviation of the offsets.
     """
-    net = nn.Sequential(
-        _mlp(obs_dim, 1, n_agents, arch, centralized=False, share_params=True),
-        StateIndependentScale(1, log_std_init),
-    )
+    mlp = _mlp(obs_dim, 1, n_agents, arch, centralized=False, share_params=True)
+    _orthogonal_init(mlp, head_gain=0.01)
+    net = nn.Sequential(mlp, StateIndependentScale(1, log_std_init))
     module = TensorDictModule(
         net, in_keys=[(GROUP, "observation")], out_keys=[(GROUP, "loc"), (GROUP, "scale")]
     )
@@ -109,6 +128,7 @@ def make_critic(algo: str, obs_dim: int, n_agents: int, arch: Sequence[int]) -> 
         raise ValueError(f"algo: expected one of {sorted(CRITICS)}, got {algo!r}")
     centralized = CRITICS[algo]
     net = _mlp(obs_dim, 1, n_agents, arch, centralized=centralized, share_params=not centralized)
+    _orthogonal_init(net, head_gain=1.0)
     return ValueOperator(net, in_keys=[(GROUP, "observation")], out_keys=[(GROUP, "state_value")])
 
 

@@ -154,7 +154,9 @@ class _Run:
         loss.loss_mask_key = (GROUP, "mask")
         loss.make_value_estimator(ValueEstimators.GAE, gamma=config.gamma, lmbda=config.gae_lambda)
         self.loss = loss
-        self.optimizer = torch.optim.Adam(loss.parameters(), lr=config.learning_rate)
+        self.optimizer = torch.optim.Adam(
+            loss.parameters(), lr=config.learning_rate, eps=1e-5
+        )  # SB3's eps
         self.episodes: list[tuple] = worlds.episodes
         self.history: list[dict[str, Any]] = []
 
