@@ -166,3 +166,15 @@ def test_the_loss_ignores_robots_that_are_not_live():
         assert torch.allclose(loss_with(key, ~mask, 100.0)[name], losses[name])
         assert not torch.allclose(loss_with(key, mask, 1.0)[name], losses[name])
     run.env.close()
+
+
+def test_a_run_shorter_than_one_batch_keeps_the_final_learning_rate(tmp_path):
+    # the batch (150 samples) overshoots the total (30): progress is clipped to 1, so the
+    # step size is --final-learning-rate, never a negative one extrapolated past it
+    (paths,) = main([*TINY, "--algo", "ippo", "--total-timesteps", "30", "--n-epochs", "8", "--target-kl", "0",
+                     "--learning-rate", "1e-2", "--final-learning-rate", "1e-3",
+                     "--out-dir", str(tmp_path)])  # fmt: skip
+    head = torch.load(paths["model"], weights_only=True)["actor"]["weights"][-1]
+    # initialized at gain 0.01 (|w| < 0.003); 24 Adam steps of 1e-3 move it by < 0.03,
+    # of the extrapolated -3.5e-2 (progress 5) by ~0.3
+    assert float(head.abs().max()) < 0.05

@@ -196,6 +196,7 @@ class _Run:
             progress: fraction of training done, in [0, 1] (the learning rate's decay).
         """
         config = self.config
+        progress = min(1.0, max(0.0, progress))  # the last batch may overshoot the total
         lr = config.learning_rate + progress * (config.final_learning_rate - config.learning_rate)
         for group in self.optimizer.param_groups:
             group["lr"] = lr
