@@ -82,7 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--model",
         type=Path,
-        help="the model .zip of rl and rl-shield (written by train-rl; default: the shipped one)",
+        help="the model of rl and rl-shield: a .zip, or a MAPPO/IPPO .pt (written by "
+        "train-rl; default: the shipped one)",
     )
     parser.add_argument(
         "--scenario",

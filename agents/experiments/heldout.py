@@ -237,7 +237,9 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
         help="agent names of abc_env.agents.cli.registry to compare "
         "(rl-shield is RLPolicy(shield=True))",
     )
-    parser.add_argument("--model", default=None, help="RL model .zip (default: shipped)")
+    parser.add_argument(
+        "--model", default=None, help="RL model .zip or MAPPO/IPPO .pt (default: shipped)"
+    )
     parser.add_argument(
         "--maps",
         choices=("heldout", "paper", "swarm", "swarm100"),

@@ -1,4 +1,4 @@
-"""RL inference: ``RLPolicy`` plays a trained stable-baselines3 model.
+"""RL inference: ``RLPolicy`` plays a trained stable-baselines3 (or MAPPO / IPPO) model.
 
 Needs torch (the ``rl`` extra) only when ``RLPolicy`` is used; re-exported here.
 """

@@ -3,7 +3,7 @@
 # after another on one core, then `train-rl compare` and the held-out evaluation of
 # every final model.
 #
-#   train/marl/compare_runs.sh [SAMPLES] [OUT]     (defaults: 500000, /work/runs/marl)
+#   train/marl/compare_runs.sh [SAMPLES] [OUT]     (defaults: 737280, runs/marl)
 #
 # Every run: random maps of 6 robots and 4 obstacles (the held-out maps' sizes, from
 # training seeds >= 10**6), 8 worlds x 256 steps per rollout (12,288 robot samples),
@@ -16,8 +16,8 @@
 #   OUT/heldout_<run>.json the held-out protocol (20 six-robot maps, seeds 0-19) per model
 # and OUT/driver.done when everything finished.
 set -u
-SAMPLES=${1:-500000}
-OUT=${2:-/work/runs/marl}
+SAMPLES=${1:-737280}
+OUT=${2:-runs/marl}
 HERE=$(cd "$(dirname "$0")/../.." && pwd)
 BIN=${BIN:-$HERE/.venv/bin}
 mkdir -p "$OUT"
