@@ -23,7 +23,8 @@ and a background SIGINT stop training and still write a checkpoint and the outpu
 Not supported (a ``ValueError`` naming the flag): a robot count that varies
 (``--robots-min`` must equal ``--robots-max``), ``--scenario``, ``--crossing-share``,
 ``--init-from``. The curriculum's ``--start-*`` / ``--warmup`` ramp does not apply (each
-world keeps its obstacle count); TensorBoard logs are not written.
+world keeps its obstacle count); the worlds step in the training process
+(``--n-workers`` is ignored); TensorBoard logs are not written.
 
 Example (the comparison's settings, 6 robots, 4 obstacles)::
 
