@@ -287,6 +287,7 @@ def decomposed_headings(
     ):
         if batch.size:
             sub = _sub_objective(objective, batch, field, scale)
+            assert isinstance(sub, HeadingObjective)  # one step: horizon 1
             alone, used = _alone(sub, scan, previous[batch])
             chosen[batch, 0] = alone
             headings[batch] = take_reachable_goals(sub, alone)

@@ -194,7 +194,7 @@ class ProceduralWorlds:
                 {name: headings[i : i + 1] for i, name in enumerate(names)}
             )
             penalties = self.shaping(env.world_view(), rows)
-            contacts = sum(env.contacts.values())
+            contacts = np.asarray(sum(env.contacts.values()))
             for i, (j, name) in enumerate(zip(rows.tolist(), names, strict=True)):
                 reward = float(step_rewards[name]) - float(penalties[i])
                 rewards[c, j] = reward
@@ -226,7 +226,7 @@ class ProceduralWorlds:
             ended=~self.live,
             parked=self.parked.copy(),
             acted=acted,
-            world_done=~self.live.any(axis=1),
+            world_done=np.asarray(~self.live.any(axis=1)),
             truncated=truncated,
         )
 

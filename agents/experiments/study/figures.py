@@ -6,7 +6,7 @@ and PNG by :func:`abc_env.render.figures.save_figure`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -52,7 +52,7 @@ def _anytime(data: StudyData, population: int) -> Any:
     return figure
 
 
-def _forest(data: StudyData, settings: dict[str, Sequence[str]]) -> Any:
+def _forest(data: StudyData, settings: Mapping[str, Sequence[str]]) -> Any:
     from abc_env.render.figures import new_figure
 
     pairs = [(a, b) for a, b in _PAIRS if a in data.comparison and b in data.comparison]
@@ -75,7 +75,7 @@ def _forest(data: StudyData, settings: dict[str, Sequence[str]]) -> Any:
     return figure
 
 
-def _differences(data: StudyData, settings: dict[str, Sequence[str]]) -> Any:
+def _differences(data: StudyData, settings: Mapping[str, Sequence[str]]) -> Any:
     from abc_env.render.figures import new_figure
 
     names = list(settings)
@@ -99,7 +99,7 @@ def _differences(data: StudyData, settings: dict[str, Sequence[str]]) -> Any:
 
 
 def write_study_figures(
-    data: StudyData, out: Path, settings: dict[str, Sequence[str]]
+    data: StudyData, out: Path, settings: Mapping[str, Sequence[str]]
 ) -> list[Path]:
     """Draw the figures into ``out/figures`` and return the PNG paths.
 

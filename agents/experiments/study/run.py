@@ -26,7 +26,7 @@ import json
 import time
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +37,7 @@ from abc_env.agents.experiments.study.anytime import (
     AnytimeRun,
     anytime_runs,
     normalized_regrets,
+    planner_of,
 )
 from abc_env.agents.experiments.study.config import (
     HELDOUT_SEED_OFFSET,
@@ -72,6 +73,7 @@ STATE_SOURCES: tuple[str, ...] = ("greedy", "abc", "de", "pso")
 """The planners whose episodes the frozen states are taken from."""
 
 
+@dataclass(frozen=True)
 class StudyData:
     """Everything the report reads.
 
@@ -92,8 +94,18 @@ class StudyData:
         seconds: wall time of each step.
     """
 
-    def __init__(self, **fields: Any) -> None:
-        self.__dict__.update(fields)
+    config: StudyConfig
+    results: EvaluationResults
+    families: dict[str, str]
+    comparison: list[str]
+    ablations: dict[str, str]
+    tuning: dict[str, Any]
+    tuned: dict[str, str]
+    anytime: list[AnytimeRun]
+    anytime_labels: list[str]
+    states: list[FrozenState]
+    notes: list[str]
+    seconds: dict[str, float]
 
 
 def _identity(config: StudyConfig, states: Sequence[FrozenState]) -> dict[str, Any]:
@@ -215,8 +227,9 @@ def _tune(
 
 def _defaults_of(name: str, options: Mapping[str, Any], budget: int) -> bool:
     """Whether ``options`` are ``name``'s defaults (then no tuned row is needed)."""
-    return optimizer_agent(name, budget, **options)().optimizer.config == (
-        optimizer_agent(name, budget)().optimizer.config
+    chosen = planner_of(optimizer_agent(name, budget, **options))
+    return bool(
+        chosen.optimizer.config == planner_of(optimizer_agent(name, budget)).optimizer.config
     )
 
 
