@@ -238,7 +238,7 @@ def curves(groups: dict[str, list[Run]], bins: int) -> dict[str, dict[str, Any]]
 
 
 def heldout_table(groups: dict[str, list[Run]], options: argparse.Namespace) -> list[dict]:
-    """Each configuration's held-out numbers: mean and t-interval across its seeds."""
+    """Each configuration's held-out numbers: mean and bootstrap interval across its seeds."""
     from abc_env.agents.rl.policy import RLPolicy
 
     scenarios = heldout_scenarios(options.heldout_count, options.robots, options.obstacles)

@@ -79,7 +79,7 @@ def write_band_figure(
     """One panel per metric, one curve per configuration: mean and band against samples.
 
     Algorithm-agnostic: it draws whatever curves it is given (``train-rl compare``
-    gives the mean and 95% t-interval across seeds).
+    gives the mean and 95% percentile-bootstrap interval across seeds).
 
     Args:
         path: the PNG to write (atomically).
@@ -105,7 +105,7 @@ def write_band_figure(
     for axes, ylabel in zip(panels, metrics.values(), strict=True):
         axes.set_ylabel(ylabel)
         axes.grid(alpha=0.3)
-    panels[0].set_title(f"{title}: mean and 95% t-interval across seeds")
+    panels[0].set_title(f"{title}: mean and 95% bootstrap interval across seeds")
     panels[0].legend(loc="best", fontsize="small")
     panels[-1].set_xlabel("samples (slot steps)")
     with atomic_open(path, "wb") as handle:
