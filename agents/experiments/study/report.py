@@ -303,8 +303,9 @@ def _tuning(data: StudyData) -> list[str]:
         "## One tuning procedure for all",
         "",
         f"Each optimizer's grid (the same size for each: two populations by three settings "
-        f"of its own parameters) scored on {len(data.states)}-odd frozen states of training "
-        f"maps (seeds never evaluated) at {c.tuning_budget} evaluations: the median "
+        f"of its own parameters) scored on frozen states of training maps "
+        f"(`states_tuning.json`: {c.state_maps} maps per family, seeds never evaluated) at "
+        f"{c.tuning_budget} evaluations, {c.state_seeds} seeds per state: the median "
         "normalized regret; the least is chosen (ties: grid order, defaults first).",
         "",
         md_row("optimizer", "configuration", "median regret", "chosen"),
