@@ -22,6 +22,7 @@ __all__ = [
     "comparison_agents",
     "label_of",
     "optimizer_agent",
+    "tuned_label",
     "tuning_agents",
 ]
 
@@ -78,6 +79,11 @@ def label_of(name: str, options: Mapping[str, Any]) -> str:
     return f"{name}@" + ",".join(f"{k}={_text(v)}" for k, v in sorted(options.items()))
 
 
+def tuned_label(name: str, options: Mapping[str, Any]) -> str:
+    """The row label of ``name`` tuned to ``options``: ``abc@limit=40,population=20 (tuned)``."""
+    return f"{label_of(name, options)} (tuned)"
+
+
 def optimizer_agent(name: str, budget: int, **options: Any) -> AgentFactory:
     """The factory of optimizer ``name`` at ``budget`` evaluations per step (study base)."""
     return agent_factory(name, **{**BASE, "budget": budget, **options})
@@ -96,7 +102,7 @@ def comparison_agents(
     chosen = {name: optimizer_agent(name, budget) for name in ("abc", "de", "pso", "random-search")}
     for name, options in (tuned or {}).items():
         if options:
-            chosen[f"{label_of(name, options)} (tuned)"] = optimizer_agent(name, budget, **options)
+            chosen[tuned_label(name, options)] = optimizer_agent(name, budget, **options)
     notes = []
     for name in BASELINES:
         try:

@@ -53,9 +53,11 @@ from abc_env.agents.experiments.study.roster import (
     comparison_agents,
     label_of,
     optimizer_agent,
+    tuned_label,
     tuning_agents,
 )
 from abc_env.agents.experiments.study.states import (
+    FRACTIONS,
     FrozenState,
     load_states,
     sample_states,
@@ -164,7 +166,7 @@ def _states(
     for index, label in enumerate(maps):
         for k, source in enumerate(sources):
             for record in results.select(source, label):
-                fraction = (0.2, 0.5, 0.8)[(index + k) % 3]
+                fraction = FRACTIONS[(index + k) % len(FRACTIONS)]
                 states += sample_states([record], maps, families, (fraction,))
     return states
 
@@ -317,7 +319,7 @@ def run_study(
         comparison=list(comparison),
         ablations={name: label_of(agent, options) for name, (agent, options) in ABLATIONS.items()},
         tuning=tuning,
-        tuned={name: label_of(name, options) + " (tuned)" for name, options in tuned.items()},
+        tuned={name: tuned_label(name, options) for name, options in tuned.items()},
         anytime=runs,
         anytime_labels=list(labels),
         states=states,

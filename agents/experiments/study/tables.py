@@ -16,7 +16,12 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from abc_env.agents.experiments.study.anytime import AnytimeRun, normalized_regrets
+from abc_env import metrics
+from abc_env.agents.experiments.study.anytime import (
+    AnytimeRun,
+    infeasible_share,
+    normalized_regrets,
+)
 from abc_env.agents.experiments.study.verdicts import compare, holm
 from abc_env.evaluation.results import EvaluationResults
 
@@ -207,13 +212,17 @@ def e_rms(
     """
     left, right = _by_map(results, rival, labels), _by_map(results, reference, labels)
     common = [m for m in labels if m in left and m in right]
-    every = np.array([left[m]["total_path"] - right[m]["total_path"] for m in common])
-    done = np.array(
-        [left[m]["total_path"] - right[m]["total_path"] for m in common
-         if left[m]["success"] and right[m]["success"]]
-    )  # fmt: skip
-    rms = lambda x: float(np.sqrt(np.mean(x**2))) if len(x) else float("nan")  # noqa: E731
-    return {"all": rms(every), "finished": rms(done), "maps": len(common), "both": len(done)}
+    done = [m for m in common if left[m]["success"] and right[m]["success"]]
+
+    def rms(maps: list[str]) -> float:
+        if not maps:
+            return float("nan")
+        return metrics.e_rms(
+            np.array([left[m]["total_path"] for m in maps]),
+            np.array([right[m]["total_path"] for m in maps]),
+        )
+
+    return {"all": rms(common), "finished": rms(done), "maps": len(common), "both": len(done)}
 
 
 def anytime_summary(runs: Sequence[AnytimeRun], budgets: Sequence[int]) -> list[dict[str, Any]]:
@@ -227,9 +236,7 @@ def anytime_summary(runs: Sequence[AnytimeRun], budgets: Sequence[int]) -> list[
     rows = []
     for label, values in regrets.items():  # (S, K, B)
         per_state = values.mean(axis=1)
-        infeasible = np.array([r.best >= r.penalty for r in runs if r.optimizer == label]).mean(
-            axis=0
-        )
+        infeasible = infeasible_share(runs, label)
         for k, budget in enumerate(budgets):
             low, high = _median_ci(per_state[:, k])
             rows.append({

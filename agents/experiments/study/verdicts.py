@@ -26,6 +26,16 @@ ALPHA = 0.05
 """The level of every test, after Holm's correction."""
 
 
+def _rank_biserials(differences: np.ndarray) -> np.ndarray:
+    """(k,) rank-biserial r of each row of (k, m) paired differences (NaN: all zero)."""
+    sizes = np.where(differences != 0, np.abs(differences), np.nan)  # zeros: ties, unranked
+    ranks = stats.rankdata(sizes, axis=1, nan_policy="omit")
+    up = np.nansum(np.where(differences > 0, ranks, 0.0), axis=1)
+    down = np.nansum(np.where(differences < 0, ranks, 0.0), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (up - down) / (up + down)
+
+
 def rank_biserial(difference: np.ndarray) -> float:
     """Matched-pairs rank-biserial correlation of (m,) paired differences ``a - b``.
 
@@ -33,11 +43,10 @@ def rank_biserial(difference: np.ndarray) -> float:
     every non-zero difference is negative (``a`` smaller), +1 when every one is
     positive, 0 for none or a balance. NaN for no non-zero difference.
     """
-    nonzero = difference[difference != 0]
-    if len(nonzero) == 0:
+    difference = np.asarray(difference, dtype=float)
+    if not np.any(difference != 0):
         return float("nan")
-    ranks = stats.rankdata(np.abs(nonzero))
-    return float((ranks[nonzero > 0].sum() - ranks[nonzero < 0].sum()) / ranks.sum())
+    return float(_rank_biserials(difference[None])[0])
 
 
 def _bootstrap_r(difference: np.ndarray, seed: int) -> tuple[float, float]:
@@ -46,12 +55,7 @@ def _bootstrap_r(difference: np.ndarray, seed: int) -> tuple[float, float]:
         return float("nan"), float("nan")
     rng = np.random.default_rng(seed)
     samples = difference[rng.integers(len(difference), size=(BOOTSTRAP, len(difference)))]
-    sizes = np.where(samples != 0, np.abs(samples), np.nan)  # zeros are ties: not ranked
-    ranks = stats.rankdata(sizes, axis=1, nan_policy="omit")
-    up = np.nansum(np.where(samples > 0, ranks, 0.0), axis=1)
-    down = np.nansum(np.where(samples < 0, ranks, 0.0), axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        values = (up - down) / (up + down)
+    values = _rank_biserials(samples)
     values = values[np.isfinite(values)]
     return float(np.quantile(values, 0.025)), float(np.quantile(values, 0.975))
 
