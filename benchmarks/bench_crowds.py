@@ -1,14 +1,20 @@
-"""The crowd scenes (antipodal circles, group swaps past blocks): every agent's table.
+"""The crowd scenes (circles, block swaps, corridors, doorways, dense crossings): every agent.
 
-Run: ``python benchmarks/bench_crowds.py [--circles 16 64] [--groups 2 5] [--runs 1]
-[--horizons 1 2 4 8] [--orca time_horizon=5 neighbour_distance=100 radius_margin=2]``.
-For each scene and size every agent plays ``--runs`` seeds through the evaluator; printed
-per agent: share of robots home, robot contacts begun per episode (all kinds), the
-closest pair's gap (centre distance minus two radii, world units; negative is an
-overlap), steps until every robot arrived (the episode's length if not all did) and
-planning ms per step. Agents: greedy, ABC with the geodesic goal term at each planning
-horizon of ``--horizons`` (``abc H=1`` is today's planner; the horizon is beyond the
-paper [recon]), and ORCA (RVO2) when ``pyrvo`` is installed, with ``--orca`` parameters
+Run: ``python benchmarks/bench_crowds.py [--circles 16 64] [--groups 2 5] [--corridors 8]
+[--doorways 12] [--dense 32 --maps 20] [--scenes NAME ...] [--runs 1] [--horizons 1 2 4 8]
+[--orca time_horizon=5 neighbour_distance=100 radius_margin=2]``. The scenes are
+:mod:`abc_env.scenarios.crowds`'s by their built-in names (``circle_n{N}``,
+``blocks_{4 g^2}``, ``corridor_n{N}``, ``doorway_n{N}``; ``--dense N`` plays ``--maps``
+dense crossings ``dense_n{N}_s{0..}`` as one row; ``--scenes`` any scenario names, the
+paper's maps too). Each map is played ``--runs`` seeds by every agent through the
+evaluator (paired seeds); printed per scene and agent: the share of episodes in which
+every robot arrived, the share of robots home, robot contacts begun per episode (all
+kinds), the closest pair's gap (centre distance minus two radii, world units, over every
+episode; negative is an overlap), steps until every robot arrived (the episode's length
+if not all did), ATPD over the episodes that finished (world units) and planning ms per
+step. Agents: greedy, ABC with the geodesic goal term at each planning horizon of
+``--horizons`` (``abc H=1`` is today's planner; the horizon is beyond the paper
+[recon]), and ORCA (RVO2) when ``pyrvo`` is installed, with ``--orca`` parameters
 (default: its defaults; ``benchmarks/tune_orca.py`` chooses them). ``--timing STEPS``
 instead times geodesic ABC's planning at each horizon over the first STEPS steps of each
 scene (wall and thread CPU ms per step, the CPU time being less sensitive to a shared
@@ -26,7 +32,7 @@ import numpy as np
 import abc_env
 from abc_env.agents.cli.registry import agent_factory
 from abc_env.evaluation import evaluate
-from abc_env.scenarios.crowds import antipodal_circle, group_swap
+from abc_env.scenarios.files import load_scenario
 
 
 def agents(horizons: list[int], orca: dict[str, float]) -> dict:
@@ -39,23 +45,27 @@ def agents(horizons: list[int], orca: dict[str, float]) -> dict:
     return chosen
 
 
-def table(scenario, runs: int, workers: int, chosen: dict) -> list[str]:
-    """One printed line per agent on ``scenario``."""
-    results = evaluate(chosen, {scenario.name: scenario}, runs=runs, seed=0, workers=workers)
+def table(label: str, scenarios: dict, runs: int, workers: int, chosen: dict) -> list[str]:
+    """One printed line per agent over the maps of ``scenarios`` (name -> Scenario)."""
+    results = evaluate(chosen, scenarios, runs=runs, seed=0, workers=workers)
     lines = []
     for agent in results.policies:
-        records = results.select(agent, scenario.name)
+        records = [r for name in scenarios for r in results.select(agent, name)]
+        success = np.mean([bool(r["success"]) for r in records])
         home = np.mean([r["n_arrived"] / r["n_robots"] for r in records])
         contacts = np.mean(
             [r["contacts_robot"] + r["contacts_obstacle"] + r["contacts_wall"] for r in records]
         )
         gaps = [r["min_clearance_robot"] for r in records if r["min_clearance_robot"] is not None]
         steps = np.mean([r["steps"] or r["episode_steps"] for r in records])
+        deviations = [r["path_deviation"] for r in records if r["success"]]
         ms = np.mean([r["plan_ms_mean"] for r in records])
         gap = f"{min(gaps):.2f}" if gaps else "-"
+        atpd = f"{np.mean(deviations):7.1f}" if deviations else "      -"
         lines.append(
-            f"{scenario.name:<12} {agent:<13} home {100 * home:5.1f}%  contacts {contacts:7.1f}  "
-            f"closest pair gap {gap:>6}  steps {steps:6.1f}  {ms:6.1f} ms/step"
+            f"{label:<12} {agent:<13} success {100 * success:5.1f}%  home {100 * home:5.1f}%  "
+            f"contacts {contacts:7.1f}  closest pair gap {gap:>6}  steps {steps:6.1f}  "
+            f"ATPD {atpd}  {ms:6.1f} ms/step  ({len(records)} episodes)"
         )
     return lines
 
@@ -83,11 +93,30 @@ def timing(scenario, horizons: list[int], steps: int) -> list[str]:
     return lines
 
 
+def scenes(options: argparse.Namespace) -> dict[str, dict]:
+    """Row label -> the maps of that row (name -> Scenario), in the options' order."""
+    names = [f"circle_n{n}" for n in options.circles]
+    names += [f"blocks_{4 * g * g}" for g in options.groups]
+    names += [f"corridor_n{n}" for n in options.corridors]
+    names += [f"doorway_n{n}" for n in options.doorways]
+    names += options.scenes
+    rows = {name: {name: load_scenario(name)} for name in names}
+    for n in options.dense:
+        maps = [f"dense_n{n}_s{seed}" for seed in range(options.maps)]
+        rows[f"dense_n{n}"] = {name: load_scenario(name) for name in maps}
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--circles", type=int, nargs="*", default=[16, 64], help="robots")
     parser.add_argument("--groups", type=int, nargs="*", default=[2, 5], help="group sides")
-    parser.add_argument("--runs", type=int, default=1, help="seeds per agent and scene")
+    parser.add_argument("--corridors", type=int, nargs="*", default=[], help="robots")
+    parser.add_argument("--doorways", type=int, nargs="*", default=[], help="robots")
+    parser.add_argument("--dense", type=int, nargs="*", default=[], help="robots")
+    parser.add_argument("--maps", type=int, default=5, help="dense crossings per size")
+    parser.add_argument("--scenes", nargs="*", default=[], help="more scenario names")
+    parser.add_argument("--runs", type=int, default=1, help="seeds per agent and map")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--horizons", type=int, nargs="*", default=[1], help="ABC horizons")
     parser.add_argument(
@@ -95,17 +124,16 @@ def main() -> None:
     )
     parser.add_argument("--timing", type=int, default=0, metavar="STEPS")
     options = parser.parse_args()
-    scenes = [antipodal_circle(n) for n in options.circles]
-    scenes += [group_swap(g) for g in options.groups]
+    rows = scenes(options)
     if options.timing:
-        for scenario in scenes:
-            for line in timing(scenario, options.horizons, options.timing):
+        for maps in rows.values():
+            for line in timing(next(iter(maps.values())), options.horizons, options.timing):
                 print(line, flush=True)
         return
     orca = {name: float(value) for name, value in (item.split("=", 1) for item in options.orca)}
     chosen = agents(options.horizons, orca)
-    for scenario in scenes:
-        for line in table(scenario, options.runs, options.workers, chosen):
+    for label, maps in rows.items():
+        for line in table(label, maps, options.runs, options.workers, chosen):
             print(line, flush=True)
 
 

@@ -1,14 +1,16 @@
 """Swarm scale: costs and outcomes at 10, 30, 100 and 300 robots.
 
 Run: ``python benchmarks/bench_scale.py`` (``--quick``: one episode per size;
-``--sizes 10 30``; ``--figure PATH``). It calls the public APIs only, so it measures
-whatever planners, fields and agents are installed.
+``--sizes 10 30``; ``--maps circle``; ``--figure PATH``). It calls the public APIs only,
+so it measures whatever planners, fields and agents are installed.
 
-Maps: ``abc_env.random_scenario(n, 12, seed, width, height, max_steps=400)`` with the
-world growing with n as ``640 (n / 10) ** 0.3`` by 3/4 of that (10 robots on 640 x 480,
-100 on 1280 x 960 as in issue 13's table, 300 on 1776 x 1332): robots get denser as n
-grows. Every time is the minimum over repeats (the machine may be shared). Lines printed
-per n:
+Maps (``--maps``): ``random`` (default), ``abc_env.random_scenario(n, 12, seed, width,
+height, max_steps=400)`` with the world growing with n as ``640 (n / 10) ** 0.3`` by 3/4
+of that (10 robots on 640 x 480, 100 on 1280 x 960 as in issue 13's table, 300 on
+1776 x 1332): robots get denser as n grows; ``circle``, the antipodal circle of n robots
+(``circle_n{n}``, every seed the same map); ``dense``, the dense crossing of n robots
+(``dense_n{n}_s{seed}``) (:mod:`abc_env.scenarios.crowds`). Every time is the minimum
+over repeats (the machine may be shared). Lines printed per n:
 
 * ``env``: ms per ``env.step`` (heading mode, every robot heading at its goal);
 * ``objective``: us per candidate of ``HeadingObjective.evaluate`` at P = 50, mid-episode,
@@ -46,6 +48,7 @@ from abc_env.agents.fields.geodesic import geodesic_field
 from abc_env.agents.objective.heading import HeadingObjective
 from abc_env.agents.planning.planners import ABCPlanner, DEPlanner, PSOPlanner
 from abc_env.evaluation import play_episode
+from abc_env.scenarios import crowds
 
 SIZES = (10, 30, 100, 300)
 OBSTACLES = 12
@@ -61,7 +64,16 @@ def world(n: int) -> tuple[float, float]:
     return width, 0.75 * width
 
 
-def scenario(n: int, seed: int) -> abc_env.Scenario:
+MAPS = ("random", "circle", "dense")
+"""The map families of ``--maps``."""
+
+
+def scenario(n: int, seed: int, maps: str = "random") -> abc_env.Scenario:
+    """The map of n robots and ``seed`` in the family ``maps`` (module docstring)."""
+    if maps == "circle":
+        return crowds.antipodal_circle(n)
+    if maps == "dense":
+        return crowds.dense_crossing(n, seed)
     width, height = world(n)
     return abc_env.random_scenario(n, OBSTACLES, seed, width=width, height=height,
                                    max_steps=MAX_STEPS)  # fmt: skip
@@ -134,7 +146,7 @@ def outcome_agents(n: int, geodesic: bool) -> tuple[dict[str, Callable[[], objec
     return agents, notes
 
 
-def outcomes(n: int, episodes: int, geodesic: bool) -> dict[str, dict[str, float]]:
+def outcomes(n: int, episodes: int, geodesic: bool, maps: str) -> dict[str, dict[str, float]]:
     """Per agent: mean share home, contacts per episode, steps and seconds per episode."""
     agents, notes = outcome_agents(n, geodesic)
     for note in notes:
@@ -143,7 +155,7 @@ def outcomes(n: int, episodes: int, geodesic: bool) -> dict[str, dict[str, float
     for label, factory in agents.items():
         home, contacts, steps, seconds = [], [], [], []
         for seed in range(episodes):
-            episode = play_episode(factory(), scenario(n, seed), seed)
+            episode = play_episode(factory(), scenario(n, seed, maps), seed)
             home.append(float(episode.arrived[-1].mean()))
             contacts.append(sum(int(v.sum()) for v in episode.contacts.values()))
             steps.append(len(episode.plan_seconds))
@@ -167,15 +179,18 @@ def load_average() -> str:
     return "load average " + " ".join(f"{value:.2f}" for value in os.getloadavg())
 
 
-def measure(n: int, episodes: int, geodesic: bool, repeats: int) -> dict[str, float]:
+def measure(
+    n: int, episodes: int, geodesic: bool, repeats: int, maps: str = "random"
+) -> dict[str, float]:
     """Every cost at n robots, printed as it is measured; returns them by name."""
-    map_ = scenario(n, 0)
-    width, height = world(n)
+    map_ = scenario(n, 0, maps)
+    width, height = map_.width, map_.height
     costs: dict[str, float] = {}
     start = time.perf_counter()
-    print(f"n={n:4d} size      {width:.0f} x {height:.0f}, {OBSTACLES} obstacles, max_steps "
-          f"{MAX_STEPS}, {episodes} episode(s) per agent (seeds 0..{episodes - 1}); "
-          f"{load_average()}", flush=True)  # fmt: skip
+    print(f"n={n:4d} size      {maps} maps ({map_.name}), {width:.0f} x {height:.0f}, "
+          f"{len(map_.obstacles)} obstacles, max_steps {map_.max_steps}, {episodes} "
+          f"episode(s) per agent (seeds 0..{episodes - 1}); {load_average()}",
+          flush=True)  # fmt: skip
     env_seconds, view = time_env_and_view(map_, repeats)
     costs["env ms/step"] = 1e3 * env_seconds
     print(f"n={n:4d} env       {width:.0f} x {height:.0f}: {1e3 * env_seconds:8.2f} ms/step",
@@ -196,7 +211,7 @@ def measure(n: int, episodes: int, geodesic: bool, repeats: int) -> dict[str, fl
     for name, seconds in time_planners(map_, view, geodesic, repeats).items():
         costs[f"{name} ms/step"] = 1e3 * seconds
         print(f"n={n:4d} planner   {name:16s} {1e3 * seconds:8.2f} ms/step", flush=True)
-    for label, row in outcomes(n, episodes, geodesic).items():
+    for label, row in outcomes(n, episodes, geodesic, maps).items():
         costs[f"{label} s/episode"] = row["seconds"]
     print(f"n={n:4d} done      {time.perf_counter() - start:.0f} s for this size; "
           f"{load_average()}", flush=True)  # fmt: skip
@@ -215,12 +230,13 @@ def main(argv: list[str] | None = None) -> dict[int, dict[str, float]]:
         help="largest n for the geodesic field, ABC geodesic, ORCA geodesic",
     )
     parser.add_argument("--repeats", type=int, default=7, help="samples per timing")
+    parser.add_argument("--maps", choices=MAPS, default="random", help="map family")
     parser.add_argument("--figure", type=Path, default=Path("results/bench_scale.png"))
     args = parser.parse_args(argv)
     episodes = QUICK_EPISODES if args.quick else EPISODES
     results = {}
     for n in args.sizes:
-        results[n] = measure(n, episodes.get(n, 1), n <= args.geodesic_max, args.repeats)
+        results[n] = measure(n, episodes.get(n, 1), n <= args.geodesic_max, args.repeats, args.maps)
     write_figure(results, args.figure)
     return results
 

@@ -11,7 +11,9 @@ Three scenario sets (``--maps``), none of which training sees:
   one table row per agent and map (the maps are never training scenarios);
 * ``swarm``: ``random_scenario(50, 12, seed, width=960, height=720, max_steps=400)`` for
   the first ``--count`` seeds from ``--first-seed`` (the 50-robot set: 20 seeds);
-* ``swarm100``: the same with 100 robots on 1280 x 960 (``bench_swarm_abc``'s maps).
+* ``swarm100``: the same with 100 robots on 1280 x 960 (``bench_swarm_abc``'s maps);
+* ``dense``: ``--count`` dense crossings of ``--robots`` robots from ``--first-seed``
+  (:func:`abc_env.scenarios.crowds.dense_crossing`, labelled ``dense_n<n>_s<seed>``).
 
 An agent is a registry name, optionally with options after ``@``:
 ``abc@protocol=equal-iterations`` is ABC under the equal-iterations protocol (the table
@@ -47,11 +49,13 @@ from typing import Any
 import numpy as np
 
 from abc_env.evaluation import evaluate
+from abc_env.scenarios.crowds import dense_crossing
 from abc_env.scenarios.random_maps import TRAINING_SEED_OFFSET, random_scenario
 from abc_env.scenarios.scenario import Scenario
 
 __all__ = [
     "agent_from_spec",
+    "dense_scenarios",
     "evaluate_heldout",
     "heldout_scenarios",
     "main",
@@ -103,6 +107,16 @@ def swarm_scenarios(
         )
         for s in range(first_seed, first_seed + count)
     }
+
+
+def dense_scenarios(
+    count: int = 20, n_robots: int = 32, first_seed: int = 0
+) -> dict[str, Scenario]:
+    """``count`` dense crossings of ``n_robots`` robots, labelled ``dense_n<n>_s<seed>``."""
+    if first_seed + count > TRAINING_SEED_OFFSET:
+        raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
+    maps = (dense_crossing(n_robots, seed) for seed in range(first_seed, first_seed + count))
+    return {scenario.name: scenario for scenario in maps}
 
 
 def agent_from_spec(spec: str, model: str | None) -> Any:
@@ -242,7 +256,7 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
     )
     parser.add_argument(
         "--maps",
-        choices=("heldout", "paper", "swarm", "swarm100"),
+        choices=("heldout", "paper", "swarm", "swarm100", "dense"),
         default="heldout",
         help="scenario set (see above)",
     )
@@ -263,6 +277,8 @@ def main(args: Sequence[str] | None = None) -> list[dict]:
     elif options.maps in ("swarm", "swarm100"):
         n_swarm = 100 if options.maps == "swarm100" else 50
         scenarios = swarm_scenarios(options.count, options.first_seed, n_swarm)
+    elif options.maps == "dense":
+        scenarios = dense_scenarios(options.count, options.robots, options.first_seed)
     else:
         scenarios = heldout_scenarios(
             options.count, options.robots, options.obstacles, options.first_seed
