@@ -11,14 +11,15 @@
 * :func:`dense_crossing`: uniformly drawn starts and goals (seeded) in a world sized for a
   given share of robot area, so paths cross everywhere.
 
-Sizes are scaled from RVO2's examples to this env's robots (radius ``a``, speed 12):
-starts and goals keep three radii apart, the blocks leave gaps of ten radii along the
-axes. Every size and spacing is a keyword argument **[recon]** (the paper has no such
-scenes). The groups of :func:`corridor_swap` and :func:`doorway` trade places by a
-translation, so a group's leading robots take the far side's deepest goals and no robot
-parks in front of another's goal. :mod:`abc_env.scenarios.crowd_names` gives every scene a
-built-in name (``circle_n64``, ``blocks_100``, ``corridor_n8``, ``doorway_n20``,
-``dense_n32_s0``).
+Sizes are scaled from RVO2's examples to this env's robots (radius ``a``, speed 12): a
+circle's neighbours keep four radii apart, a group's five (RVO2's Blocks example: radius
+2, spacing 10; at three radii a parked group walls in its inner goals), the blocks leave
+gaps of ten radii along the axes. Every size and spacing is a keyword argument
+**[recon]** (the paper has no such scenes). The groups of :func:`group_swap`,
+:func:`corridor_swap` and :func:`doorway` trade places by a translation, so a group's
+leading robots take the far side's deepest goals and no robot parks in front of
+another's goal. :mod:`abc_env.scenarios.crowd_names` gives every scene a built-in name
+(``circle_n64``, ``blocks_100``, ``corridor_n8``, ``doorway_n20``, ``dense_n32_s0``).
 """
 
 from __future__ import annotations
@@ -30,7 +31,12 @@ import numpy as np
 from abc_env.scenarios.random_maps import random_scenario
 from abc_env.scenarios.scenario import Scenario
 
-__all__ = ["antipodal_circle", "corridor_swap", "dense_crossing", "doorway", "group_swap"]
+__all__ = [
+    "ASSIGNMENTS", "antipodal_circle", "corridor_swap", "dense_crossing", "doorway", "group_swap",
+]  # fmt: skip
+
+ASSIGNMENTS = ("translate", "reflect")
+"""How :func:`group_swap` maps starts to goals."""
 
 
 def _episode_steps(longest: float, speed: float) -> int:
@@ -86,11 +92,20 @@ def group_swap(
     *,
     robot_radius: float = 6.0,
     speed: float = 12.0,
-    spacing: float = 3.0,
+    spacing: float = 5.0,
     gap: float = 10.0,
     block: float = 15.0,
+    assignment: str = "translate",
 ) -> Scenario:
     """Four ``group`` x ``group`` groups swap corners past four blocks round the centre.
+
+    ``assignment`` maps starts to goals: ``"translate"`` (default) moves each group as a
+    whole to the opposite corner, so its leading robots (nearest the centre) take the
+    far corner's deepest slots; ``"reflect"`` sends each robot to its start's point
+    reflection through the centre (RVO2's Blocks example), so the robot nearest the
+    centre takes the slot nearest it and the deepest slot goes to the group's last
+    robot, which finds it walled in by parked robots whenever ``spacing`` < 4 radii
+    **[recon]** (the default's reason).
 
     Args:
         group: robots per side of each square group (4 group**2 robots), >= 1.
@@ -99,14 +114,18 @@ def group_swap(
         spacing: distance between neighbours in a group, in robot radii (>= 3).
         gap: width of the gaps between the blocks along the axes, in robot radii.
         block: side of each square block, in robot radii.
+        assignment: ``"translate"`` or ``"reflect"`` (above).
 
     Raises:
-        ValueError: for a group below 1 or a spacing below three radii.
+        ValueError: for a group below 1, a spacing below three radii or an unknown
+            assignment.
     """
     if group < 1:
         raise ValueError(f"group: must be >= 1, got {group}")
     if spacing < 3.0:
         raise ValueError(f"spacing: must be >= 3 robot radii, got {spacing}")
+    if assignment not in ASSIGNMENTS:
+        raise ValueError(f"assignment: expected one of {ASSIGNMENTS}, got {assignment!r}")
     a = robot_radius
     inner, outer = gap * a / 2.0, gap * a / 2.0 + block * a  # a block's extent from centre
     first = outer + 4.0 * a  # the group's nearest robot, clear of the blocks
@@ -114,12 +133,16 @@ def group_swap(
     half = float(offsets[-1]) + 4.0 * a
     centre = np.array([half, half])
     starts, goals = [], []
+    across = float(offsets[0] + offsets[-1])  # translate: dx -> across - dx, deepest first
     for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
         for dx in offsets:
             for dy in offsets:
                 start = centre + np.array([sx * dx, sy * dy])
                 starts.append(start)
-                goals.append(2.0 * centre - start)
+                if assignment == "reflect":
+                    goals.append(2.0 * centre - start)
+                else:
+                    goals.append(centre - np.array([sx * (across - dx), sy * (across - dy)]))
     blocks = tuple(
         centre + np.array([[sx * inner, sy * inner], [sx * outer, sy * inner],
                            [sx * outer, sy * outer], [sx * inner, sy * outer]])
@@ -173,7 +196,7 @@ def corridor_swap(
     robot_radius: float = 6.0,
     speed: float = 12.0,
     corridor_width: float = 12.0,
-    spacing: float = 3.0,
+    spacing: float = 5.0,
     length: float = 40.0,
 ) -> Scenario:
     """Two groups trade ends of a corridor: the world is the corridor.
@@ -231,7 +254,7 @@ def doorway(
     speed: float = 12.0,
     door: float = 6.0,
     wall: float = 4.0,
-    spacing: float = 3.0,
+    spacing: float = 5.0,
     clearance: float = 10.0,
     room: float = 10.0,
 ) -> Scenario:

@@ -76,12 +76,8 @@ def test_a_circle_of_32_ends_home_without_contact():
     assert home and contacts == 0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured (seed 0, 178 steps allowed): H=8 0 contacts but 35 of 36 home (robot 22 "
-    "stops 46.9 units short once the others have parked); H=1 35/36 with 209 contacts; "
-    "H=4 35/36 with 49",
-)
 def test_a_block_swap_of_4_x_9_ends_home_without_contact():
+    # Seed 0: H = 8 brings all 36 home in 77 steps with 0 contacts; H = 1 has 57
+    # contacts, greedy 187 (the scene's groups five radii apart, moving as a whole).
     _, contacts, home = _trajectory(ABCPlanner(goal_metric="geodesic", horizon=8), group_swap(3))
     assert home and contacts == 0

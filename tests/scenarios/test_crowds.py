@@ -27,9 +27,18 @@ def test_group_swap_crosses_corners_past_four_blocks(group):
     scenario = group_swap(group)
     assert scenario.n_robots == 4 * group * group and len(scenario.obstacles) == 4
     centre = np.array([scenario.width, scenario.height]) / 2
+    moves = (scenario.goals - scenario.starts).reshape(4, group * group, 2)
+    np.testing.assert_allclose(moves, np.repeat(moves[:, :1], group * group, axis=1))
+    np.testing.assert_allclose(moves.sum(axis=0), 0.0, atol=1e-9)  # to the opposite corner
+    reflected = group_swap(group, assignment="reflect")
     np.testing.assert_allclose(
-        scenario.starts + scenario.goals, np.tile(2 * centre, (scenario.n_robots, 1))
+        reflected.starts + reflected.goals, np.tile(2 * centre, (scenario.n_robots, 1))
     )
+    assert sorted(map(tuple, reflected.goals)) == sorted(map(tuple, scenario.goals))
+    nearest = np.argmin(np.linalg.norm(scenario.starts - centre, axis=1))
+    assert np.linalg.norm(scenario.goals[nearest] - centre) == pytest.approx(
+        np.linalg.norm(scenario.goals - centre, axis=1).max()
+    )  # the group's leader takes the deepest goal
     ideal = ideal_path_lengths(scenario)
     straight = np.linalg.norm(scenario.goals - scenario.starts, axis=1)
     assert np.isfinite(ideal).all()
