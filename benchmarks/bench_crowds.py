@@ -8,7 +8,8 @@ Run: ``python benchmarks/bench_crowds.py [--circles 16 64] [--groups 2 5] [--cor
 dense crossings ``dense_n{N}_s{0..}`` as one row; ``--scenes`` any scenario names, the
 paper's maps too). Each map is played ``--runs`` seeds by every agent through the
 evaluator (paired seeds); printed per scene and agent: the share of episodes in which
-every robot arrived, the share of robots home, robot contacts begun per episode (all
+every robot arrived (success), of those in which every robot arrived with no contact
+(clean), the share of robots home, robot contacts begun per episode (all
 kinds), the closest pair's gap (centre distance minus two radii, world units, over every
 episode; negative is an overlap), steps until every robot arrived (the episode's length
 if not all did), ATPD over the episodes that finished (world units) and planning ms per
@@ -53,8 +54,12 @@ def table(label: str, scenarios: dict, runs: int, workers: int, chosen: dict) ->
         records = [r for name in scenarios for r in results.select(agent, name)]
         success = np.mean([bool(r["success"]) for r in records])
         home = np.mean([r["n_arrived"] / r["n_robots"] for r in records])
-        contacts = np.mean(
-            [r["contacts_robot"] + r["contacts_obstacle"] + r["contacts_wall"] for r in records]
+        touches = [
+            r["contacts_robot"] + r["contacts_obstacle"] + r["contacts_wall"] for r in records
+        ]
+        contacts = np.mean(touches)
+        clean = np.mean(
+            [bool(r["success"]) and t == 0 for r, t in zip(records, touches, strict=True)]
         )
         gaps = [r["min_clearance_robot"] for r in records if r["min_clearance_robot"] is not None]
         steps = np.mean([r["steps"] or r["episode_steps"] for r in records])
@@ -63,9 +68,9 @@ def table(label: str, scenarios: dict, runs: int, workers: int, chosen: dict) ->
         gap = f"{min(gaps):.2f}" if gaps else "-"
         atpd = f"{np.mean(deviations):7.1f}" if deviations else "      -"
         lines.append(
-            f"{label:<12} {agent:<13} success {100 * success:5.1f}%  home {100 * home:5.1f}%  "
-            f"contacts {contacts:7.1f}  closest pair gap {gap:>6}  steps {steps:6.1f}  "
-            f"ATPD {atpd}  {ms:6.1f} ms/step  ({len(records)} episodes)"
+            f"{label:<12} {agent:<13} success {100 * success:5.1f}%  clean {100 * clean:5.1f}%  "
+            f"home {100 * home:5.1f}%  contacts {contacts:7.1f}  closest pair gap {gap:>6}  "
+            f"steps {steps:6.1f}  ATPD {atpd}  {ms:6.1f} ms/step  ({len(records)} episodes)"
         )
     return lines
 
