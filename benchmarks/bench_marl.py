@@ -8,7 +8,12 @@ default networks (2 x 128 tanh), PPO's 8 epochs of 1,024-sample minibatches, one
 thread, the SB3 worlds stepped in the training process (``--n-workers 0``). A run's
 rate is robot samples (SB3's slot steps) over the wall time of the whole run, collection
 and updates, start-up and file writing included. Rounds alternate the algorithms so all
-see the same machine load; the best round of each is printed, with its ratio to PPO.
+see the same machine load (each round starts one algorithm later); the best round of
+each is printed, with its ratios to SB3 PPO and to TorchRL MAPPO.
+
+``--skrl`` adds skrl 2.1's MAPPO and IPPO (``benchmarks/skrl_mappo.py``: skrl's
+PettingZoo wrapper, agents, memories and trainer on 8 of the same worlds, 256-step
+rollouts; needs ``pip install -e ".[skrl]"``) to every round.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import contextlib
 import io
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
@@ -33,6 +39,14 @@ SETTINGS = [
 """The comparison's training settings (``train/marl/compare_runs.sh``)."""
 
 ALGOS = ("ppo", "mappo", "ippo")
+SKRL_ALGOS = ("skrl-mappo", "skrl-ippo")
+LABELS = {
+    "ppo": "SB3 PPO",
+    "mappo": "TorchRL MAPPO",
+    "ippo": "TorchRL IPPO",
+    "skrl-mappo": "skrl MAPPO",
+    "skrl-ippo": "skrl IPPO",
+}
 
 
 def samples_per_second(algo: str, samples: int, out_dir: Path) -> float:
@@ -44,26 +58,44 @@ def samples_per_second(algo: str, samples: int, out_dir: Path) -> float:
     return samples / (time.perf_counter() - start)
 
 
+def skrl_runner() -> Callable[[str, int], float]:
+    """``benchmarks/skrl_mappo.py``'s ``samples_per_second``, or exit naming what is missing."""
+    try:
+        from skrl_mappo import samples_per_second as skrl_samples_per_second
+    except ImportError as error:
+        raise SystemExit(
+            f"bench_marl: --skrl needs skrl ({error}); install it with "
+            '`pip install -e ".[skrl]"` (torch==2.13.0 first)'
+        ) from error
+    return skrl_samples_per_second
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Print each algorithm's best samples/s and its ratio to SB3 PPO's."""
+    """Print each algorithm's best samples/s and its ratios to SB3 PPO's and TorchRL MAPPO's."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=24576, help="robot samples per run")
     parser.add_argument("--rounds", type=int, default=2, help="runs of each algorithm")
+    parser.add_argument("--skrl", action="store_true", help="add skrl MAPPO and IPPO")
     args = parser.parse_args(argv)
+    algos = ALGOS + SKRL_ALGOS if args.skrl else ALGOS
+    skrl_rate = skrl_runner() if args.skrl else None
     torch.set_num_threads(1)
-    rates: dict[str, list[float]] = {algo: [] for algo in ALGOS}
+    rates: dict[str, list[float]] = {algo: [] for algo in algos}
     with tempfile.TemporaryDirectory() as tmp:
         for round_ in range(args.rounds):
-            for algo in ALGOS:
-                out = Path(tmp) / f"{algo}_{round_}"
-                rates[algo].append(samples_per_second(algo, args.samples, out))
-    base = max(rates["ppo"])
+            shift = round_ % len(algos)
+            for algo in algos[shift:] + algos[:shift]:
+                if algo in SKRL_ALGOS:
+                    rates[algo].append(skrl_rate(algo.removeprefix("skrl-"), args.samples))
+                else:
+                    out = Path(tmp) / f"{algo}_{round_}"
+                    rates[algo].append(samples_per_second(algo, args.samples, out))
+    ppo, mappo = max(rates["ppo"]), max(rates["mappo"])
     print(f"robot samples/s, best of {args.rounds} runs of {args.samples} samples, 1 thread:")
-    print(f"{'algorithm':<22} {'samples/s':>10} {'vs SB3 PPO':>11}")
-    labels = {"ppo": "SB3 PPO", "mappo": "TorchRL MAPPO", "ippo": "TorchRL IPPO"}
-    for algo in ALGOS:
+    print(f"{'algorithm':<22} {'samples/s':>10} {'vs SB3 PPO':>11} {'vs TorchRL MAPPO':>17}")
+    for algo in algos:
         best = max(rates[algo])
-        print(f"{labels[algo]:<22} {best:>10.0f} {best / base:>10.2f}x")
+        print(f"{LABELS[algo]:<22} {best:>10.0f} {best / ppo:>10.2f}x {best / mappo:>16.2f}x")
 
 
 if __name__ == "__main__":
