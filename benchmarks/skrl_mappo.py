@@ -149,10 +149,13 @@ class Worlds:
             env.close()
 
 
-def mlp(inputs: int, outputs: int) -> nn.Sequential:
-    """2 x 128 tanh, linear head (our trainers' ``net_arch``)."""
-    layers = [nn.Linear(inputs, 128), nn.Tanh(), nn.Linear(128, 128), nn.Tanh()]
-    return nn.Sequential(*layers, nn.Linear(128, outputs))
+def mlp(inputs: int, outputs: int, head_gain: float) -> nn.Sequential:
+    """2 x 128 tanh, linear head, initialized as ours (orthogonal, gains sqrt 2 / head_gain)."""
+    linear = [nn.Linear(inputs, 128), nn.Linear(128, 128), nn.Linear(128, outputs)]
+    for layer, gain in zip(linear, (np.sqrt(2), np.sqrt(2), head_gain), strict=True):
+        nn.init.orthogonal_(layer.weight, gain=gain)
+        nn.init.zeros_(layer.bias)
+    return nn.Sequential(linear[0], nn.Tanh(), linear[1], nn.Tanh(), linear[2])
 
 
 class Policy(GaussianMixin, Model):
@@ -161,7 +164,8 @@ class Policy(GaussianMixin, Model):
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box) -> None:
         Model.__init__(self, observation_space=observation_space, action_space=action_space)
         GaussianMixin.__init__(self)
-        self.net, self.log_std = mlp(self.num_observations, 1), nn.Parameter(torch.full((1,), -1.0))
+        self.net = mlp(self.num_observations, 1, head_gain=0.01)
+        self.log_std = nn.Parameter(torch.full((1,), -1.0))
 
     def compute(self, inputs: dict, role: str = "") -> tuple[torch.Tensor, dict]:
         """The mean offsets and the log std."""
@@ -174,7 +178,7 @@ class Value(DeterministicMixin, Model):
     def __init__(self, space: spaces.Box, key: str, action_space: spaces.Box) -> None:
         Model.__init__(self, observation_space=space, action_space=action_space)
         DeterministicMixin.__init__(self)
-        self.key, self.net = key, mlp(self.num_observations, 1)
+        self.key, self.net = key, mlp(self.num_observations, 1, head_gain=1.0)
 
     def compute(self, inputs: dict, role: str = "") -> tuple[torch.Tensor, dict]:
         """The value of ``inputs[key]``."""
