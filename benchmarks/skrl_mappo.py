@@ -33,8 +33,10 @@ the same one shares it), but skrl updates agent by agent, each with its own Adam
 (policy, its value): per rollout the shared policy takes 6 x 8 x 2 = 96 steps of 1,024
 samples of one robot, ours 8 x 12 of ~1,020 samples of all robots (96 too). MAPPO's
 critics are one per robot on the env's ``state()`` (42 numbers), IPPO's one shared on
-the robot's observation. Observations, states and values pass skrl's
-``RunningStandardScaler`` (ours normalize observations and scale rewards instead).
+the robot's observation; all start as ours (orthogonal, policy head gain 0.01).
+Observations, states and values pass skrl's ``RunningStandardScaler`` (ours normalize
+observations and scale rewards instead); the learning rate stays at 3e-4 (ours decays).
+A run writes one skrl checkpoint at its end (ours: model, sidecar, episode log, curve).
 """
 
 from __future__ import annotations
