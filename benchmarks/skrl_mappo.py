@@ -31,7 +31,7 @@ What skrl does not do for this env, and this file does (:class:`Worlds`):
 Weights: one policy instance serves every robot (skrl takes a model per agent; passing
 the same one shares it), but skrl updates agent by agent, each with its own Adam over
 (policy, its value): per rollout the shared policy takes 6 x 8 x 2 = 96 steps of 1,024
-samples of one robot, ours 8 x 12 of ~1,020 samples of all robots (96 too). MAPPO's
+samples of one robot, ours 8 x 13 (12 of 1,020 samples of all robots, one of 48). MAPPO's
 critics are one per robot on the env's ``state()`` (42 numbers), IPPO's one shared on
 the robot's observation; all start as ours (orthogonal, policy head gain 0.01).
 Observations, states and values pass skrl's ``RunningStandardScaler`` (ours normalize
