@@ -342,7 +342,9 @@ def dense_crossing(
         density: robots' total disc area over the world's area, in (0, 0.15].
 
     Raises:
-        ValueError: naming ``density`` outside (0, 0.15], or the placement's own error.
+        ValueError: naming ``density`` outside (0, 0.15], or the placement's own error
+            naming ``n_robots`` (``random_scenario`` stops after a fixed number of
+            rejected draws: at the default density 500 robots place, 1,000 do not).
     """
     if not 0.0 < density <= 0.15:
         raise ValueError(f"density: must be in (0, 0.15], got {density}")
