@@ -12,7 +12,8 @@ every robot arrived (success), of those in which every robot arrived with no con
 (clean), the share of robots home, robot contacts begun per episode (all
 kinds), the closest pair's gap (centre distance minus two radii, world units, over every
 episode; negative is an overlap), steps until every robot arrived (the episode's length
-if not all did), ATPD over the episodes that finished (world units) and planning ms per
+if not all did), ATPD: the mean over the episodes that finished of each one's
+sum_i |APT_i - ideal_i| (the record's ``path_deviation``, world units), and planning ms per
 step. Agents: greedy, ABC with the geodesic goal term at each planning horizon of
 ``--horizons`` (``abc H=1`` is today's planner; the horizon is beyond the paper
 [recon]), and ORCA (RVO2) when ``pyrvo`` is installed, with ``--orca`` parameters

@@ -61,6 +61,7 @@ from skrl.utils import set_seed
 from torch import nn
 
 import abc_env
+from abc_env.agents.rl.policy import offsets_to_headings
 from abc_env.scenarios.random_maps import TRAINING_SEED_OFFSET
 from abc_env.train.config import TrainConfig
 
@@ -131,7 +132,7 @@ class Worlds:
             for agent in env.agents:
                 j, offset = self.agents.index(agent), np.asarray(actions[agent]).reshape(-1)[c]
                 bearing = np.arctan2(self.obs[j, c, 1], self.obs[j, c, 0])
-                headings[agent] = np.array([bearing + np.pi * np.clip(offset, -1, 1)], np.float32)
+                headings[agent] = offsets_to_headings(offset, bearing)
             out = env.step(headings)
             for agent in headings:
                 j = self.agents.index(agent)

@@ -363,18 +363,12 @@ class MultiRobotEnv(ParallelEnv):
     def world_view(self) -> WorldView:
         """A frozen snapshot of the world for planners (see :class:`WorldView`)."""
         world = self._require_reset("world_view")
-        scenario = self.scenario
-        return WorldView(
-            positions=_frozen(world.positions),
-            goals=scenario.goals,
-            arrived=_frozen(world.arrived),
-            radius=scenario.robot_radius,
-            speeds=scenario.speeds,
-            obstacles=scenario.obstacles,
-            bounds=scenario.bounds,
+        return WorldView.of_scenario(
+            self.scenario,
+            _frozen(world.positions),
+            _frozen(world.arrived),
             step=self._steps,
             agents=tuple(self.possible_agents),
-            scenario=scenario,
             dt=world.dt,
         )
 

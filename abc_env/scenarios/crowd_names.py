@@ -39,17 +39,18 @@ def _blocks(n_robots: int) -> Scenario:
 
 
 _SCENES: dict[str, Callable[..., Scenario]] = {
-    r"circle_n(\d+)": crowds.antipodal_circle,
-    r"blocks_(\d+)": _blocks,
-    r"corridor_n(\d+)": crowds.corridor_swap,
-    r"doorway_n(\d+)": crowds.doorway,
-    r"dense_n(\d+)_s(\d+)": crowds.dense_crossing,
+    "circle_n{N}": crowds.antipodal_circle,
+    "blocks_{N}": _blocks,
+    "corridor_n{N}": crowds.corridor_swap,
+    "doorway_n{N}": crowds.doorway,
+    "dense_n{N}_s{SEED}": crowds.dense_crossing,
 }
+"""Name pattern -> the generator its numbers are passed to, in order."""
 
-CROWD_NAME_PATTERNS: tuple[str, ...] = (
-    "circle_n{N}", "blocks_{N}", "corridor_n{N}", "doorway_n{N}", "dense_n{N}_s{SEED}",
-)  # fmt: skip
+CROWD_NAME_PATTERNS: tuple[str, ...] = tuple(_SCENES)
 """The name patterns of the crowd scenes, as error messages and docs list them."""
+
+_MATCHERS = {re.compile(re.sub(r"\{[A-Z]+\}", r"(\\d+)", p)): make for p, make in _SCENES.items()}
 
 
 def crowd_scenario(name: str) -> Scenario | None:
@@ -59,8 +60,8 @@ def crowd_scenario(name: str) -> Scenario | None:
         ValueError: naming the scenario for a size the scene cannot have (a circle of
             one robot, ``blocks_`` of a count that is not 4 g^2), from the generator.
     """
-    for pattern, make in _SCENES.items():
-        match = re.fullmatch(pattern, name)
+    for pattern, make in _MATCHERS.items():
+        match = pattern.fullmatch(name)
         if match is None:
             continue
         try:

@@ -179,15 +179,17 @@ def _formation(count: int, rows: int, pitch: float) -> np.ndarray:
     return pitch * np.stack([index // rows, index % rows], axis=1).astype(np.float64)
 
 
-def _trading_groups(left: np.ndarray, shift: float) -> tuple[np.ndarray, np.ndarray]:
+def _trading_groups(left: np.ndarray, shift: float, n_robots: int) -> tuple[np.ndarray, np.ndarray]:
     """Starts and goals of two groups trading places by a translation along x.
 
     ``left``: (k, 2) the left group's starts; the right group's starts are the left
-    group's goals ``left + (shift, 0)`` (its first ``n - k``), each bound ``shift`` to the
-    left. Returns (starts, goals), the left group first.
+    group's goals ``left + (shift, 0)`` (its first ``n_robots - k``), each bound ``shift``
+    to the left. Returns (starts, goals), each (n_robots, 2), the left group first.
     """
     across = np.array([shift, 0.0])
-    return np.concatenate([left, left + across]), np.concatenate([left + across, left])
+    starts = np.concatenate([left, left + across])[:n_robots]
+    goals = np.concatenate([left + across, left])[:n_robots]
+    return starts, goals
 
 
 def corridor_swap(
@@ -232,8 +234,7 @@ def corridor_swap(
     offsets = _formation(group, rows, pitch)
     left = offsets + np.array([3.0 * a, (height - (min(rows, group) - 1) * pitch) / 2.0])
     shift = depth + length * a + pitch
-    starts, goals = _trading_groups(left, shift)
-    starts, goals = starts[:n_robots], goals[:n_robots]
+    starts, goals = _trading_groups(left, shift, n_robots)
     width = 6.0 * a + depth + shift
     return Scenario(
         width=width,
@@ -299,8 +300,7 @@ def doorway(
     wall_left = 3.0 * a + depth + clearance * a
     wall_right = wall_left + wall * a
     shift = wall_right + clearance * a - 3.0 * a
-    starts, goals = _trading_groups(left, shift)
-    starts, goals = starts[:n_robots], goals[:n_robots]
+    starts, goals = _trading_groups(left, shift, n_robots)
     low, high = (height - door * a) / 2.0, (height + door * a) / 2.0
     panels = (
         np.array([[wall_left, 0.0], [wall_right, 0.0], [wall_right, low], [wall_left, low]]),

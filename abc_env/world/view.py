@@ -41,6 +41,39 @@ class WorldView:
     scenario: Scenario
     dt: float = 1.0
 
+    @classmethod
+    def of_scenario(
+        cls,
+        scenario: Scenario,
+        positions: np.ndarray,
+        arrived: np.ndarray,
+        *,
+        step: int = 0,
+        agents: tuple[str, ...] | None = None,
+        dt: float = 1.0,
+    ) -> WorldView:
+        """The view of ``scenario`` with its robots at ``positions`` ((n, 2)), ``arrived`` ((n,)).
+
+        Goals, radius, speeds, obstacles and bounds are the scenario's; ``agents``
+        defaults to ``robot_0 .. robot_{n-1}``. The arrays are taken as given (the caller
+        passes read-only copies).
+        """
+        if agents is None:
+            agents = tuple(f"robot_{i}" for i in range(scenario.n_robots))
+        return cls(
+            positions=positions,
+            goals=scenario.goals,
+            arrived=arrived,
+            radius=scenario.robot_radius,
+            speeds=scenario.speeds,
+            obstacles=scenario.obstacles,
+            bounds=scenario.bounds,
+            step=step,
+            agents=agents,
+            scenario=scenario,
+            dt=dt,
+        )
+
     @property
     def n_robots(self) -> int:
         """Number of robots n, arrived ones included."""

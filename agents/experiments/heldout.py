@@ -66,6 +66,13 @@ __all__ = [
 ]
 
 
+def _heldout_seeds(count: int, first_seed: int) -> range:
+    """Seeds ``first_seed .. first_seed + count - 1``; ValueError if they reach training's."""
+    if first_seed + count > TRAINING_SEED_OFFSET:
+        raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
+    return range(first_seed, first_seed + count)
+
+
 def heldout_scenarios(
     count: int = 50, n_robots: int = 6, n_obstacles: int = 4, first_seed: int = 0
 ) -> dict[str, Scenario]:
@@ -74,9 +81,7 @@ def heldout_scenarios(
     Raises:
         ValueError: if a seed reaches into the training seeds.
     """
-    if first_seed + count > TRAINING_SEED_OFFSET:
-        raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
-    seeds = range(first_seed, first_seed + count)
+    seeds = _heldout_seeds(count, first_seed)
     return {f"heldout_{s}": random_scenario(n_robots, n_obstacles, s) for s in seeds}
 
 
@@ -96,8 +101,7 @@ def swarm_scenarios(
     count: int = 20, first_seed: int = 0, n_robots: int = 50
 ) -> dict[str, Scenario]:
     """``n_robots`` (50 or 100), 12 obstacles, 400 steps, labelled ``swarm<n>_<seed>``."""
-    if first_seed + count > TRAINING_SEED_OFFSET:
-        raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
+    seeds = _heldout_seeds(count, first_seed)
     if n_robots not in SWARM_WORLDS:
         raise ValueError(f"n_robots: expected one of {sorted(SWARM_WORLDS)}, got {n_robots}")
     width, height = SWARM_WORLDS[n_robots]
@@ -105,7 +109,7 @@ def swarm_scenarios(
         f"swarm{n_robots}_{s}": random_scenario(
             n_robots, 12, s, width=width, height=height, max_steps=400
         )
-        for s in range(first_seed, first_seed + count)
+        for s in seeds
     }
 
 
@@ -113,9 +117,7 @@ def dense_scenarios(
     count: int = 20, n_robots: int = 32, first_seed: int = 0
 ) -> dict[str, Scenario]:
     """``count`` dense crossings of ``n_robots`` robots, labelled ``dense_n<n>_s<seed>``."""
-    if first_seed + count > TRAINING_SEED_OFFSET:
-        raise ValueError(f"held-out seeds must stay below {TRAINING_SEED_OFFSET}")
-    maps = (dense_crossing(n_robots, seed) for seed in range(first_seed, first_seed + count))
+    maps = (dense_crossing(n_robots, seed) for seed in _heldout_seeds(count, first_seed))
     return {scenario.name: scenario for scenario in maps}
 
 

@@ -48,19 +48,7 @@ class FrozenState:
 
     def view(self) -> WorldView:
         """The :class:`WorldView` a planner sees in this state."""
-        scenario = self.scenario
-        return WorldView(
-            positions=self.positions,
-            goals=scenario.goals,
-            arrived=self.arrived,
-            radius=scenario.robot_radius,
-            speeds=scenario.speeds,
-            obstacles=scenario.obstacles,
-            bounds=scenario.bounds,
-            step=self.step,
-            agents=tuple(f"robot_{i}" for i in range(scenario.n_robots)),
-            scenario=scenario,
-        )
+        return WorldView.of_scenario(self.scenario, self.positions, self.arrived, step=self.step)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON types (floats round-trip exactly)."""
